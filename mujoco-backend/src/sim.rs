@@ -1,0 +1,229 @@
+//! The simulated arm: a MuJoCo model and its state, stepped with the arm's position servos.
+//!
+//! The scene contract (models/arm/lwr.xml, included by every scene): joints `joint_1..7`,
+//! position actuators `servo_1..7`, the tool-frame site `hand` and the keyframe `home`.
+
+use std::path::Path;
+use std::rc::Rc;
+
+use mujoco_rs::prelude::*;
+use thiserror::Error;
+
+use crate::pose::Pose;
+
+/// Joints of the arm.
+pub const N_JOINTS: usize = 7;
+/// One value per arm joint (rad).
+pub type JointVector = [f64; N_JOINTS];
+
+#[derive(Debug, Error)]
+pub enum SimError {
+    #[error("cannot load MuJoCo model {path}: {message}")]
+    Load { path: String, message: String },
+    #[error("the model has no {kind} named `{name}` (the arm contract of models/arm/lwr.xml)")]
+    Missing { kind: &'static str, name: String },
+}
+
+/// Where the arm's variables live inside MuJoCo's arrays, resolved by name once.
+#[derive(Debug, Clone)]
+pub struct ArmLayout {
+    pub qpos_adr: [usize; N_JOINTS],
+    pub dof_adr: [usize; N_JOINTS],
+    pub actuator: [usize; N_JOINTS],
+    pub joint_range: [[f64; 2]; N_JOINTS],
+    pub hand_site: usize,
+    pub home_key: usize,
+    /// The root body of the arm's kinematic tree: every body with this root is part of the arm.
+    pub arm_root: usize,
+}
+
+impl ArmLayout {
+    pub fn resolve(model: &MjModel) -> Result<Self, SimError> {
+        let find = |kind: &'static str, obj: MjtObjBase, name: String| {
+            model
+                .name_to_id(obj, &name)
+                .ok_or(SimError::Missing { kind, name })
+        };
+        let mut qpos_adr = [0; N_JOINTS];
+        let mut dof_adr = [0; N_JOINTS];
+        let mut actuator = [0; N_JOINTS];
+        let mut joint_range = [[0.0; 2]; N_JOINTS];
+        for i in 0..N_JOINTS {
+            let joint = find("joint", MjtObjBase::mjOBJ_JOINT, format!("joint_{}", i + 1))?;
+            qpos_adr[i] = model.jnt_qposadr()[joint] as usize;
+            dof_adr[i] = model.jnt_dofadr()[joint] as usize;
+            joint_range[i] = model.jnt_range()[joint];
+            actuator[i] = find(
+                "actuator",
+                MjtObjBase::mjOBJ_ACTUATOR,
+                format!("servo_{}", i + 1),
+            )?;
+        }
+        let hand_site = find("site", MjtObjBase::mjOBJ_SITE, "hand".into())?;
+        let home_key = find("keyframe", MjtObjBase::mjOBJ_KEY, "home".into())?;
+        let hand_body = model.site_bodyid()[hand_site] as usize;
+        let arm_root = model.body_rootid()[hand_body] as usize;
+        Ok(Self {
+            qpos_adr,
+            dof_adr,
+            actuator,
+            joint_range,
+            hand_site,
+            home_key,
+            arm_root,
+        })
+    }
+
+    /// Whether a body belongs to the arm.
+    pub fn is_arm_body(&self, model: &MjModel, body: usize) -> bool {
+        model.body_rootid()[body] as usize == self.arm_root && body != 0
+    }
+
+    /// The arm's joint positions of the `home` keyframe.
+    pub fn home(&self, model: &MjModel) -> JointVector {
+        // key_qpos is flat: one row of nq values per keyframe.
+        let nq = model.ffi().nq as usize;
+        let key = &model.key_qpos()[self.home_key * nq..(self.home_key + 1) * nq];
+        std::array::from_fn(|i| key[self.qpos_adr[i]])
+    }
+}
+
+/// One contact between an arm body and a geom outside the arm, at one physics step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmContact {
+    pub time: f64,
+    pub arm_body: usize,
+    pub other_geom: usize,
+    /// Normal contact force (N).
+    pub normal_force: f64,
+    /// Penetration depth (m, positive when the geoms overlap).
+    pub penetration: f64,
+}
+
+/// A loaded scene with the arm, stepped by MuJoCo.
+pub struct ArmSim {
+    model: Rc<MjModel>,
+    data: MjData<Rc<MjModel>>,
+    layout: ArmLayout,
+}
+
+impl ArmSim {
+    /// Loads an MJCF scene and puts the arm at its `home` keyframe.
+    pub fn load(path: &Path) -> Result<Self, SimError> {
+        let model = MjModel::from_xml(path).map_err(|e| SimError::Load {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let layout = ArmLayout::resolve(&model)?;
+        let model = Rc::new(model);
+        let data = MjData::new(model.clone());
+        let mut sim = Self {
+            model,
+            data,
+            layout,
+        };
+        sim.reset_home();
+        Ok(sim)
+    }
+
+    pub fn model(&self) -> &MjModel {
+        &self.model
+    }
+
+    /// A shared handle to the model, e.g. for a second `MjData` used for kinematics only.
+    pub fn model_handle(&self) -> Rc<MjModel> {
+        self.model.clone()
+    }
+
+    pub fn data_mut(&mut self) -> &mut MjData<Rc<MjModel>> {
+        &mut self.data
+    }
+
+    pub fn layout(&self) -> &ArmLayout {
+        &self.layout
+    }
+
+    /// Physics timestep (s).
+    pub fn timestep(&self) -> f64 {
+        self.model.opt().timestep
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.data.ffi().time
+    }
+
+    /// Back to the `home` keyframe at rest, servos holding it, time zero.
+    pub fn reset_home(&mut self) {
+        self.data
+            .reset_keyframe(self.layout.home_key)
+            .expect("home keyframe id was resolved from this model");
+        let home = self.layout.home(&self.model);
+        self.set_servo_targets(&home);
+        self.data.forward();
+    }
+
+    pub fn joint_positions(&self) -> JointVector {
+        let qpos = self.data.qpos();
+        std::array::from_fn(|i| qpos[self.layout.qpos_adr[i]])
+    }
+
+    pub fn joint_velocities(&self) -> JointVector {
+        let qvel = self.data.qvel();
+        std::array::from_fn(|i| qvel[self.layout.dof_adr[i]])
+    }
+
+    /// Sets the position servos' references, clamped to the joint ranges.
+    pub fn set_servo_targets(&mut self, q: &JointVector) {
+        let ctrl = self.data.ctrl_mut();
+        for (i, &qi) in q.iter().enumerate() {
+            let [lo, hi] = self.layout.joint_range[i];
+            ctrl[self.layout.actuator[i]] = qi.clamp(lo, hi);
+        }
+    }
+
+    /// The hand site's pose after the last step.
+    pub fn hand_pose(&self) -> Pose {
+        let site = self.layout.hand_site;
+        Pose::from_mujoco(&self.data.site_xpos()[site], &self.data.site_xmat()[site])
+    }
+
+    /// Advances the physics by one timestep and appends the contacts between the arm and
+    /// anything else (obstacles, floor) that this step found.
+    pub fn step(&mut self, contacts: &mut Vec<ArmContact>) {
+        self.data.step();
+        let time = self.time();
+        let model = &*self.model;
+        for (i, contact) in self.data.contact().iter().enumerate() {
+            let geoms = [contact.geom1 as usize, contact.geom2 as usize];
+            let bodies = geoms.map(|g| model.geom_bodyid()[g] as usize);
+            let on_arm = bodies.map(|b| self.layout.is_arm_body(model, b));
+            let (arm_body, other_geom) = match on_arm {
+                [true, false] => (bodies[0], geoms[1]),
+                [false, true] => (bodies[1], geoms[0]),
+                _ => continue,
+            };
+            contacts.push(ArmContact {
+                time,
+                arm_body,
+                other_geom,
+                normal_force: self.data.contact_force(i)[0].abs(),
+                penetration: -contact.dist,
+            });
+        }
+    }
+
+    pub fn body_name(&self, body: usize) -> String {
+        self.model
+            .id_to_name(MjtObjBase::mjOBJ_BODY, body)
+            .map_or_else(|| format!("body#{body}"), str::to_owned)
+    }
+
+    /// The geom's name, or its body's name for an unnamed geom.
+    pub fn geom_name(&self, geom: usize) -> String {
+        match self.model.id_to_name(MjtObjBase::mjOBJ_GEOM, geom) {
+            Some(name) => name.to_owned(),
+            None => self.body_name(self.model.geom_bodyid()[geom] as usize),
+        }
+    }
+}
