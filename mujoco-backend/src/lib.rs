@@ -5,5 +5,8 @@
 
 pub mod fmu;
 pub mod ik;
+pub mod path;
 pub mod pose;
+pub mod scene;
 pub mod sim;
+pub mod teacher;

@@ -2,6 +2,8 @@
 //!
 //! The scene contract (models/arm/lwr.xml, included by every scene): joints `joint_1..7`,
 //! position actuators `servo_1..7`, the tool-frame site `hand` and the keyframe `home`.
+//! A scene may add a keyframe `start` for where its demonstrations begin (the table scene
+//! starts with the hand behind the table); otherwise they begin at `home`.
 
 use std::path::Path;
 use std::rc::Rc;
@@ -32,7 +34,8 @@ pub struct ArmLayout {
     pub actuator: [usize; N_JOINTS],
     pub joint_range: [[f64; 2]; N_JOINTS],
     pub hand_site: usize,
-    pub home_key: usize,
+    /// The scene's `start` keyframe, or the arm's `home`.
+    pub start_key: usize,
     /// The root body of the arm's kinematic tree: every body with this root is part of the arm.
     pub arm_root: usize,
 }
@@ -60,7 +63,10 @@ impl ArmLayout {
             )?;
         }
         let hand_site = find("site", MjtObjBase::mjOBJ_SITE, "hand".into())?;
-        let home_key = find("keyframe", MjtObjBase::mjOBJ_KEY, "home".into())?;
+        let start_key = match model.name_to_id(MjtObjBase::mjOBJ_KEY, "start") {
+            Some(key) => key,
+            None => find("keyframe", MjtObjBase::mjOBJ_KEY, "home".into())?,
+        };
         let hand_body = model.site_bodyid()[hand_site] as usize;
         let arm_root = model.body_rootid()[hand_body] as usize;
         Ok(Self {
@@ -69,7 +75,7 @@ impl ArmLayout {
             actuator,
             joint_range,
             hand_site,
-            home_key,
+            start_key,
             arm_root,
         })
     }
@@ -79,11 +85,11 @@ impl ArmLayout {
         model.body_rootid()[body] as usize == self.arm_root && body != 0
     }
 
-    /// The arm's joint positions of the `home` keyframe.
-    pub fn home(&self, model: &MjModel) -> JointVector {
+    /// The arm's joint positions of the start keyframe.
+    pub fn start_posture(&self, model: &MjModel) -> JointVector {
         // key_qpos is flat: one row of nq values per keyframe.
         let nq = model.ffi().nq as usize;
-        let key = &model.key_qpos()[self.home_key * nq..(self.home_key + 1) * nq];
+        let key = &model.key_qpos()[self.start_key * nq..(self.start_key + 1) * nq];
         std::array::from_fn(|i| key[self.qpos_adr[i]])
     }
 }
@@ -108,7 +114,7 @@ pub struct ArmSim {
 }
 
 impl ArmSim {
-    /// Loads an MJCF scene and puts the arm at its `home` keyframe.
+    /// Loads an MJCF scene and puts the arm at its start keyframe.
     pub fn load(path: &Path) -> Result<Self, SimError> {
         let model = MjModel::from_xml(path).map_err(|e| SimError::Load {
             path: path.display().to_string(),
@@ -122,7 +128,7 @@ impl ArmSim {
             data,
             layout,
         };
-        sim.reset_home();
+        sim.reset();
         Ok(sim)
     }
 
@@ -133,6 +139,10 @@ impl ArmSim {
     /// A shared handle to the model, e.g. for a second `MjData` used for kinematics only.
     pub fn model_handle(&self) -> Rc<MjModel> {
         self.model.clone()
+    }
+
+    pub fn data(&self) -> &MjData<Rc<MjModel>> {
+        &self.data
     }
 
     pub fn data_mut(&mut self) -> &mut MjData<Rc<MjModel>> {
@@ -153,13 +163,13 @@ impl ArmSim {
         self.data.ffi().time
     }
 
-    /// Back to the `home` keyframe at rest, servos holding it, time zero.
-    pub fn reset_home(&mut self) {
+    /// Back to the start keyframe at rest, servos holding it, time zero.
+    pub fn reset(&mut self) {
         self.data
-            .reset_keyframe(self.layout.home_key)
-            .expect("home keyframe id was resolved from this model");
-        let home = self.layout.home(&self.model);
-        self.set_servo_targets(&home);
+            .reset_keyframe(self.layout.start_key)
+            .expect("the start keyframe id was resolved from this model");
+        let start = self.layout.start_posture(&self.model);
+        self.set_servo_targets(&start);
         self.data.forward();
     }
 
