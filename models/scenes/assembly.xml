@@ -3,7 +3,8 @@
      Each object has a goal site `goal:<name>` with the hand's position and orientation
      when reaching it: plates from the front (tool axis +y, into the shelf), tools and screws
      from above (tool axis down, turned with the object), 5 cm from the object.
-     Obstacles: contype=1 conaffinity=2, so the arm (contype=2) collides with them. -->
+     Obstacles: contype=1 conaffinity=2, so the arm (contype=2) collides with them.
+     Angles are in radians: the included arm's compiler sets angle="radian". -->
 <mujoco model="assembly">
   <include file="../arm/lwr.xml"/>
 
@@ -16,7 +17,7 @@
   <asset>
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.65 0.8" rgb2="0.95 0.95 0.97" width="256" height="256"/>
     <texture name="floor" type="2d" builtin="checker" rgb1="0.78 0.78 0.76" rgb2="0.68 0.68 0.66" width="256" height="256"/>
-    <material name="floor" texture="floor" texrepeat="8 8" reflectance="0.05"/>
+    <material name="floor" texture="floor" texrepeat="8 8" reflectance="0"/>
     <material name="shelf" rgba="0.75 0.72 0.66 1"/>
     <material name="toolbox" rgba="0.15 0.35 0.7 1"/>
     <material name="plate" rgba="0.7 0.72 0.75 1" specular="0.6"/>
@@ -61,11 +62,11 @@
       <geom name="toolbox_wall_right" type="box" pos="0 -0.165 0.17" size="0.19 0.005 0.07" material="toolbox"/>
       <geom name="screw_holder" type="box" pos="0 -0.12 0.13" size="0.16 0.03 0.03" material="toolbox"/>
     </body>
-    <geom name="ratchet" class="obstacle" type="box" pos="0.37 -0.23 0.112" size="0.06 0.015 0.012" euler="0 0 0" material="tool"/>
-    <geom name="hex_keys" class="obstacle" type="box" pos="0.45 -0.23 0.110" size="0.035 0.025 0.01" euler="0 0 0" material="tool"/>
-    <geom name="wrench" class="obstacle" type="box" pos="0.55 -0.25 0.106" size="0.065 0.012 0.006" euler="0 0 25" material="tool"/>
-    <geom name="screwdriver" class="obstacle" type="box" pos="0.36 -0.34 0.111" size="0.07 0.011 0.011" euler="0 0 90" material="tool"/>
-    <geom name="pliers" class="obstacle" type="box" pos="0.53 -0.35 0.108" size="0.06 0.02 0.008" euler="0 0 -30" material="tool"/>
+    <geom name="ratchet" class="obstacle" type="box" pos="0.37 -0.23 0.112" size="0.06 0.015 0.012" euler="0 0 0.0000" material="tool"/>
+    <geom name="hex_keys" class="obstacle" type="box" pos="0.45 -0.23 0.110" size="0.035 0.025 0.01" euler="0 0 0.0000" material="tool"/>
+    <geom name="wrench" class="obstacle" type="box" pos="0.55 -0.25 0.106" size="0.065 0.012 0.006" euler="0 0 0.4363" material="tool"/>
+    <geom name="screwdriver" class="obstacle" type="box" pos="0.36 -0.34 0.111" size="0.07 0.011 0.011" euler="0 0 1.5708" material="tool"/>
+    <geom name="pliers" class="obstacle" type="box" pos="0.53 -0.35 0.108" size="0.06 0.02 0.008" euler="0 0 -0.5236" material="tool"/>
     <geom name="screw_left" class="obstacle" type="cylinder" pos="0.33 -0.45 0.185" size="0.007 0.025" material="screw"/>
     <geom name="screw_middle" class="obstacle" type="cylinder" pos="0.43 -0.45 0.185" size="0.007 0.025" material="screw"/>
     <geom name="screw_right" class="obstacle" type="cylinder" pos="0.53 -0.45 0.185" size="0.007 0.025" material="screw"/>

@@ -12,7 +12,7 @@
   <asset>
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.65 0.8" rgb2="0.95 0.95 0.97" width="256" height="256"/>
     <texture name="floor" type="2d" builtin="checker" rgb1="0.78 0.78 0.76" rgb2="0.68 0.68 0.66" width="256" height="256"/>
-    <material name="floor" texture="floor" texrepeat="8 8" reflectance="0.05"/>
+    <material name="floor" texture="floor" texrepeat="8 8" reflectance="0"/>
   </asset>
 
   <worldbody>

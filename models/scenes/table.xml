@@ -16,7 +16,7 @@
   <asset>
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.65 0.8" rgb2="0.95 0.95 0.97" width="256" height="256"/>
     <texture name="floor" type="2d" builtin="checker" rgb1="0.78 0.78 0.76" rgb2="0.68 0.68 0.66" width="256" height="256"/>
-    <material name="floor" texture="floor" texrepeat="8 8" reflectance="0.05"/>
+    <material name="floor" texture="floor" texrepeat="8 8" reflectance="0"/>
     <material name="wood" rgba="0.62 0.45 0.3 1"/>
     <material name="metal" rgba="0.55 0.57 0.6 1" specular="0.6"/>
     <material name="train" rgba="0.85 0.15 0.12 1"/>
@@ -35,9 +35,9 @@
     <light name="key" pos="1.5 -1.5 2.5" dir="-0.5 0.5 -1" diffuse="0.6 0.6 0.6" castshadow="true"/>
     <light name="fill" pos="-1 1 2" dir="0.4 -0.4 -1" diffuse="0.3 0.3 0.3" castshadow="false"/>
     <geom name="floor" type="plane" size="3 3 0.05" material="floor" class="obstacle"/>
-    <camera name="overview" pos="1.750 -1.250 1.150" xyaxes="0.707 0.707 -0.000 -0.312 0.312 0.897" fovy="45"/>
+    <camera name="overview" pos="2.000 -0.700 1.050" xyaxes="0.423 0.906 -0.000 -0.374 0.175 0.911" fovy="40"/>
 
-    <body name="table" pos="0.63 -0.10 0" childclass="obstacle">
+    <body name="table" pos="0.67 -0.10 0" childclass="obstacle">
       <geom name="table_top" type="box" pos="0 0 0.285" size="0.13 0.40 0.015" material="wood"/>
       <geom name="table_leg_1" type="cylinder" fromto="-0.10 -0.37 0 -0.10 -0.37 0.27" size="0.02" material="wood"/>
       <geom name="table_leg_2" type="cylinder" fromto="0.10 -0.37 0 0.10 -0.37 0.27" size="0.02" material="wood"/>
@@ -45,7 +45,9 @@
       <geom name="table_leg_4" type="cylinder" fromto="0.10 0.37 0 0.10 0.37 0.27" size="0.02" material="wood"/>
     </body>
 
-    <body name="pole" pos="0.72 0.44 0" childclass="obstacle">
+    <!-- The pole stands off the table's back corner, turned to face the robot base (radians:
+         the arm's compiler sets angle="radian"); its brackets point at the base. -->
+    <body name="pole" pos="0.72 0.56 0" euler="0 0 0.6610" childclass="obstacle">
       <geom name="pole_rod" type="cylinder" fromto="0 0 0 0 0 0.62" size="0.02" material="metal"/>
       <geom name="pole_foot" type="cylinder" fromto="0 0 0 0 0 0.02" size="0.09" material="metal"/>
       <geom name="bracket_train_pole_1" type="box" pos="-0.04 0 0.190" size="0.04 0.03 0.01" material="metal"/>
@@ -70,14 +72,14 @@
     <site name="goal:test_table_1" class="goal" pos="0.62 -0.1 0.39" xyaxes="-1 0 0 0 1 0"/>
     <site name="goal:test_table_2" class="goal" pos="0.65 0.06 0.39" xyaxes="-1 0 0 0 1 0"/>
     <site name="goal:test_far" class="goal" pos="0.56 -0.44 0.39" xyaxes="-1 0 0 0 1 0"/>
-    <!-- Pole blocks are reached from the robot side: tool axis along +x. -->
-    <site name="goal:train_pole_1" class="goal" pos="0.595 0.44 0.220" xyaxes="0 0 -1 0 1 0"/>
-    <site name="goal:test_pole" class="goal" pos="0.595 0.44 0.340" xyaxes="0 0 -1 0 1 0"/>
-    <site name="goal:train_pole_2" class="goal" pos="0.595 0.44 0.460" xyaxes="0 0 -1 0 1 0"/>
+    <!-- Pole blocks are reached horizontally from the robot side: tool axis pointing away from the base. -->
+    <site name="goal:train_pole_1" class="goal" pos="0.6213 0.4833 0.220" xyaxes="0 0 -1 -0.6139 0.7894 0"/>
+    <site name="goal:test_pole" class="goal" pos="0.6213 0.4833 0.340" xyaxes="0 0 -1 -0.6139 0.7894 0"/>
+    <site name="goal:train_pole_2" class="goal" pos="0.6213 0.4833 0.460" xyaxes="0 0 -1 -0.6139 0.7894 0"/>
   </worldbody>
 
   <keyframe>
-    <!-- The hand 8 cm behind the table's back edge and 10 cm below its top, pointing down. -->
-    <key name="start" qpos="0 0.472 0 2.012 0 0.658 0" ctrl="0 0.472 0 2.012 0 0.658 0"/>
+    <!-- The hand 8 cm behind the table's back edge and 8 cm below its top, pointing down. -->
+    <key name="start" qpos="0 0.5009 0 1.8831 0 0.7578 0" ctrl="0 0.5009 0 1.8831 0 0.7578 0"/>
   </keyframe>
 </mujoco>

@@ -127,13 +127,12 @@ impl Fmu {
                 (v.name.clone(), variable)
             })
             .collect();
-        let instance =
-            import
-                .instantiate_cs(instance_name, false, true)
-                .map_err(|source| FmuError::Import {
-                    path: path.display().to_string(),
-                    source,
-                })?;
+        let instance = import
+            .instantiate_cs(instance_name, false, true)
+            .map_err(|source| FmuError::Import {
+                path: path.display().to_string(),
+                source,
+            })?;
         Ok(Self {
             instance,
             variables,

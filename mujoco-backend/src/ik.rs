@@ -127,8 +127,7 @@ impl HandKinematics {
             let hand = self.forward(&q_arr);
             let dp = target.position - hand.position;
             let dr = (target.orientation * hand.orientation.inverse()).scaled_axis();
-            let converged =
-                dp.norm() < s.position_tolerance && dr.norm() < s.orientation_tolerance;
+            let converged = dp.norm() < s.position_tolerance && dr.norm() < s.orientation_tolerance;
             result = Some((q_arr, dp.norm(), dr.norm(), converged));
             if converged {
                 break;

@@ -5,8 +5,13 @@
 
 pub mod fmu;
 pub mod ik;
+pub mod learner;
+pub mod metrics;
 pub mod path;
 pub mod pose;
+pub mod rehearsal;
+pub mod render;
 pub mod scene;
+pub mod session;
 pub mod sim;
 pub mod teacher;

@@ -77,7 +77,10 @@ mod tests {
     fn resampling_interpolates_in_normalised_time() {
         let mut path = HandPath::default();
         for (t, x) in [(1.0, 0.0), (2.0, 1.0), (5.0, 4.0)] {
-            path.push(t, Pose::new(Vector3::new(x, 0.0, 0.0), UnitQuaternion::identity()));
+            path.push(
+                t,
+                Pose::new(Vector3::new(x, 0.0, 0.0), UnitQuaternion::identity()),
+            );
         }
         let xs: Vec<f64> = path.resample_positions(5).iter().map(|p| p.x).collect();
         assert_eq!(xs, vec![0.0, 1.0, 2.0, 3.0, 4.0]);

@@ -22,9 +22,9 @@ impl Pose {
         let rotation = Matrix3::from_row_slice(xmat);
         Self {
             position: Vector3::from_column_slice(position),
-            orientation: UnitQuaternion::from_rotation_matrix(
-                &Rotation3::from_matrix_unchecked(rotation),
-            ),
+            orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                rotation,
+            )),
         }
     }
 
@@ -59,7 +59,9 @@ mod tests {
     fn mujoco_matrix_round_trips_through_the_quaternion() {
         let q = UnitQuaternion::from_euler_angles(0.3, -1.1, 2.0);
         let m = q.to_rotation_matrix().into_inner();
-        let row_major: Vec<f64> = (0..3).flat_map(|r| (0..3).map(move |c| m[(r, c)])).collect();
+        let row_major: Vec<f64> = (0..3)
+            .flat_map(|r| (0..3).map(move |c| m[(r, c)]))
+            .collect();
         let pose = Pose::from_mujoco(&[1.0, 2.0, 3.0], &row_major.try_into().unwrap());
         assert!(orientation_error(&pose.orientation, &q) < 1e-12);
         let wxyz = pose.quaternion_wxyz();

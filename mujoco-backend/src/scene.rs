@@ -160,7 +160,9 @@ mod tests {
         assert!(b.intersects_segment(&Vector3::new(-1.0, 0.5, 0.5), &Vector3::new(2.0, 0.5, 0.5)));
         assert!(!b.intersects_segment(&Vector3::new(-1.0, 1.5, 0.5), &Vector3::new(2.0, 1.5, 0.5)));
         // Ends before reaching the box.
-        assert!(!b.intersects_segment(&Vector3::new(-1.0, 0.5, 0.5), &Vector3::new(-0.1, 0.5, 0.5)));
+        assert!(
+            !b.intersects_segment(&Vector3::new(-1.0, 0.5, 0.5), &Vector3::new(-0.1, 0.5, 0.5))
+        );
         // Diagonal that misses a corner.
         assert!(!b.intersects_segment(&Vector3::new(1.2, -0.5, 0.5), &Vector3::new(2.0, 0.5, 0.5)));
     }

@@ -144,9 +144,13 @@ impl Teacher {
         let hand = self.path(start, goal, period, variation)?;
         let mut joints = Vec::with_capacity(hand.len());
         let mut seed = *q_start;
-        for (time, pose) in hand.times.iter().zip(&hand.poses) {
+        let last = hand.len() - 1;
+        for (k, (time, pose)) in hand.times.iter().zip(&hand.poses).enumerate() {
             let solution = kinematics.solve(pose, &seed);
-            if solution.position_error > 1e-3 {
+            // A hand a few mm off the plan on the way is still a fine demonstration (the FMU
+            // records what the arm measures); its end must be at the goal.
+            let tolerance = if k == last { 1e-3 } else { 5e-3 };
+            if solution.position_error > tolerance {
                 return Err(TeacherError::Unreachable {
                     goal: goal.name.clone(),
                     time: *time,
@@ -200,16 +204,25 @@ impl Teacher {
     /// end point (a goal next to its object, a start close to a table) is ignored for the
     /// edges leaving that point.
     fn shortest_route(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<Vec<Vector3<f64>>> {
-        let mut nodes = vec![*a, *b];
         let outside = 1e-3;
-        for o in &self.obstacles {
-            for c in o.inflated(outside).corners() {
-                let free = !self.obstacles.iter().any(|p| p.contains(&c));
-                if free && c.z >= self.settings.floor_clearance {
-                    nodes.push(c);
+        let mut candidates: Vec<Vector3<f64>> = self
+            .obstacles
+            .iter()
+            .flat_map(|o| o.inflated(outside).corners())
+            .collect();
+        // Corners alone cannot see a point in a pocket (a tool inside a toolbox): add points
+        // straight above each end, just over every box top that is higher than the end.
+        for end in [a, b] {
+            for o in &self.obstacles {
+                if o.max.z > end.z {
+                    candidates.push(Vector3::new(end.x, end.y, o.max.z + outside));
                 }
             }
         }
+        let mut nodes = vec![*a, *b];
+        nodes.extend(candidates.into_iter().filter(|c| {
+            c.z >= self.settings.floor_clearance && !self.obstacles.iter().any(|o| o.contains(c))
+        }));
         let n = nodes.len();
         let visible = |i: usize, j: usize| {
             self.obstacles.iter().all(|o| {
@@ -353,7 +366,11 @@ impl SmoothCurve {
         }
         let (u0, l0) = self.table[k - 1];
         let (u1, l1) = self.table[k];
-        let w = if l1 > l0 { (target - l0) / (l1 - l0) } else { 0.0 };
+        let w = if l1 > l0 {
+            (target - l0) / (l1 - l0)
+        } else {
+            0.0
+        };
         self.eval(u0 + (u1 - u0) * w)
     }
 
@@ -377,10 +394,15 @@ fn smootherstep(x: f64) -> f64 {
     minimum_jerk(x)
 }
 
+/// Shortest-arc slerp: q and −q are the same rotation, so b is flipped into a's hemisphere.
 fn slerp(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, t: f64) -> UnitQuaternion<f64> {
-    // try_slerp fails only for opposite quaternions; flipping b's sign gives the same rotation.
-    a.try_slerp(b, t, 1e-9)
-        .unwrap_or_else(|| a.slerp(&UnitQuaternion::new_unchecked(-b.into_inner()), t))
+    let b = if a.coords.dot(&b.coords) < 0.0 {
+        UnitQuaternion::new_unchecked(-b.into_inner())
+    } else {
+        *b
+    };
+    // Fails only for (nearly) equal rotations, where a is the answer.
+    a.try_slerp(&b, t, 1e-12).unwrap_or(*a)
 }
 
 /// A standard normal sample (Box-Muller), to stay within `rand`'s core API.
@@ -441,7 +463,9 @@ mod tests {
             largest = largest.max(distance_to_polyline(&p, &corner));
         }
         assert!(largest < 0.01, "{largest}");
-        let last_cm = path.positions().filter(|p| p.z < goal.pose.position.z + 0.05);
+        let last_cm = path
+            .positions()
+            .filter(|p| p.z < goal.pose.position.z + 0.05);
         for p in last_cm {
             assert!((p.xy() - goal.pose.position.xy()).norm() < 1e-6, "{p:?}");
         }
@@ -472,7 +496,10 @@ mod tests {
             assert!(!wall.contains(&p), "{p:?} inside the wall");
         }
         let highest = path.positions().map(|p| p.z).fold(f64::MIN, f64::max);
-        assert!(highest > 0.5 + settings.clearance * 0.8, "went over at {highest}");
+        assert!(
+            highest > 0.5 + settings.clearance * 0.8,
+            "went over at {highest}"
+        );
     }
 
     #[test]
