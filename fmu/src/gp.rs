@@ -1,1 +1,1166 @@
-//! (to be written)
+//! Gaussian processes per time step and axis (paper, Sec. 3.1, Eq. 1-4).
+//!
+//! For every time step `n` and axis `a` a GP maps the 3-D context (the final hand
+//! position) to the hand position at step `n`. All 3·N GPs share the inputs (the D
+//! demonstrations' contexts) and, by design, the *shape* of their covariance:
+//!
+//! `cov(t_{n,a}(x_i), t_{n,a}(x_j)) = σ²_{n,a} · K̃_ij`, with the unit-amplitude kernel
+//! `K̃_ij = exp(-½ (x_i - x_j)ᵀ W (x_i - x_j)) + ρ² δ_ij` (Eq. 1 with σ_f = 1),
+//! `W = diag(1/ℓ²)` (ARD length scales) and ρ the noise-to-signal ratio.
+//!
+//! **Decision 1 — shared hyperparameters, per-output amplitudes.** The length scales ℓ
+//! and the ratio ρ are shared by all steps and axes, so ONE Cholesky factor `L` of the
+//! D×D matrix `K̃` serves all 3·N outputs, and the posterior variance of every output
+//! is its amplitude times one number per context: `σ²_{n,a}(x*) = σ²_{n,a} (1 - vᵀv)`,
+//! `v = L⁻¹ k̃(X, x*)` (Eq. 4). Only the amplitudes σ²_{n,a} differ between outputs. With
+//! [`GpSettings::optimize`] they take their maximum-likelihood value given ℓ and ρ,
+//! `σ̂²_{n,a} = r_{n,a}ᵀ K̃⁻¹ r_{n,a} / D + ε²` (closed form; `r` are the residuals
+//! against the prior mean, ε = [`AMPLITUDE_FLOOR`] keeps outputs with zero residual
+//! — every demonstration's start — well defined). Sharing ℓ and ρ across time steps
+//! is what keeps the mean trajectories smooth: per-step hyperparameters were measured
+//! to give jagged means (DESIGN.md §5). The noise is `ρ σ_{n,a}`: demonstrations are
+//! equally reproducible relative to how much the outputs vary.
+//!
+//! **Decision 2 — fitting.** ℓ and ρ maximise the profile log marginal likelihood
+//! (amplitudes replaced by σ̂²), summed over the outputs and divided by N, plus
+//! log-normal priors centred on [`GpSettings::initial`] (MAP). Dividing by N: the N
+//! time steps are a resampling of one continuous movement, not N independent
+//! observations, and counting them N-fold would let the resampling resolution
+//! overwhelm the priors. The priors make the fit well posed with one or two
+//! demonstrations (with one, the data say nothing about ℓ and the fit returns the
+//! prior median). The objective is evaluated on at most [`GpSettings::max_fit_steps`]
+//! time steps evenly spaced along the trajectory — a quadrature of the same per-step
+//! mean — which bounds the cost for large N. The gradient is analytic; the optimiser
+//! is a small BFGS in log space (4 parameters), see [`crate::gp`]'s `maximise_posterior`.
+//!
+//! **Decision 3 — the prior mean** is constant: the mean START position of the
+//! demonstrations (the robot's home hand position). This is the paper's zero mean
+//! written in a frame at the hand's start: far from the data the prediction falls
+//! back to "stay at the start", so the residuals — and hence the ML amplitudes — grow
+//! along the reach, and one demonstration already gives a large uncertainty far from
+//! its context (Fig. 4a). It does not depend on where the robot frame's origin is
+//! (a zero mean in the robot frame does), and unlike a per-step empirical mean it
+//! does not collapse the uncertainty to zero with a single demonstration.
+//!
+//! **Fixed hyperparameters** (`optimize = false`): a plain GP per step and axis, with
+//! `signal_std` and `noise_std` absolute for every output (ρ = noise/signal). This is
+//! the case the independent numpy implementation in `tests/reference/` checks.
+//!
+//! **No demonstrations**: the prediction is the prior — mean at the origin of the
+//! frame (there is no start yet to anchor it), standard deviation
+//! `initial.signal_std` for every step and axis, so `u = 3 · signal_std`.
+
+use faer::linalg::matmul::matmul;
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
+use faer::{Accum, Mat, Par, Side};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::LN_10;
+use thiserror::Error;
+
+use crate::demonstration::Demonstration;
+
+/// ε of the amplitude estimate `σ̂² = rᵀK̃⁻¹r/D + ε²` (metres): the smallest signal
+/// standard deviation an output is given. 1 mm is below any meaningful reaching
+/// variability and keeps the profile likelihood finite for outputs whose residuals
+/// are all zero (the start of the movement with one demonstration).
+pub const AMPLITUDE_FLOOR: f64 = 1e-3;
+
+/// Standard deviation, in natural-log units, of the log-normal priors on the length
+/// scales and on the noise-to-signal ratio: a factor e ≈ 2.7 either way is one σ.
+pub const PRIOR_LOG_STD: f64 = 1.0;
+
+/// Hard bounds in log space that keep the optimiser away from numerically degenerate
+/// kernels: length scales in [1 mm, 100 m], noise ratio in [1e-4, 10].
+const LOG_LENGTH_BOUNDS: (f64, f64) = (-3.0 * LN_10, 2.0 * LN_10);
+const LOG_RATIO_BOUNDS: (f64, f64) = (-4.0 * LN_10, LN_10);
+
+/// The hyperparameters of Eq. 1 plus the noise of the joint distribution in Sec. 3.1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hyperparameters {
+    /// ARD length scales ℓ of the context axes x, y, z (metres); `W = diag(1/ℓ²)`.
+    pub length_scales: [f64; 3],
+    /// Signal standard deviation σ_f (metres).
+    pub signal_std: f64,
+    /// Observation noise standard deviation σ_s (metres).
+    pub noise_std: f64,
+}
+
+impl Default for Hyperparameters {
+    /// ℓ = 0.3 m (objects a hand-span apart share their reaching shape), σ_f = 0.1 m
+    /// (a typical reach deviates by tens of cm from the start), σ_s = 5 mm (human
+    /// repeatability of a kinesthetic demonstration), i.e. ρ = 0.05.
+    fn default() -> Self {
+        Hyperparameters {
+            length_scales: [0.3; 3],
+            signal_std: 0.1,
+            noise_std: 0.005,
+        }
+    }
+}
+
+/// How the GPs are fitted.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GpSettings {
+    /// Fit ℓ and ρ (MAP, priors centred on `initial`) and the per-output amplitudes;
+    /// `false` uses `initial` as a plain GP for every step and axis.
+    pub optimize: bool,
+    /// The fixed hyperparameters, or the prior medians of the fitted ones.
+    pub initial: Hyperparameters,
+    /// At most this many time steps (evenly spaced) enter the hyperparameter
+    /// objective; predictions always use all N.
+    pub max_fit_steps: usize,
+}
+
+impl Default for GpSettings {
+    fn default() -> Self {
+        GpSettings {
+            optimize: true,
+            initial: Hyperparameters::default(),
+            max_fit_steps: 100,
+        }
+    }
+}
+
+impl GpSettings {
+    fn validate(&self) -> Result<(), GpError> {
+        let h = &self.initial;
+        if !h.length_scales.iter().all(|l| l.is_finite() && *l > 0.0) {
+            return Err(GpError::InvalidSettings(format!(
+                "length scales must be finite and positive, got {:?}",
+                h.length_scales
+            )));
+        }
+        if !(h.signal_std.is_finite() && h.signal_std > 0.0) {
+            return Err(GpError::InvalidSettings(format!(
+                "signal_std must be finite and positive, got {}",
+                h.signal_std
+            )));
+        }
+        if !(h.noise_std.is_finite() && h.noise_std > 0.0) {
+            return Err(GpError::InvalidSettings(format!(
+                "noise_std must be finite and positive, got {}",
+                h.noise_std
+            )));
+        }
+        if self.max_fit_steps < 2 {
+            return Err(GpError::InvalidSettings(format!(
+                "max_fit_steps must be at least 2, got {}",
+                self.max_fit_steps
+            )));
+        }
+        Ok(())
+    }
+
+    /// The unit kernel the settings describe before any fitting.
+    pub fn initial_kernel(&self) -> UnitKernel {
+        UnitKernel {
+            length_scales: self.initial.length_scales,
+            noise_ratio: self.initial.noise_std / self.initial.signal_std,
+        }
+    }
+}
+
+/// The hyperparameters shared by all 3·N GPs: the unit-amplitude kernel `K̃`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnitKernel {
+    /// ARD length scales ℓ (metres).
+    pub length_scales: [f64; 3],
+    /// Noise-to-signal ratio ρ = σ_s / σ_f.
+    pub noise_ratio: f64,
+}
+
+impl UnitKernel {
+    /// `exp(-½ (a - b)ᵀ W (a - b))`, Eq. 1 with σ_f = 1.
+    pub fn correlation(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+        let mut q = 0.0;
+        for j in 0..3 {
+            let d = (a[j] - b[j]) / self.length_scales[j];
+            q += d * d;
+        }
+        (-0.5 * q).exp()
+    }
+
+    fn is_valid(&self) -> bool {
+        self.length_scales.iter().all(|l| l.is_finite() && *l > 0.0)
+            && self.noise_ratio.is_finite()
+            && self.noise_ratio > 0.0
+    }
+
+    fn from_log(theta: &[f64; 4]) -> UnitKernel {
+        UnitKernel {
+            length_scales: [theta[0].exp(), theta[1].exp(), theta[2].exp()],
+            noise_ratio: theta[3].exp(),
+        }
+    }
+
+    fn to_log(self) -> [f64; 4] {
+        [
+            self.length_scales[0].ln(),
+            self.length_scales[1].ln(),
+            self.length_scales[2].ln(),
+            self.noise_ratio.ln(),
+        ]
+    }
+}
+
+/// Why a GP cannot be built or updated.
+#[derive(Debug, Error, PartialEq)]
+pub enum GpError {
+    #[error("no demonstrations to fit; use TrajectoryGp::new for an empty GP")]
+    NoDemonstrations,
+    #[error("a trajectory needs at least 2 samples, got {0}")]
+    TooFewSamples(usize),
+    #[error("demonstration {index} has {found} samples, the GP expects {expected}")]
+    SampleCountMismatch {
+        index: usize,
+        found: usize,
+        expected: usize,
+    },
+    #[error("invalid GP settings: {0}")]
+    InvalidSettings(String),
+    #[error("invalid kernel {0:?}: length scales and noise ratio must be finite and positive")]
+    InvalidKernel(UnitKernel),
+    #[error(
+        "the kernel matrix is not positive definite at demonstration {index} (a repeated context with too little noise?)"
+    )]
+    NotPositiveDefinite { index: usize },
+}
+
+/// The predicted trajectory distribution for one context (Eq. 2-4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajectoryPrediction {
+    /// Posterior mean μ_n per time step (Eq. 3), N entries.
+    pub mean: Vec<Vector3<f64>>,
+    /// Posterior latent standard deviation σ_n per time step and axis (√Eq. 4).
+    pub std: Vec<Vector3<f64>>,
+}
+
+/// The 3·N per-step GPs over the demonstrations' contexts.
+#[derive(Debug, Clone)]
+pub struct TrajectoryGp {
+    settings: GpSettings,
+    n_samples: usize,
+    kernel: UnitKernel,
+    demos: Vec<Demonstration>,
+    contexts: Vec<Vector3<f64>>,
+    /// Constant prior mean: the mean start position (decision 3).
+    prior_mean: Vector3<f64>,
+    /// Lower Cholesky factor L of K̃ (D×D).
+    chol: Mat<f64>,
+    /// L⁻¹ T, D × 3N; column `3n + a` holds step n, axis a of every demonstration.
+    whitened_targets: Mat<f64>,
+    /// L⁻¹ 1 (D×1): whitens the constant prior mean.
+    whitened_ones: Mat<f64>,
+    /// Signal standard deviation σ_{n,a} per step.
+    amplitudes: Vec<Vector3<f64>>,
+    /// `(1/N) Σ_n Σ_a σ_{n,a}`: Eq. 5 of a context whose unit variance is 1.
+    amplitude_mean_sum: f64,
+}
+
+impl TrajectoryGp {
+    /// An empty GP: predictions are the prior (see the module doc).
+    pub fn new(n_samples: usize, settings: GpSettings) -> Result<TrajectoryGp, GpError> {
+        settings.validate()?;
+        if n_samples < 2 {
+            return Err(GpError::TooFewSamples(n_samples));
+        }
+        Self::build(n_samples, settings, settings.initial_kernel(), Vec::new())
+    }
+
+    /// Fits the GPs to `demos` (all with the same number of samples): with
+    /// `settings.optimize` the shared hyperparameters are fitted first (MAP).
+    pub fn fit(demos: &[Demonstration], settings: GpSettings) -> Result<TrajectoryGp, GpError> {
+        settings.validate()?;
+        let n_samples = check_sample_counts(demos)?;
+        let kernel = if settings.optimize {
+            fit_kernel(demos, &settings)?
+        } else {
+            settings.initial_kernel()
+        };
+        Self::build(n_samples, settings, kernel, demos.to_vec())
+    }
+
+    /// Builds the GPs on `demos` with the given shared hyperparameters (no
+    /// optimisation). Amplitudes are the closed-form ML values with
+    /// `settings.optimize`, else `initial.signal_std`.
+    pub fn fit_with_kernel(
+        demos: &[Demonstration],
+        settings: GpSettings,
+        kernel: UnitKernel,
+    ) -> Result<TrajectoryGp, GpError> {
+        settings.validate()?;
+        let n_samples = check_sample_counts(demos)?;
+        Self::build(n_samples, settings, kernel, demos.to_vec())
+    }
+
+    fn build(
+        n_samples: usize,
+        settings: GpSettings,
+        kernel: UnitKernel,
+        demos: Vec<Demonstration>,
+    ) -> Result<TrajectoryGp, GpError> {
+        if !kernel.is_valid() {
+            return Err(GpError::InvalidKernel(kernel));
+        }
+        let contexts: Vec<_> = demos.iter().map(Demonstration::context).collect();
+        let chol = cholesky(&kernel_matrix(&kernel, &contexts))?;
+        let mut whitened_targets = target_matrix(&demos, n_samples);
+        solve_lower_triangular_in_place(chol.as_ref(), whitened_targets.as_mut(), Par::Seq);
+        let mut whitened_ones = Mat::from_fn(demos.len(), 1, |_, _| 1.0);
+        solve_lower_triangular_in_place(chol.as_ref(), whitened_ones.as_mut(), Par::Seq);
+        let mut gp = TrajectoryGp {
+            settings,
+            n_samples,
+            kernel,
+            prior_mean: mean_start(&demos),
+            demos,
+            contexts,
+            chol,
+            whitened_targets,
+            whitened_ones,
+            amplitudes: Vec::new(),
+            amplitude_mean_sum: 0.0,
+        };
+        gp.update_amplitudes();
+        Ok(gp)
+    }
+
+    /// Adds a demonstration keeping the shared hyperparameters: the Cholesky factor is
+    /// extended by one row (O(D²)), the whitened targets by one row (O(D·N)), and the
+    /// amplitudes re-estimated in closed form (O(D·N)). Equal to
+    /// [`TrajectoryGp::fit_with_kernel`] on all demonstrations, up to rounding.
+    pub fn add(&mut self, demo: &Demonstration) -> Result<(), GpError> {
+        let d = self.demos.len();
+        if demo.n_samples() != self.n_samples {
+            return Err(GpError::SampleCountMismatch {
+                index: d,
+                found: demo.n_samples(),
+                expected: self.n_samples,
+            });
+        }
+        let x = demo.context();
+        let mut l = Mat::from_fn(d, 1, |i, _| self.kernel.correlation(&self.contexts[i], &x));
+        solve_lower_triangular_in_place(self.chol.as_ref(), l.as_mut(), Par::Seq);
+        let l = l.col_as_slice(0).to_vec();
+        let pivot_sq = 1.0 + self.kernel.noise_ratio.powi(2) - l.iter().map(|v| v * v).sum::<f64>();
+        if pivot_sq.is_nan() || pivot_sq <= f64::EPSILON {
+            return Err(GpError::NotPositiveDefinite { index: d });
+        }
+        let pivot = pivot_sq.sqrt();
+        let m = 3 * self.n_samples;
+        let new_row: Vec<f64> = (0..m)
+            .map(|col| {
+                let target = demo.positions()[col / 3][col % 3];
+                let projected: f64 = l
+                    .iter()
+                    .zip(self.whitened_targets.col_as_slice(col))
+                    .map(|(a, b)| a * b)
+                    .sum();
+                (target - projected) / pivot
+            })
+            .collect();
+        let projected_one: f64 = l
+            .iter()
+            .zip(self.whitened_ones.col_as_slice(0))
+            .map(|(a, b)| a * b)
+            .sum();
+        let new_one = (1.0 - projected_one) / pivot;
+        self.chol.resize_with(d + 1, d + 1, |i, j| {
+            if i == d && j < d {
+                l[j]
+            } else if i == d && j == d {
+                pivot
+            } else {
+                0.0
+            }
+        });
+        self.whitened_targets
+            .resize_with(d + 1, m, |_, col| new_row[col]);
+        self.whitened_ones.resize_with(d + 1, 1, |_, _| new_one);
+        self.demos.push(demo.clone());
+        self.contexts.push(x);
+        self.prior_mean = mean_start(&self.demos);
+        self.update_amplitudes();
+        Ok(())
+    }
+
+    /// Rebuilds from all demonstrations: re-fits the shared hyperparameters when
+    /// `optimize` (from the prior medians, so the result equals [`TrajectoryGp::fit`]),
+    /// otherwise refactorises with the fixed ones.
+    pub fn refit(&mut self) -> Result<(), GpError> {
+        let kernel = if self.settings.optimize && !self.demos.is_empty() {
+            fit_kernel(&self.demos, &self.settings)?
+        } else {
+            self.kernel
+        };
+        *self = Self::build(
+            self.n_samples,
+            self.settings,
+            kernel,
+            std::mem::take(&mut self.demos),
+        )?;
+        Ok(())
+    }
+
+    /// Recomputes σ_{n,a} from the whitened residuals β = L⁻¹(T − 1μ₀ᵀ).
+    fn update_amplitudes(&mut self) {
+        let d = self.demos.len();
+        let fixed = self.settings.initial.signal_std;
+        let ones = self.whitened_ones.col_as_slice(0);
+        self.amplitudes = (0..self.n_samples)
+            .map(|n| {
+                Vector3::from_fn(|a, _| {
+                    if !self.settings.optimize || d == 0 {
+                        return fixed;
+                    }
+                    let mu = self.prior_mean[a];
+                    let s: f64 = self
+                        .whitened_targets
+                        .col_as_slice(3 * n + a)
+                        .iter()
+                        .zip(ones)
+                        .map(|(t, o)| (t - o * mu).powi(2))
+                        .sum();
+                    (s / d as f64 + AMPLITUDE_FLOOR * AMPLITUDE_FLOOR).sqrt()
+                })
+            })
+            .collect();
+        self.amplitude_mean_sum =
+            self.amplitudes.iter().map(|s| s.sum()).sum::<f64>() / self.n_samples as f64;
+    }
+
+    /// `V = L⁻¹ k̃(X, X*)` (D × C): the whitened cross-correlations of the contexts.
+    fn whitened_cross(&self, contexts: &[Vector3<f64>]) -> Mat<f64> {
+        let mut v = Mat::from_fn(self.demos.len(), contexts.len(), |i, c| {
+            self.kernel.correlation(&self.contexts[i], &contexts[c])
+        });
+        solve_lower_triangular_in_place(self.chol.as_ref(), v.as_mut(), Par::Seq);
+        v
+    }
+
+    /// Unit posterior variance `1 − vᵀv` of column `c` of `v` (Eq. 4 / σ²), clamped
+    /// at 0 against rounding.
+    fn unit_variance(v: &Mat<f64>, c: usize) -> f64 {
+        (1.0 - v.col_as_slice(c).iter().map(|x| x * x).sum::<f64>()).max(0.0)
+    }
+
+    /// Mean (Eq. 3) and standard deviation (√Eq. 4) of the trajectory for every
+    /// context, in one batch: one triangular solve for all contexts, one product for
+    /// all means. Non-finite contexts give non-finite predictions.
+    pub fn predict(&self, contexts: &[Vector3<f64>]) -> Vec<TrajectoryPrediction> {
+        let v = self.whitened_cross(contexts);
+        let mut means = Mat::zeros(contexts.len(), 3 * self.n_samples);
+        matmul(
+            means.as_mut(),
+            Accum::Replace,
+            v.transpose(),
+            self.whitened_targets.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+        let ones = self.whitened_ones.col_as_slice(0);
+        (0..contexts.len())
+            .map(|c| {
+                let along_ones: f64 = v.col_as_slice(c).iter().zip(ones).map(|(a, b)| a * b).sum();
+                let sd = Self::unit_variance(&v, c).sqrt();
+                let mean = (0..self.n_samples)
+                    .map(|n| {
+                        Vector3::from_fn(|a, _| {
+                            let mu = self.prior_mean[a];
+                            mu + means[(c, 3 * n + a)] - along_ones * mu
+                        })
+                    })
+                    .collect();
+                let std = self.amplitudes.iter().map(|amp| amp * sd).collect();
+                TrajectoryPrediction { mean, std }
+            })
+            .collect()
+    }
+
+    /// Eq. 5 for every context without computing the means: because the outputs share
+    /// `K̃`, `u(x*) = √(1 − vᵀv) · (1/N) Σ_n Σ_a σ_{n,a}`, O(D²) per context.
+    pub fn uncertainties(&self, contexts: &[Vector3<f64>]) -> Vec<f64> {
+        let v = self.whitened_cross(contexts);
+        (0..contexts.len())
+            .map(|c| Self::unit_variance(&v, c).sqrt() * self.amplitude_mean_sum)
+            .collect()
+    }
+
+    /// The posterior covariance of the unit-amplitude latent function between the
+    /// contexts, `k̃(X*, X*) − Vᵀ V` (C × C). Multiplying by σ²_{n,a} gives the
+    /// posterior covariance of output (n, a); policies use it to compute exactly how a
+    /// demonstration at one context would shrink the variance at the others.
+    pub fn posterior_unit_covariance(&self, contexts: &[Vector3<f64>]) -> Mat<f64> {
+        let v = self.whitened_cross(contexts);
+        let mut cov = Mat::from_fn(contexts.len(), contexts.len(), |i, j| {
+            self.kernel.correlation(&contexts[i], &contexts[j])
+        });
+        matmul(
+            cov.as_mut(),
+            Accum::Add,
+            v.transpose(),
+            v.as_ref(),
+            -1.0,
+            Par::Seq,
+        );
+        cov
+    }
+
+    /// `(1/N) Σ_n Σ_a σ_{n,a}`: the uncertainty (Eq. 5) of a context whose unit
+    /// posterior variance is 1, i.e. `u = scale · √(unit variance)`.
+    pub fn uncertainty_scale(&self) -> f64 {
+        self.amplitude_mean_sum
+    }
+
+    /// Number of demonstrations D.
+    pub fn n_demos(&self) -> usize {
+        self.demos.len()
+    }
+
+    /// Samples per trajectory N.
+    pub fn n_samples(&self) -> usize {
+        self.n_samples
+    }
+
+    /// The demonstrations, in the order they were added.
+    pub fn demonstrations(&self) -> &[Demonstration] {
+        &self.demos
+    }
+
+    /// The settings the GP was built with.
+    pub fn settings(&self) -> &GpSettings {
+        &self.settings
+    }
+
+    /// The shared hyperparameters in use (fitted ones with `optimize`).
+    pub fn kernel(&self) -> UnitKernel {
+        self.kernel
+    }
+
+    /// Signal standard deviations σ_{n,a} per step (all `signal_std` when fixed).
+    pub fn amplitudes(&self) -> &[Vector3<f64>] {
+        &self.amplitudes
+    }
+
+    /// The constant prior mean (the mean start position; the origin when empty).
+    pub fn prior_mean(&self) -> Vector3<f64> {
+        self.prior_mean
+    }
+
+    /// The hyperparameters in the paper's terms. With `optimize` the amplitudes differ
+    /// per step and axis; `signal_std` is then their root mean square and `noise_std`
+    /// is `ρ` times it.
+    pub fn hyperparameters(&self) -> Hyperparameters {
+        let signal_std = if self.settings.optimize && !self.demos.is_empty() {
+            let sq: f64 = self.amplitudes.iter().map(|a| a.norm_squared()).sum();
+            (sq / (3 * self.n_samples) as f64).sqrt()
+        } else {
+            self.settings.initial.signal_std
+        };
+        Hyperparameters {
+            length_scales: self.kernel.length_scales,
+            signal_std,
+            noise_std: self.kernel.noise_ratio * signal_std,
+        }
+    }
+}
+
+fn check_sample_counts(demos: &[Demonstration]) -> Result<usize, GpError> {
+    let first = demos.first().ok_or(GpError::NoDemonstrations)?;
+    let expected = first.n_samples();
+    if let Some((index, demo)) = demos
+        .iter()
+        .enumerate()
+        .find(|(_, d)| d.n_samples() != expected)
+    {
+        return Err(GpError::SampleCountMismatch {
+            index,
+            found: demo.n_samples(),
+            expected,
+        });
+    }
+    Ok(expected)
+}
+
+fn mean_start(demos: &[Demonstration]) -> Vector3<f64> {
+    if demos.is_empty() {
+        return Vector3::zeros();
+    }
+    demos.iter().map(Demonstration::start).sum::<Vector3<f64>>() / demos.len() as f64
+}
+
+/// `K̃ = k̃(X, X) + ρ² I`.
+fn kernel_matrix(kernel: &UnitKernel, contexts: &[Vector3<f64>]) -> Mat<f64> {
+    let noise = kernel.noise_ratio * kernel.noise_ratio;
+    Mat::from_fn(contexts.len(), contexts.len(), |i, j| {
+        kernel.correlation(&contexts[i], &contexts[j]) + if i == j { noise } else { 0.0 }
+    })
+}
+
+fn cholesky(k: &Mat<f64>) -> Result<Mat<f64>, GpError> {
+    match k.llt(Side::Lower) {
+        Ok(llt) => Ok(llt.L().to_owned()),
+        Err(_) => {
+            // Name the first demonstration at which the factorisation breaks down.
+            let index = (1..=k.nrows())
+                .find(|&d| k.as_ref().submatrix(0, 0, d, d).llt(Side::Lower).is_err())
+                .map_or(0, |d| d - 1);
+            Err(GpError::NotPositiveDefinite { index })
+        }
+    }
+}
+
+/// `T` (D × 3N): row d is demonstration d, column `3n + a` is step n, axis a.
+fn target_matrix(demos: &[Demonstration], n_samples: usize) -> Mat<f64> {
+    Mat::from_fn(demos.len(), 3 * n_samples, |d, col| {
+        demos[d].positions()[col / 3][col % 3]
+    })
+}
+
+/// The data of the hyperparameter objective: contexts and the residuals against the
+/// prior mean on the evenly spaced fit steps.
+#[derive(Debug, Clone)]
+pub(crate) struct FitProblem {
+    contexts: Vec<Vector3<f64>>,
+    /// D × 3·N_fit residuals `t_{n,a} − μ₀,a`.
+    residuals: Mat<f64>,
+    n_fit_steps: usize,
+    prior_centre: [f64; 4],
+}
+
+impl FitProblem {
+    pub(crate) fn new(demos: &[Demonstration], settings: &GpSettings) -> FitProblem {
+        let n = demos[0].n_samples();
+        let n_fit = n.min(settings.max_fit_steps);
+        let steps: Vec<usize> = (0..n_fit)
+            .map(|j| ((j * (n - 1)) as f64 / (n_fit - 1) as f64).round() as usize)
+            .collect();
+        let mu = mean_start(demos);
+        FitProblem {
+            contexts: demos.iter().map(Demonstration::context).collect(),
+            residuals: Mat::from_fn(demos.len(), 3 * n_fit, |d, col| {
+                demos[d].positions()[steps[col / 3]][col % 3] - mu[col % 3]
+            }),
+            n_fit_steps: n_fit,
+            prior_centre: settings.initial_kernel().to_log(),
+        }
+    }
+
+    /// The negative log posterior in θ = (ln ℓ₁, ln ℓ₂, ln ℓ₃, ln ρ) and its gradient,
+    /// or `None` where `K̃` is not positive definite.
+    ///
+    /// With `s_m = r_mᵀ K̃⁻¹ r_m` and c = D ε², the profile log likelihood per step is
+    /// `J = −(3/2) ln|K̃| − (D / 2N_fit) Σ_m ln(s_m + c)`, and
+    /// `∂J/∂θ_j = ½ tr(B ∂K̃/∂θ_j)` with `B = L⁻ᵀ [(D/N_fit) β diag(1/(s+c)) βᵀ − 3I] L⁻¹`,
+    /// β = L⁻¹ R. `∂K̃/∂ln ℓ_j = k̃ ⊙ (Δ_j/ℓ_j)²`, `∂K̃/∂ln ρ = 2ρ² I`.
+    pub(crate) fn negative_log_posterior(&self, theta: &[f64; 4]) -> Option<(f64, [f64; 4])> {
+        let kernel = UnitKernel::from_log(theta);
+        let d = self.contexts.len();
+        let df = d as f64;
+        let k = kernel_matrix(&kernel, &self.contexts);
+        let l = k.llt(Side::Lower).ok()?.L().to_owned();
+        let mut beta = self.residuals.clone();
+        solve_lower_triangular_in_place(l.as_ref(), beta.as_mut(), Par::Seq);
+        let floor = df * AMPLITUDE_FLOOR * AMPLITUDE_FLOOR;
+        let n_fit = self.n_fit_steps as f64;
+        let mut log_sum = 0.0;
+        let mut weighted = beta.clone();
+        for col in 0..beta.ncols() {
+            let s: f64 = beta.col_as_slice(col).iter().map(|x| x * x).sum();
+            log_sum += (s + floor).ln();
+            let w = (df / n_fit) / (s + floor);
+            for i in 0..d {
+                weighted[(i, col)] *= w;
+            }
+        }
+        let log_det: f64 = (0..d).map(|i| 2.0 * l[(i, i)].ln()).sum();
+        let j_data = -1.5 * log_det - df / (2.0 * n_fit) * log_sum;
+
+        let mut inner = Mat::zeros(d, d);
+        matmul(
+            inner.as_mut(),
+            Accum::Replace,
+            weighted.as_ref(),
+            beta.transpose(),
+            1.0,
+            Par::Seq,
+        );
+        for i in 0..d {
+            inner[(i, i)] -= 3.0;
+        }
+        solve_upper_triangular_in_place(l.transpose(), inner.as_mut(), Par::Seq);
+        let mut b = inner.transpose().to_owned();
+        solve_upper_triangular_in_place(l.transpose(), b.as_mut(), Par::Seq);
+
+        let mut grad = [0.0; 4];
+        for i in 0..d {
+            for jj in 0..d {
+                let bij = 0.5 * b[(i, jj)];
+                let corr = k[(i, jj)]
+                    - if i == jj {
+                        kernel.noise_ratio.powi(2)
+                    } else {
+                        0.0
+                    };
+                for (axis, g) in grad.iter_mut().take(3).enumerate() {
+                    let delta = (self.contexts[i][axis] - self.contexts[jj][axis])
+                        / kernel.length_scales[axis];
+                    *g += bij * corr * delta * delta;
+                }
+            }
+            grad[3] += b[(i, i)] * kernel.noise_ratio.powi(2);
+        }
+        let var = PRIOR_LOG_STD * PRIOR_LOG_STD;
+        let mut log_prior = 0.0;
+        for j in 0..4 {
+            let dev = theta[j] - self.prior_centre[j];
+            log_prior -= dev * dev / (2.0 * var);
+            grad[j] -= dev / var;
+        }
+        let value = -(j_data + log_prior);
+        Some((value, grad.map(|g| -g)))
+    }
+}
+
+fn fit_kernel(demos: &[Demonstration], settings: &GpSettings) -> Result<UnitKernel, GpError> {
+    let problem = FitProblem::new(demos, settings);
+    let start = settings.initial_kernel().to_log();
+    let theta = maximise_posterior(&problem, start).ok_or(GpError::NotPositiveDefinite {
+        index: demos.len() - 1,
+    })?;
+    Ok(UnitKernel::from_log(&theta))
+}
+
+fn project(theta: [f64; 4]) -> [f64; 4] {
+    let mut t = theta;
+    for v in t.iter_mut().take(3) {
+        *v = v.clamp(LOG_LENGTH_BOUNDS.0, LOG_LENGTH_BOUNDS.1);
+    }
+    t[3] = t[3].clamp(LOG_RATIO_BOUNDS.0, LOG_RATIO_BOUNDS.1);
+    t
+}
+
+/// BFGS on the 4 log-hyperparameters with a backtracking (Armijo) line search and
+/// projection onto the bounds. Hand-written rather than taken from a crate: four
+/// parameters need a dense 4×4 inverse-Hessian update of a few lines, the objective
+/// dominates the cost, and an optimiser crate (argmin + its math backends) would add
+/// compile weight to the FMU for no accuracy gain. `None` if the start is infeasible.
+fn maximise_posterior(problem: &FitProblem, start: [f64; 4]) -> Option<[f64; 4]> {
+    const MAX_ITERATIONS: usize = 100;
+    const MAX_STEP: f64 = 2.0;
+    let mut x = project(start);
+    let (mut f, mut g) = problem.negative_log_posterior(&x)?;
+    let mut h = [[0.0; 4]; 4];
+    for (i, row) in h.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    for _ in 0..MAX_ITERATIONS {
+        let mut p = [0.0; 4];
+        for i in 0..4 {
+            p[i] = -(0..4).map(|j| h[i][j] * g[j]).sum::<f64>();
+        }
+        let mut slope: f64 = (0..4).map(|i| p[i] * g[i]).sum();
+        if slope >= 0.0 {
+            for (i, row) in h.iter_mut().enumerate() {
+                *row = [0.0; 4];
+                row[i] = 1.0;
+            }
+            p = g.map(|v| -v);
+            slope = -g.iter().map(|v| v * v).sum::<f64>();
+        }
+        let longest = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut step = if longest > MAX_STEP {
+            MAX_STEP / longest
+        } else {
+            1.0
+        };
+        let mut accepted = None;
+        for _ in 0..40 {
+            let candidate = project(std::array::from_fn(|i| x[i] + step * p[i]));
+            if let Some((fc, gc)) = problem.negative_log_posterior(&candidate)
+                && fc <= f + 1e-4 * step * slope
+            {
+                accepted = Some((candidate, fc, gc));
+                break;
+            }
+            step *= 0.5;
+        }
+        let Some((x_new, f_new, g_new)) = accepted else {
+            break;
+        };
+        let s: [f64; 4] = std::array::from_fn(|i| x_new[i] - x[i]);
+        let y: [f64; 4] = std::array::from_fn(|i| g_new[i] - g[i]);
+        let sy: f64 = (0..4).map(|i| s[i] * y[i]).sum();
+        let improvement = f - f_new;
+        x = x_new;
+        f = f_new;
+        g = g_new;
+        if sy > 1e-12 {
+            // H ← (I − ρ s yᵀ) H (I − ρ y sᵀ) + ρ s sᵀ
+            let rho = 1.0 / sy;
+            let hy: [f64; 4] = std::array::from_fn(|i| (0..4).map(|j| h[i][j] * y[j]).sum());
+            let yhy: f64 = (0..4).map(|i| y[i] * hy[i]).sum();
+            for i in 0..4 {
+                for j in 0..4 {
+                    h[i][j] += -rho * (hy[i] * s[j] + s[i] * hy[j])
+                        + (rho * rho * yhy + rho) * s[i] * s[j];
+                }
+            }
+        }
+        let grad_norm = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if grad_norm < 1e-6 || improvement.abs() < 1e-10 * (1.0 + f.abs()) {
+            break;
+        }
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::UnitQuaternion;
+
+    fn assert_vec_close(a: Vector3<f64>, b: Vector3<f64>, tol: f64) {
+        assert!((a - b).amax() <= tol, "{a} != {b} (tolerance {tol})");
+    }
+
+    /// A minimum-jerk reach from `start` to `goal` with a sideways bump `bump`.
+    fn reach(
+        start: Vector3<f64>,
+        goal: Vector3<f64>,
+        bump: Vector3<f64>,
+        n: usize,
+    ) -> Demonstration {
+        let positions = (0..n)
+            .map(|k| {
+                let s = k as f64 / (n - 1) as f64;
+                let progress = 10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5);
+                start + (goal - start) * progress + bump * (std::f64::consts::PI * s).sin()
+            })
+            .collect();
+        Demonstration::from_resampled(positions, UnitQuaternion::identity()).unwrap()
+    }
+
+    fn fixed(length: f64, signal: f64, noise: f64) -> GpSettings {
+        GpSettings {
+            optimize: false,
+            initial: Hyperparameters {
+                length_scales: [length; 3],
+                signal_std: signal,
+                noise_std: noise,
+            },
+            max_fit_steps: 100,
+        }
+    }
+
+    fn home() -> Vector3<f64> {
+        Vector3::new(0.3, 0.0, 0.4)
+    }
+
+    fn some_demos(n: usize) -> Vec<Demonstration> {
+        let goals = [
+            Vector3::new(0.6, 0.2, 0.1),
+            Vector3::new(0.5, -0.3, 0.2),
+            Vector3::new(0.7, 0.0, 0.3),
+            Vector3::new(0.4, 0.35, 0.05),
+            Vector3::new(0.65, -0.1, 0.0),
+        ];
+        goals
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                let start = home() + Vector3::new(0.01 * i as f64, -0.005 * i as f64, 0.0);
+                reach(start, *g, Vector3::new(0.0, 0.0, 0.1 + 0.02 * i as f64), n)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn one_point_matches_the_closed_form() {
+        // One demonstration: K̃ = 1 + ρ², so μ = μ₀ + k̃/(1+ρ²)·(t − μ₀) and
+        // σ² = σ_f² (1 − k̃²/(1+ρ²)) with k̃ = exp(−½ |Δ|²/ℓ²).
+        let demo = reach(
+            home(),
+            Vector3::new(0.6, 0.2, 0.1),
+            Vector3::new(0.0, 0.0, 0.1),
+            20,
+        );
+        let settings = fixed(0.2, 0.15, 0.03);
+        let gp = TrajectoryGp::fit(std::slice::from_ref(&demo), settings).unwrap();
+        let query = demo.context() + Vector3::new(0.1, -0.05, 0.02);
+        let pred = &gp.predict(&[query])[0];
+        let r2: f64 = 0.1f64.powi(2) + 0.05f64.powi(2) + 0.02f64.powi(2);
+        let k = (-0.5 * r2 / 0.04).exp();
+        let denom = 1.0 + (0.03f64 / 0.15).powi(2);
+        let var = 0.15f64.powi(2) * (1.0 - k * k / denom);
+        for n in 0..20 {
+            let expected = home() + (demo.positions()[n] - home()) * (k / denom);
+            assert_vec_close(pred.mean[n], expected, 1e-12);
+            assert_vec_close(pred.std[n], Vector3::repeat(var.sqrt()), 1e-12);
+        }
+    }
+
+    #[test]
+    fn two_points_match_the_closed_form() {
+        // Two demonstrations with the same start (prior mean = that start): solve the
+        // 2×2 system by hand.
+        let a = reach(home(), Vector3::new(0.6, 0.2, 0.1), Vector3::zeros(), 10);
+        let b = reach(
+            home(),
+            Vector3::new(0.5, -0.2, 0.2),
+            Vector3::new(0.05, 0.0, 0.0),
+            10,
+        );
+        let (l, sf, sn) = (0.3, 0.2, 0.02);
+        let gp = TrajectoryGp::fit(&[a.clone(), b.clone()], fixed(l, sf, sn)).unwrap();
+        let q = Vector3::new(0.55, 0.05, 0.12);
+        let corr =
+            |x: Vector3<f64>, y: Vector3<f64>| (-0.5 * (x - y).norm_squared() / (l * l)).exp();
+        let rho2 = (sn / sf) * (sn / sf);
+        let (k11, k22, k12) = (1.0 + rho2, 1.0 + rho2, corr(a.context(), b.context()));
+        let det = k11 * k22 - k12 * k12;
+        let (ka, kb) = (corr(q, a.context()), corr(q, b.context()));
+        // k*ᵀ K⁻¹ with K⁻¹ = [[k22, −k12], [−k12, k11]] / det
+        let wa = (ka * k22 - kb * k12) / det;
+        let wb = (kb * k11 - ka * k12) / det;
+        let var = sf * sf * (1.0 - (wa * ka + wb * kb));
+        let pred = &gp.predict(&[q])[0];
+        for n in 0..10 {
+            let expected =
+                home() + (a.positions()[n] - home()) * wa + (b.positions()[n] - home()) * wb;
+            assert_vec_close(pred.mean[n], expected, 1e-12);
+            assert_vec_close(pred.std[n], Vector3::repeat(var.sqrt()), 1e-12);
+        }
+    }
+
+    #[test]
+    fn empty_gp_predicts_the_documented_prior() {
+        let gp = TrajectoryGp::new(50, fixed(0.3, 0.1, 0.01)).unwrap();
+        let pred = &gp.predict(&[Vector3::new(1.0, 2.0, 3.0)])[0];
+        assert!(pred.mean.iter().all(|m| *m == Vector3::zeros()));
+        assert!(pred.std.iter().all(|s| *s == Vector3::repeat(0.1)));
+        assert_relative_eq!(
+            gp.uncertainties(&[Vector3::zeros()])[0],
+            0.3,
+            epsilon = 1e-15
+        );
+        let gp = TrajectoryGp::new(50, GpSettings::default()).unwrap();
+        assert!(gp.uncertainties(&[Vector3::zeros()])[0].is_finite());
+    }
+
+    #[test]
+    fn uncertainties_equal_eq5_of_the_predicted_std() {
+        let demos = some_demos(40);
+        let gp = TrajectoryGp::fit(&demos[..3], GpSettings::default()).unwrap();
+        let queries = [Vector3::new(0.5, 0.0, 0.1), Vector3::new(0.9, 0.5, -0.2)];
+        let u = gp.uncertainties(&queries);
+        for (pred, u) in gp.predict(&queries).iter().zip(u) {
+            assert_relative_eq!(
+                crate::uncertainty::trajectory_uncertainty(&pred.std),
+                u,
+                epsilon = 1e-14
+            );
+        }
+    }
+
+    #[test]
+    fn variance_never_grows_when_a_demonstration_is_added() {
+        let demos = some_demos(30);
+        let queries: Vec<_> = (0..20)
+            .map(|i| {
+                Vector3::new(
+                    0.3 + 0.03 * i as f64,
+                    -0.4 + 0.04 * i as f64,
+                    0.3 - 0.02 * i as f64,
+                )
+            })
+            .collect();
+        let mut gp = TrajectoryGp::new(30, fixed(0.25, 0.12, 0.01)).unwrap();
+        let mut before = gp.predict(&queries);
+        for demo in &demos {
+            gp.add(demo).unwrap();
+            let after = gp.predict(&queries);
+            for (b, a) in before.iter().zip(&after) {
+                for (sb, sa) in b.std.iter().zip(&a.std) {
+                    assert!((sa - sb).iter().all(|d| *d <= 1e-15), "{sb} -> {sa}");
+                }
+            }
+            before = after;
+        }
+    }
+
+    #[test]
+    fn incremental_add_equals_fit_from_scratch() {
+        let demos = some_demos(25);
+        for settings in [fixed(0.3, 0.1, 0.01), GpSettings::default()] {
+            let mut gp = TrajectoryGp::fit(&demos[..2], settings).unwrap();
+            for demo in &demos[2..] {
+                gp.add(demo).unwrap();
+            }
+            let scratch = TrajectoryGp::fit_with_kernel(&demos, settings, gp.kernel()).unwrap();
+            let queries = [Vector3::new(0.5, 0.1, 0.2), Vector3::new(0.2, -0.5, 0.6)];
+            for (a, b) in gp.predict(&queries).iter().zip(scratch.predict(&queries)) {
+                for n in 0..25 {
+                    assert_vec_close(a.mean[n], b.mean[n], 1e-12);
+                    assert_vec_close(a.std[n], b.std[n], 1e-12);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let demos = some_demos(30);
+        let settings = GpSettings {
+            max_fit_steps: 30,
+            ..GpSettings::default()
+        };
+        for d in [1, 2, 5] {
+            let problem = FitProblem::new(&demos[..d], &settings);
+            let theta = [-1.1, -1.5, -0.9, -2.5];
+            let (_, grad) = problem.negative_log_posterior(&theta).unwrap();
+            for j in 0..4 {
+                let h = 1e-6;
+                let mut up = theta;
+                up[j] += h;
+                let mut down = theta;
+                down[j] -= h;
+                let numeric = (problem.negative_log_posterior(&up).unwrap().0
+                    - problem.negative_log_posterior(&down).unwrap().0)
+                    / (2.0 * h);
+                assert_relative_eq!(grad[j], numeric, epsilon = 1e-6, max_relative = 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn fit_finds_a_stationary_point_of_the_posterior() {
+        let demos = some_demos(40);
+        let gp = TrajectoryGp::fit(&demos, GpSettings::default()).unwrap();
+        let problem = FitProblem::new(&demos, &GpSettings::default());
+        let (f, grad) = problem
+            .negative_log_posterior(&gp.kernel().to_log())
+            .unwrap();
+        assert!(grad.iter().all(|g| g.abs() < 1e-3), "{grad:?}");
+        let (f0, _) = problem
+            .negative_log_posterior(&GpSettings::default().initial_kernel().to_log())
+            .unwrap();
+        assert!(f < f0);
+    }
+
+    #[test]
+    fn one_demonstration_is_uncertain_far_from_its_context() {
+        // A 50 cm reach from the home position (Fig. 4a): every context 30 cm or
+        // more away must come out above the paper's 9 cm threshold.
+        let goal = home() + Vector3::new(0.35, 0.25, -0.25);
+        let demo = reach(home(), goal, Vector3::new(0.0, 0.0, 0.08), 100);
+        assert!((goal - home()).norm() > 0.4 && (goal - home()).norm() < 0.6);
+        let gp = TrajectoryGp::fit(&[demo], GpSettings::default()).unwrap();
+        let mut queries = Vec::new();
+        for i in 0..12 {
+            for j in 0..6 {
+                let (az, el) = (i as f64 * 0.52, -1.3 + j as f64 * 0.52);
+                let dir = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+                for r in [0.3, 0.5, 1.0] {
+                    queries.push(goal + dir * r);
+                }
+            }
+        }
+        let u = gp.uncertainties(&queries);
+        let lowest = u.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!(lowest > 0.09, "lowest u at >= 30 cm: {lowest}");
+        // ... while at its own context the GP is confident.
+        assert!(gp.uncertainties(&[goal])[0] < 0.09);
+    }
+
+    #[test]
+    fn translating_everything_translates_the_means_and_keeps_the_uncertainties() {
+        let demos = some_demos(30);
+        let offset = Vector3::new(1.7, -2.3, 0.9);
+        let moved: Vec<_> = demos.iter().map(|d| d.translated(offset)).collect();
+        let queries = [Vector3::new(0.5, 0.0, 0.2), Vector3::new(0.9, 0.4, -0.3)];
+        let moved_queries = queries.map(|q| q + offset);
+        for d in [1, 3] {
+            let a = TrajectoryGp::fit(&demos[..d], GpSettings::default()).unwrap();
+            let b = TrajectoryGp::fit(&moved[..d], GpSettings::default()).unwrap();
+            let (ua, ub) = (a.uncertainties(&queries), b.uncertainties(&moved_queries));
+            for (x, y) in ua.iter().zip(&ub) {
+                assert_relative_eq!(x, y, max_relative = 1e-9);
+            }
+            for (pa, pb) in a.predict(&queries).iter().zip(b.predict(&moved_queries)) {
+                for n in 0..30 {
+                    assert_vec_close(pa.mean[n] + offset, pb.mean[n], 1e-9);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fitted_mean_reproduces_a_demonstration_at_its_own_context() {
+        let demos = some_demos(50);
+        let gp = TrajectoryGp::fit(&demos, GpSettings::default()).unwrap();
+        let pred = gp.predict(&[demos[2].context()]);
+        let worst = pred[0]
+            .mean
+            .iter()
+            .zip(demos[2].positions())
+            .map(|(m, p)| (m - p).norm())
+            .fold(0.0, f64::max);
+        assert!(worst < 0.02, "worst deviation {worst} m");
+    }
+
+    #[test]
+    fn bad_input_is_rejected() {
+        let demos = some_demos(20);
+        let short = reach(home(), Vector3::new(0.6, 0.0, 0.0), Vector3::zeros(), 10);
+        assert_eq!(
+            TrajectoryGp::fit(&[demos[0].clone(), short.clone()], GpSettings::default())
+                .unwrap_err(),
+            GpError::SampleCountMismatch {
+                index: 1,
+                found: 10,
+                expected: 20
+            }
+        );
+        let mut gp = TrajectoryGp::fit(&demos[..1], GpSettings::default()).unwrap();
+        assert!(matches!(
+            gp.add(&short),
+            Err(GpError::SampleCountMismatch { .. })
+        ));
+        assert_eq!(
+            TrajectoryGp::fit(&[], GpSettings::default()).unwrap_err(),
+            GpError::NoDemonstrations
+        );
+        let mut bad = GpSettings::default();
+        bad.initial.noise_std = 0.0;
+        assert!(matches!(
+            TrajectoryGp::new(20, bad),
+            Err(GpError::InvalidSettings(_))
+        ));
+        bad = GpSettings::default();
+        bad.initial.length_scales[1] = f64::NAN;
+        assert!(matches!(
+            TrajectoryGp::fit(&demos, bad),
+            Err(GpError::InvalidSettings(_))
+        ));
+    }
+
+    #[test]
+    fn repeated_context_without_noise_is_reported() {
+        let demos = some_demos(20);
+        let settings = fixed(0.3, 1.0, 1e-9);
+        let mut gp = TrajectoryGp::fit(&demos[..1], settings).unwrap();
+        assert_eq!(
+            gp.add(&demos[0]),
+            Err(GpError::NotPositiveDefinite { index: 1 })
+        );
+        assert_eq!(gp.n_demos(), 1);
+    }
+}
