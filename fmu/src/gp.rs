@@ -127,7 +127,8 @@ impl Default for GpSettings {
 }
 
 impl GpSettings {
-    fn validate(&self) -> Result<(), GpError> {
+    /// Checks that the hyperparameters are finite and positive and `max_fit_steps ≥ 2`.
+    pub fn validate(&self) -> Result<(), GpError> {
         let h = &self.initial;
         if !h.length_scales.iter().all(|l| l.is_finite() && *l > 0.0) {
             return Err(GpError::InvalidSettings(format!(
@@ -186,7 +187,8 @@ impl UnitKernel {
         (-0.5 * q).exp()
     }
 
-    fn is_valid(&self) -> bool {
+    /// Length scales and noise ratio finite and positive.
+    pub fn is_valid(&self) -> bool {
         self.length_scales.iter().all(|l| l.is_finite() && *l > 0.0)
             && self.noise_ratio.is_finite()
             && self.noise_ratio > 0.0
