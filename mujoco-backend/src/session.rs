@@ -51,6 +51,9 @@ pub struct SessionConfig {
     /// Seed of the teacher's variability.
     pub seed: u64,
     pub teacher: TeacherSettings,
+    /// Whether the teacher steers around the scene's obstacles. A careless teacher (false)
+    /// moves straight in, which shows what contacts look like in the records.
+    pub teacher_avoids_obstacles: bool,
     /// FMU parameters set at initialisation, as (name, value text).
     pub parameters: Vec<(String, String)>,
 }
@@ -63,6 +66,7 @@ impl Default for SessionConfig {
             return_duration: 2.0,
             seed: 1,
             teacher: TeacherSettings::default(),
+            teacher_avoids_obstacles: true,
             parameters: Vec::new(),
         }
     }
@@ -127,7 +131,12 @@ pub struct Session {
 impl Session {
     pub fn new(scene: &Path, fmu: &Path, config: SessionConfig) -> Result<Self, SessionError> {
         let sim = ArmSim::load(scene)?;
-        let teacher = Teacher::new(scene::obstacles(&sim), config.teacher);
+        let obstacles = if config.teacher_avoids_obstacles {
+            scene::obstacles(&sim)
+        } else {
+            Vec::new()
+        };
+        let teacher = Teacher::new(obstacles, config.teacher);
         let start = sim.layout().start_posture(sim.model());
         let kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
         let goals = scene::goals(&sim);

@@ -1,0 +1,117 @@
+//! The shipped scenes: every goal is reachable by the arm with its orientation, and the
+//! teacher's demonstration of it, played through MuJoCo's servos, ends at the goal without
+//! touching anything; a careless straight reach under the table is caught as contacts.
+
+use gpdmp_host::ik::HandKinematics;
+use gpdmp_host::pose::Pose;
+use gpdmp_host::rehearsal::rehearse;
+use gpdmp_host::scene::{self, Goal};
+use gpdmp_host::sim::ArmSim;
+use gpdmp_host::teacher::{Teacher, TeacherSettings};
+use nalgebra::Vector3;
+use rand::SeedableRng;
+
+fn setup(name: &str) -> (ArmSim, HandKinematics) {
+    let sim = ArmSim::load(&scene::scene_path(name)).expect("scene loads");
+    let start = sim.layout().start_posture(sim.model());
+    let kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
+    (sim, kinematics)
+}
+
+#[test]
+fn scenes_have_their_goals_and_a_camera() {
+    let expected = [("assembly", 10), ("table", 9), ("free", 0)];
+    for (name, n) in expected {
+        let (sim, _) = setup(name);
+        assert_eq!(scene::goals(&sim).len(), n, "{name}");
+        assert!(
+            sim.model()
+                .name_to_id(
+                    mujoco_rs::prelude::MjtObjBase::mjOBJ_CAMERA,
+                    scene::OVERVIEW_CAMERA
+                )
+                .is_some(),
+            "{name} has no overview camera"
+        );
+    }
+    let (sim, _) = setup("table");
+    let names: Vec<String> = scene::goals(&sim).into_iter().map(|g| g.name).collect();
+    assert_eq!(names.iter().filter(|n| n.starts_with("train_")).count(), 5);
+    assert!(names.iter().any(|n| n == "test_far"));
+}
+
+#[test]
+fn every_goal_is_demonstrated_to_within_a_millimetre_without_contact() {
+    for name in ["assembly", "table"] {
+        let (mut sim, mut kinematics) = setup(name);
+        let teacher = Teacher::new(scene::obstacles(&sim), TeacherSettings::default());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for goal in scene::goals(&sim) {
+            let r = rehearse(
+                &mut sim,
+                &teacher,
+                &mut kinematics,
+                &goal,
+                0.01,
+                0.3,
+                &mut rng,
+            )
+            .unwrap_or_else(|e| panic!("{name}/{}: {e}", goal.name));
+            assert!(
+                r.metrics.final_position_error < 1e-3,
+                "{name}/{}: {} m",
+                goal.name,
+                r.metrics.final_position_error
+            );
+            assert!(
+                r.metrics.final_orientation_error < 0.01,
+                "{name}/{}",
+                goal.name
+            );
+            assert!(
+                r.metrics.contacts.is_empty(),
+                "{name}/{}: {:?}",
+                goal.name,
+                r.metrics.contacts
+            );
+        }
+    }
+}
+
+/// A goal under the table top, reached pointing down: the straight way in from behind the
+/// table goes through the table's back edge.
+fn goal_under_the_table(start: &Pose) -> Goal {
+    Goal {
+        name: "under_table".into(),
+        pose: Pose::new(Vector3::new(0.66, 0.0, 0.20), start.orientation),
+    }
+}
+
+#[test]
+fn a_straight_reach_under_the_table_is_reported_as_contacts_with_the_table() {
+    let (mut sim, mut kinematics) = setup("table");
+    let careless = Teacher::new(Vec::new(), TeacherSettings::default());
+    let goal = goal_under_the_table(&sim.hand_pose());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let r = rehearse(
+        &mut sim,
+        &careless,
+        &mut kinematics,
+        &goal,
+        0.01,
+        0.3,
+        &mut rng,
+    )
+    .unwrap();
+    assert!(!r.metrics.contacts.is_empty(), "no contact reported");
+    let table = r
+        .metrics
+        .contacts
+        .iter()
+        .find(|c| c.obstacle.starts_with("table"))
+        .unwrap_or_else(|| panic!("no contact with the table: {:?}", r.metrics.contacts));
+    assert!(table.max_force > 1.0, "{table:?}");
+    assert!(table.arm_body.starts_with("link_") || table.arm_body == "tool");
+    assert!(table.first_time > 0.0 && table.last_time >= table.first_time);
+    assert!(table.steps >= 1);
+}
