@@ -111,26 +111,68 @@ impl DmpSettings {
     }
 }
 
-/// The normalised features `x ψ_i(x) / Σ_j ψ_j(x)` of the forcing term at phase `x`,
-/// with centres `c_i` spaced evenly in time and widths from the spacing of
-/// neighbouring centres (Ijspeert et al. 2013, Sec. 2.1.3).
-fn features(settings: &DmpSettings, x: f64, out: &mut [f64]) {
-    let n = settings.n_basis;
-    let centre = |i: usize| (-settings.alpha_z * i as f64 / (n - 1) as f64).exp();
-    let mut total = 0.0;
-    for (i, o) in out.iter_mut().enumerate() {
-        let c = centre(i);
-        let spacing = if i + 1 < n {
-            c - centre(i + 1)
-        } else {
-            centre(i - 1) - c
-        };
-        let psi = (-(x - c).powi(2) / (spacing * spacing)).exp();
-        *o = psi;
-        total += psi;
+/// Beyond this many widths from its centre a basis function is taken as exactly 0
+/// (`exp(−36) ≈ 2e-16` of its peak, below f64 resolution against its neighbours);
+/// this makes the features sparse, so a sample costs a dozen exponentials, not
+/// `n_basis`.
+const BASIS_CUTOFF_SQ: f64 = 36.0;
+
+/// The Gaussian basis of the forcing term: centres `c_i` spaced evenly in time
+/// (`c_i = exp(−α_z i/(n−1))`), widths the spacing to the next centre (Ijspeert et
+/// al. 2013, Sec. 2.1.3).
+struct Basis {
+    centres: Vec<f64>,
+    inverse_widths: Vec<f64>,
+}
+
+impl Basis {
+    fn new(settings: &DmpSettings) -> Basis {
+        let n = settings.n_basis;
+        let centres: Vec<f64> = (0..n)
+            .map(|i| (-settings.alpha_z * i as f64 / (n - 1) as f64).exp())
+            .collect();
+        let inverse_widths = (0..n)
+            .map(|i| {
+                let spacing = if i + 1 < n {
+                    centres[i] - centres[i + 1]
+                } else {
+                    centres[i - 1] - centres[i]
+                };
+                1.0 / spacing
+            })
+            .collect();
+        Basis {
+            centres,
+            inverse_widths,
+        }
     }
-    for o in out.iter_mut() {
-        *o *= x / total;
+
+    /// The normalised features `x ψ_i(x) / Σ_j ψ_j(x)` at phase `x` into `out`;
+    /// returns the index range outside which they are zero.
+    fn features(&self, x: f64, out: &mut [f64]) -> std::ops::Range<usize> {
+        let (mut lo, mut hi) = (usize::MAX, 0);
+        let mut total = 0.0;
+        for (i, o) in out.iter_mut().enumerate() {
+            let u = (x - self.centres[i]) * self.inverse_widths[i];
+            let arg = u * u;
+            *o = if arg < BASIS_CUTOFF_SQ {
+                lo = lo.min(i);
+                hi = i + 1;
+                let psi = (-arg).exp();
+                total += psi;
+                psi
+            } else {
+                0.0
+            };
+        }
+        if total == 0.0 {
+            // Only possible outside the phase range of the centres: no forcing.
+            return 0..0;
+        }
+        for o in &mut out[lo..hi] {
+            *o *= x / total;
+        }
+        lo..hi
     }
 }
 
@@ -174,43 +216,58 @@ impl CartesianDmp {
         };
         let goal = y[n - 1];
         let b = settings.n_basis;
-        let mut phi = DMatrix::zeros(n, b);
-        let mut target = DMatrix::zeros(n, 3);
-        let mut row = vec![0.0; b];
+        let basis = Basis::new(&settings);
+        // Normal equations accumulated over the sparse feature rows.
+        // Column-major b×b, upper triangle only until mirrored below.
+        let mut gram = vec![0.0; b * b];
+        let mut rhs = DMatrix::<f64>::zeros(b, 3);
+        let mut rows = vec![0.0; n * b];
+        let mut ranges = Vec::with_capacity(n);
         for k in 0..n {
             let x = (-settings.alpha_z * k as f64 * dt).exp();
-            features(&settings, x, &mut row);
-            for (i, v) in row.iter().enumerate() {
-                phi[(k, i)] = *v;
-            }
+            let row = &mut rows[k * b..(k + 1) * b];
+            let range = basis.features(x, row);
             // τ = 1: f = ÿ − α_y (β_y (g − y) − ẏ)
             let f = acceleration(k)
                 - settings.alpha_y * (settings.beta_y * (goal - y[k]) - velocity(k));
-            for a in 0..3 {
-                target[(k, a)] = f[a];
+            for j in range.clone() {
+                let column = &mut gram[j * b..j * b + b];
+                for i in range.start..=j {
+                    column[i] += row[i] * row[j];
+                }
+                for a in 0..3 {
+                    rhs[(j, a)] += row[j] * f[a];
+                }
             }
+            ranges.push(range);
         }
-        let mut gram = phi.tr_mul(&phi);
         // A ridge relative to the Gram matrix's scale keeps basis functions that no
         // sample excites (late centres with few samples) from taking wild weights.
+        let mut gram = DMatrix::from_fn(b, b, |i, j| gram[i.max(j) * b + i.min(j)]);
         let ridge = 1e-8 * gram.trace() / b as f64;
         for i in 0..b {
             gram[(i, i)] += ridge;
         }
-        let rhs = phi.tr_mul(&target);
         let w = gram
             .cholesky()
             .ok_or_else(|| DmpError::InvalidSettings("the basis functions are degenerate".into()))?
             .solve(&rhs);
-        let fitted = &phi * &w;
+        let forcing = ranges
+            .iter()
+            .enumerate()
+            .map(|(k, range)| {
+                let row = &rows[k * b..(k + 1) * b];
+                range.clone().fold(Vector3::zeros(), |acc, i| {
+                    acc + Vector3::new(w[(i, 0)], w[(i, 1)], w[(i, 2)]) * row[i]
+                })
+            })
+            .collect();
         Ok(CartesianDmp {
             settings,
             weights: (0..b)
                 .map(|i| Vector3::new(w[(i, 0)], w[(i, 1)], w[(i, 2)]))
                 .collect(),
-            forcing: (0..n)
-                .map(|k| Vector3::new(fitted[(k, 0)], fitted[(k, 1)], fitted[(k, 2)]))
-                .collect(),
+            forcing,
         })
     }
 

@@ -73,9 +73,11 @@ pub const AMPLITUDE_FLOOR: f64 = 1e-3;
 pub const PRIOR_LOG_STD: f64 = 1.0;
 
 /// Hard bounds in log space that keep the optimiser away from numerically degenerate
-/// kernels: length scales in [1 mm, 100 m], noise ratio in [1e-4, 10].
+/// kernels: length scales in [1 mm, 100 m], noise ratio in [1e-3, 10] (demonstrations
+/// repeatable to better than 0.1 % of their spread are not physical, and the bound
+/// keeps the condition number of `K̃` below ~D·10⁶).
 const LOG_LENGTH_BOUNDS: (f64, f64) = (-3.0 * LN_10, 2.0 * LN_10);
-const LOG_RATIO_BOUNDS: (f64, f64) = (-4.0 * LN_10, LN_10);
+const LOG_RATIO_BOUNDS: (f64, f64) = (-3.0 * LN_10, LN_10);
 
 /// The hyperparameters of Eq. 1 plus the noise of the joint distribution in Sec. 3.1.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -316,6 +318,7 @@ impl TrajectoryGp {
         solve_lower_triangular_in_place(chol.as_ref(), whitened_targets.as_mut(), Par::Seq);
         let mut whitened_ones = Mat::from_fn(demos.len(), 1, |_, _| 1.0);
         solve_lower_triangular_in_place(chol.as_ref(), whitened_ones.as_mut(), Par::Seq);
+        clear_upper_simd_state();
         let mut gp = TrajectoryGp {
             settings,
             n_samples,
@@ -349,6 +352,7 @@ impl TrajectoryGp {
         let x = demo.context();
         let mut l = Mat::from_fn(d, 1, |i, _| self.kernel.correlation(&self.contexts[i], &x));
         solve_lower_triangular_in_place(self.chol.as_ref(), l.as_mut(), Par::Seq);
+        clear_upper_simd_state();
         let l = l.col_as_slice(0).to_vec();
         let pivot_sq = 1.0 + self.kernel.noise_ratio.powi(2) - l.iter().map(|v| v * v).sum::<f64>();
         if pivot_sq.is_nan() || pivot_sq <= f64::EPSILON {
@@ -443,6 +447,7 @@ impl TrajectoryGp {
             self.kernel.correlation(&self.contexts[i], &contexts[c])
         });
         solve_lower_triangular_in_place(self.chol.as_ref(), v.as_mut(), Par::Seq);
+        clear_upper_simd_state();
         v
     }
 
@@ -466,6 +471,7 @@ impl TrajectoryGp {
             1.0,
             Par::Seq,
         );
+        clear_upper_simd_state();
         let ones = self.whitened_ones.col_as_slice(0);
         (0..contexts.len())
             .map(|c| {
@@ -511,6 +517,7 @@ impl TrajectoryGp {
             -1.0,
             Par::Seq,
         );
+        clear_upper_simd_state();
         cov
     }
 
@@ -597,16 +604,40 @@ fn mean_start(demos: &[Demonstration]) -> Vector3<f64> {
     demos.iter().map(Demonstration::start).sum::<Vector3<f64>>() / demos.len() as f64
 }
 
+/// Restores fast scalar floating point after a faer factorisation, solve or product.
+///
+/// faer's x86 matrix-product kernels (the `private-gemm-x86` assembly, also used
+/// inside its blocked solves and factorisations) return without `vzeroupper`, leaving
+/// the upper halves of the AVX registers dirty. Every non-VEX SSE instruction
+/// afterwards — all of Rust's scalar `f64` code and libm's `exp` — then pays a
+/// state-transition penalty: measured here, predicting 10 contexts took 30-70 µs
+/// instead of 6, and the kernel exponentials in the fit ran ~10x slower. A
+/// compiler-generated AVX function clears the state on return, and faer's vectorised
+/// norm of a small column is one; this costs ~20 ns and needs no `unsafe`.
+fn clear_upper_simd_state() {
+    const PROBE: [f64; 16] = [0.0; 16];
+    std::hint::black_box(faer::ColRef::from_slice(&PROBE).squared_norm_l2());
+}
+
 /// `K̃ = k̃(X, X) + ρ² I`.
 fn kernel_matrix(kernel: &UnitKernel, contexts: &[Vector3<f64>]) -> Mat<f64> {
-    let noise = kernel.noise_ratio * kernel.noise_ratio;
-    Mat::from_fn(contexts.len(), contexts.len(), |i, j| {
-        kernel.correlation(&contexts[i], &contexts[j]) + if i == j { noise } else { 0.0 }
-    })
+    let d = contexts.len();
+    let mut k = Mat::zeros(d, d);
+    for j in 0..d {
+        k[(j, j)] = 1.0 + kernel.noise_ratio * kernel.noise_ratio;
+        for i in j + 1..d {
+            let c = kernel.correlation(&contexts[i], &contexts[j]);
+            k[(i, j)] = c;
+            k[(j, i)] = c;
+        }
+    }
+    k
 }
 
 fn cholesky(k: &Mat<f64>) -> Result<Mat<f64>, GpError> {
-    match k.llt(Side::Lower) {
+    let factor = k.llt(Side::Lower);
+    clear_upper_simd_state();
+    match factor {
         Ok(llt) => Ok(llt.L().to_owned()),
         Err(_) => {
             // Name the first demonstration at which the factorisation breaks down.
@@ -669,6 +700,7 @@ impl FitProblem {
         let l = k.llt(Side::Lower).ok()?.L().to_owned();
         let mut beta = self.residuals.clone();
         solve_lower_triangular_in_place(l.as_ref(), beta.as_mut(), Par::Seq);
+        clear_upper_simd_state();
         let floor = df * AMPLITUDE_FLOOR * AMPLITUDE_FLOOR;
         let n_fit = self.n_fit_steps as f64;
         let mut log_sum = 0.0;
@@ -699,6 +731,7 @@ impl FitProblem {
         solve_upper_triangular_in_place(l.transpose(), inner.as_mut(), Par::Seq);
         let mut b = inner.transpose().to_owned();
         solve_upper_triangular_in_place(l.transpose(), b.as_mut(), Par::Seq);
+        clear_upper_simd_state();
 
         let mut grad = [0.0; 4];
         for i in 0..d {
@@ -739,49 +772,60 @@ fn fit_kernel(demos: &[Demonstration], settings: &GpSettings) -> Result<UnitKern
     Ok(UnitKernel::from_log(&theta))
 }
 
-fn project(theta: [f64; 4]) -> [f64; 4] {
-    let mut t = theta;
-    for v in t.iter_mut().take(3) {
-        *v = v.clamp(LOG_LENGTH_BOUNDS.0, LOG_LENGTH_BOUNDS.1);
+fn bounds(i: usize) -> (f64, f64) {
+    if i < 3 {
+        LOG_LENGTH_BOUNDS
+    } else {
+        LOG_RATIO_BOUNDS
     }
-    t[3] = t[3].clamp(LOG_RATIO_BOUNDS.0, LOG_RATIO_BOUNDS.1);
-    t
 }
 
-/// BFGS on the 4 log-hyperparameters with a backtracking (Armijo) line search and
-/// projection onto the bounds. Hand-written rather than taken from a crate: four
-/// parameters need a dense 4×4 inverse-Hessian update of a few lines, the objective
-/// dominates the cost, and an optimiser crate (argmin + its math backends) would add
-/// compile weight to the FMU for no accuracy gain. `None` if the start is infeasible.
+fn project(theta: [f64; 4]) -> [f64; 4] {
+    std::array::from_fn(|i| theta[i].clamp(bounds(i).0, bounds(i).1))
+}
+
+/// Projected BFGS on the 4 log-hyperparameters: a parameter sitting on a bound whose
+/// gradient pushes it outward is held (active set), the rest take a quasi-Newton step
+/// with a backtracking (Armijo) line search. Hand-written rather than taken from a
+/// crate: four parameters need a dense 4×4 inverse-Hessian update of a few lines, the
+/// objective dominates the cost, and an optimiser crate (argmin and its math
+/// backends) would add compile weight to the FMU for no accuracy gain. Stops when
+/// the free gradient or the step in log space is negligible (1e-6: a relative change
+/// of the hyperparameters of one part in a million). `None` if the start is
+/// infeasible (`K̃` not positive definite).
 fn maximise_posterior(problem: &FitProblem, start: [f64; 4]) -> Option<[f64; 4]> {
     const MAX_ITERATIONS: usize = 100;
     const MAX_STEP: f64 = 2.0;
+    const TOLERANCE: f64 = 1e-6;
+    let identity = || {
+        std::array::from_fn::<[f64; 4], 4, _>(|i| {
+            std::array::from_fn(|j| f64::from(u8::from(i == j)))
+        })
+    };
+    let dot = |a: &[f64; 4], b: &[f64; 4]| (0..4).map(|i| a[i] * b[i]).sum::<f64>();
     let mut x = project(start);
     let (mut f, mut g) = problem.negative_log_posterior(&x)?;
-    let mut h = [[0.0; 4]; 4];
-    for (i, row) in h.iter_mut().enumerate() {
-        row[i] = 1.0;
-    }
+    let mut h = identity();
+    let mut scaled = false;
     for _ in 0..MAX_ITERATIONS {
-        let mut p = [0.0; 4];
-        for i in 0..4 {
-            p[i] = -(0..4).map(|j| h[i][j] * g[j]).sum::<f64>();
+        let held: [bool; 4] = std::array::from_fn(|i| {
+            let (lo, hi) = bounds(i);
+            (x[i] <= lo && g[i] > 0.0) || (x[i] >= hi && g[i] < 0.0)
+        });
+        let free_g: [f64; 4] = std::array::from_fn(|i| if held[i] { 0.0 } else { g[i] });
+        if free_g.iter().all(|v| v.abs() < TOLERANCE) {
+            break;
         }
-        let mut slope: f64 = (0..4).map(|i| p[i] * g[i]).sum();
+        let mut p: [f64; 4] =
+            std::array::from_fn(|i| if held[i] { 0.0 } else { -dot(&h[i], &free_g) });
+        let mut slope = dot(&p, &g);
         if slope >= 0.0 {
-            for (i, row) in h.iter_mut().enumerate() {
-                *row = [0.0; 4];
-                row[i] = 1.0;
-            }
-            p = g.map(|v| -v);
-            slope = -g.iter().map(|v| v * v).sum::<f64>();
+            h = identity();
+            p = free_g.map(|v| -v);
+            slope = -dot(&free_g, &free_g);
         }
         let longest = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let mut step = if longest > MAX_STEP {
-            MAX_STEP / longest
-        } else {
-            1.0
-        };
+        let mut step = (MAX_STEP / longest).min(1.0);
         let mut accepted = None;
         for _ in 0..40 {
             let candidate = project(std::array::from_fn(|i| x[i] + step * p[i]));
@@ -797,17 +841,23 @@ fn maximise_posterior(problem: &FitProblem, start: [f64; 4]) -> Option<[f64; 4]>
             break;
         };
         let s: [f64; 4] = std::array::from_fn(|i| x_new[i] - x[i]);
-        let y: [f64; 4] = std::array::from_fn(|i| g_new[i] - g[i]);
-        let sy: f64 = (0..4).map(|i| s[i] * y[i]).sum();
-        let improvement = f - f_new;
+        let y: [f64; 4] = std::array::from_fn(|i| if held[i] { 0.0 } else { g_new[i] - g[i] });
         x = x_new;
         f = f_new;
         g = g_new;
+        let sy = dot(&s, &y);
         if sy > 1e-12 {
+            if !scaled {
+                // Nocedal & Wright (6.20): scale the initial inverse Hessian to the
+                // curvature seen along the first step.
+                let gamma = sy / dot(&y, &y);
+                h = h.map(|row| row.map(|v| v * gamma));
+                scaled = true;
+            }
             // H ← (I − ρ s yᵀ) H (I − ρ y sᵀ) + ρ s sᵀ
             let rho = 1.0 / sy;
-            let hy: [f64; 4] = std::array::from_fn(|i| (0..4).map(|j| h[i][j] * y[j]).sum());
-            let yhy: f64 = (0..4).map(|i| y[i] * hy[i]).sum();
+            let hy: [f64; 4] = std::array::from_fn(|i| dot(&h[i], &y));
+            let yhy = dot(&y, &hy);
             for i in 0..4 {
                 for j in 0..4 {
                     h[i][j] += -rho * (hy[i] * s[j] + s[i] * hy[j])
@@ -815,8 +865,7 @@ fn maximise_posterior(problem: &FitProblem, start: [f64; 4]) -> Option<[f64; 4]>
                 }
             }
         }
-        let grad_norm = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        if grad_norm < 1e-6 || improvement.abs() < 1e-10 * (1.0 + f.abs()) {
+        if s.iter().all(|v| v.abs() < TOLERANCE) {
             break;
         }
     }
