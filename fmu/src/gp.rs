@@ -13,25 +13,27 @@
 //! D×D matrix `K̃` serves all 3·N outputs, and the posterior variance of every output
 //! is its amplitude times one number per context: `σ²_{n,a}(x*) = σ²_{n,a} (1 - vᵀv)`,
 //! `v = L⁻¹ k̃(X, x*)` (Eq. 4). Only the amplitudes σ²_{n,a} differ between outputs. With
-//! [`GpSettings::optimize`] they take their maximum-likelihood value given ℓ and ρ,
-//! `σ̂²_{n,a} = r_{n,a}ᵀ K̃⁻¹ r_{n,a} / D + ε²` (closed form; `r` are the residuals
-//! against the prior mean, ε = [`AMPLITUDE_FLOOR`] keeps outputs with zero residual
-//! — every demonstration's start — well defined). Sharing ℓ and ρ across time steps
-//! is what keeps the mean trajectories smooth: per-step hyperparameters were measured
-//! to give jagged means (DESIGN.md §5). The noise is `ρ σ_{n,a}`: demonstrations are
-//! equally reproducible relative to how much the outputs vary.
+//! [`GpSettings::optimize`] they take, in closed form, their maximum-likelihood value
+//! given ℓ and ρ plus a floor: `σ̂²_{n,a} = r_{n,a}ᵀ K̃⁻¹ r_{n,a} / D + ε²` (`r` are the
+//! residuals against the prior mean, ε = [`AMPLITUDE_FLOOR`]). That is exactly the
+//! maximiser of the likelihood times the prior `p(σ²) ∝ exp(−D ε² / (2σ²))`; the floor
+//! keeps outputs with zero residual — every demonstration's start — well defined.
+//! Sharing ℓ and ρ across time steps is what keeps the mean trajectories smooth:
+//! per-step hyperparameters were measured to give jagged means (DESIGN.md §5). The
+//! noise is `ρ σ_{n,a}`: demonstrations are equally reproducible relative to how much
+//! the outputs vary.
 //!
-//! **Decision 2 — fitting.** ℓ and ρ maximise the profile log marginal likelihood
-//! (amplitudes replaced by σ̂²), summed over the outputs and divided by N, plus
-//! log-normal priors centred on [`GpSettings::initial`] (MAP). Dividing by N: the N
-//! time steps are a resampling of one continuous movement, not N independent
+//! **Decision 2 — fitting.** ℓ and ρ maximise the log posterior with the amplitudes at
+//! their maximising values (a profile over σ²), summed over the outputs and divided
+//! by N, plus log-normal priors centred on [`GpSettings::initial`] (MAP). Dividing by
+//! N: the N time steps are a resampling of one continuous movement, not N independent
 //! observations, and counting them N-fold would let the resampling resolution
 //! overwhelm the priors. The priors make the fit well posed with one or two
 //! demonstrations (with one, the data say nothing about ℓ and the fit returns the
 //! prior median). The objective is evaluated on at most [`GpSettings::max_fit_steps`]
 //! time steps evenly spaced along the trajectory — a quadrature of the same per-step
 //! mean — which bounds the cost for large N. The gradient is analytic; the optimiser
-//! is a small BFGS in log space (4 parameters), see [`crate::gp`]'s `maximise_posterior`.
+//! is a small projected BFGS in log space (4 parameters, `maximise_posterior`).
 //!
 //! **Decision 3 — the prior mean** is constant: the mean START position of the
 //! demonstrations (the robot's home hand position). This is the paper's zero mean
@@ -688,7 +690,9 @@ impl FitProblem {
     /// The negative log posterior in θ = (ln ℓ₁, ln ℓ₂, ln ℓ₃, ln ρ) and its gradient,
     /// or `None` where `K̃` is not positive definite.
     ///
-    /// With `s_m = r_mᵀ K̃⁻¹ r_m` and c = D ε², the profile log likelihood per step is
+    /// With `s_m = r_mᵀ K̃⁻¹ r_m` and c = D ε², output m's log likelihood plus amplitude
+    /// prior at `σ̂²_m = (s_m + c)/D` is `−D/2 − (D/2) ln σ̂²_m − ½ ln|K̃|`; summed over
+    /// the 3·N_fit outputs, divided by N_fit and without constants:
     /// `J = −(3/2) ln|K̃| − (D / 2N_fit) Σ_m ln(s_m + c)`, and
     /// `∂J/∂θ_j = ½ tr(B ∂K̃/∂θ_j)` with `B = L⁻ᵀ [(D/N_fit) β diag(1/(s+c)) βᵀ − 3I] L⁻¹`,
     /// β = L⁻¹ R. `∂K̃/∂ln ℓ_j = k̃ ⊙ (Δ_j/ℓ_j)²`, `∂K̃/∂ln ρ = 2ρ² I`.

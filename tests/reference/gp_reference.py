@@ -1,0 +1,156 @@
+"""Independent numpy implementation of gpdmp's per-time-step GPs (Maeda et al. 2017, Eq. 1-5).
+
+Written from the equations, not from the Rust code: one plain GP per time step and axis,
+dense `numpy.linalg.solve` instead of a shared Cholesky factor, and brute-force
+re-conditioning for the expected-reduction policy.
+
+Model (gpdmp/fmu/src/gp.rs module doc): the prior mean is the mean start position of the
+demonstrations, constant over time; k(a, b) = s_f^2 exp(-1/2 sum_j (a_j - b_j)^2 / l_j^2);
+observations carry noise s_n^2.
+
+- "fixed" mode: s_f = signal_std and s_n = noise_std for every step and axis.
+- "fitted" mode: shared l and rho = noise ratio; per step and axis the amplitude is
+  s_f^2 = r^T Kt^{-1} r / D + eps^2 (Kt = unit kernel + rho^2 I, r = residuals) and
+  s_n = rho s_f; that amplitude is the maximiser of the likelihood times the prior
+  p(s_f^2) ~ exp(-D eps^2 / (2 s_f^2)). The MAP objective of the shared parameters (that
+  posterior at the maximising amplitudes) is evaluated here directly (slogdet, solve) so
+  that its gradient at the Rust optimum can be checked.
+
+Usage: gp_reference.py CASE.json  -> prints a JSON result on stdout.
+"""
+
+import json
+import sys
+
+import numpy as np
+
+
+def unit_kernel(a, b, length_scales):
+    """exp(-1/2 (a-b)^T W (a-b)), W = diag(1/l^2); a: (P,3), b: (Q,3) -> (P,Q)."""
+    d = (a[:, None, :] - b[None, :, :]) / np.asarray(length_scales)[None, None, :]
+    return np.exp(-0.5 * np.sum(d * d, axis=2))
+
+
+def predict(demos, queries, length_scales, amplitudes, noise_stds):
+    """Mean (Eq. 3) and latent std (sqrt of Eq. 4) per query, step and axis.
+
+    demos: (D, N, 3); queries: (C, 3); amplitudes, noise_stds: (N, 3) or scalars.
+    Returns mean (C, N, 3), std (C, N, 3).
+    """
+    demos = np.asarray(demos, dtype=float)
+    queries = np.asarray(queries, dtype=float)
+    n_demos, n_steps, _ = demos.shape
+    contexts = demos[:, -1, :]
+    prior = demos[:, 0, :].mean(axis=0)
+    amplitudes = np.broadcast_to(np.asarray(amplitudes, dtype=float), (n_steps, 3))
+    noise_stds = np.broadcast_to(np.asarray(noise_stds, dtype=float), (n_steps, 3))
+    kxx = unit_kernel(contexts, contexts, length_scales)
+    kqx = unit_kernel(queries, contexts, length_scales)
+    mean = np.empty((len(queries), n_steps, 3))
+    std = np.empty((len(queries), n_steps, 3))
+    for n in range(n_steps):
+        for a in range(3):
+            sf2 = amplitudes[n, a] ** 2
+            big_k = sf2 * kxx + noise_stds[n, a] ** 2 * np.eye(n_demos)
+            k_star = sf2 * kqx
+            residual = demos[:, n, a] - prior[a]
+            mean[:, n, a] = prior[a] + k_star @ np.linalg.solve(big_k, residual)
+            var = sf2 - np.sum(k_star * np.linalg.solve(big_k, k_star.T).T, axis=1)
+            std[:, n, a] = np.sqrt(np.maximum(var, 0.0))
+    return mean, std
+
+
+def trajectory_uncertainty(std):
+    """Eq. 5: (1/N) sum_n sqrt((s_x + s_y + s_z)^2), std: (..., N, 3)."""
+    return np.mean(np.abs(std.sum(axis=-1)), axis=-1)
+
+
+def fitted_amplitudes(demos, length_scales, noise_ratio, floor):
+    """Closed-form per-step, per-axis signal std given the shared parameters."""
+    demos = np.asarray(demos, dtype=float)
+    n_demos = demos.shape[0]
+    contexts = demos[:, -1, :]
+    prior = demos[:, 0, :].mean(axis=0)
+    kt = unit_kernel(contexts, contexts, length_scales) + noise_ratio**2 * np.eye(n_demos)
+    residuals = demos - prior[None, None, :]
+    amp = np.empty(demos.shape[1:])
+    for n in range(demos.shape[1]):
+        for a in range(3):
+            r = residuals[:, n, a]
+            amp[n, a] = np.sqrt(r @ np.linalg.solve(kt, r) / n_demos + floor**2)
+    return amp
+
+
+def log_posterior(theta, demos, floor, prior_centre, prior_log_std):
+    """The MAP objective over theta = (ln l1, ln l2, ln l3, ln rho): per output the log
+    marginal likelihood plus the amplitude prior at the maximising amplitude, summed over
+    steps and axes, divided by the number of steps, plus log-normal priors on theta
+    (constants dropped)."""
+    demos = np.asarray(demos, dtype=float)
+    n_demos, n_steps, _ = demos.shape
+    length_scales = np.exp(theta[:3])
+    rho = np.exp(theta[3])
+    contexts = demos[:, -1, :]
+    prior = demos[:, 0, :].mean(axis=0)
+    kt = unit_kernel(contexts, contexts, length_scales) + rho**2 * np.eye(n_demos)
+    _, logdet = np.linalg.slogdet(kt)
+    total = 0.0
+    for n in range(n_steps):
+        for a in range(3):
+            r = demos[:, n, a] - prior[a]
+            s = r @ np.linalg.solve(kt, r)
+            sf2 = s / n_demos + floor**2
+            # Gaussian log likelihood with covariance sf2 * kt plus the amplitude prior
+            # ln p(sf2) = -D eps^2 / (2 sf2) whose maximiser is sf2 above, up to constants.
+            log_lik = -0.5 * (s / sf2) - 0.5 * n_demos * np.log(sf2) - 0.5 * logdet
+            total += log_lik - n_demos * floor**2 / (2.0 * sf2)
+    dev = np.asarray(theta) - np.asarray(prior_centre)
+    return total / n_steps - np.sum(dev * dev) / (2.0 * prior_log_std**2)
+
+
+def expected_totals(demos, candidates, length_scales, signal_std, noise_std):
+    """For each candidate c: sum of Eq. 5 over all candidates after adding a
+    demonstration at c, by brute force (the positions do not matter for the variance)."""
+    demos = np.asarray(demos, dtype=float)
+    candidates = np.asarray(candidates, dtype=float)
+    totals = []
+    for c in candidates:
+        # Any trajectory ending at c will do; shift the first demonstration's shape.
+        extra = demos[0] - demos[0, -1] + c
+        _, std = predict(np.concatenate([demos, extra[None]]), candidates, length_scales, signal_std, noise_std)
+        totals.append(float(np.sum(trajectory_uncertainty(std))))
+    return totals
+
+
+def run(case):
+    demos = np.asarray(case["demos"], dtype=float)
+    queries = np.asarray(case["queries"], dtype=float)
+    out = {}
+    if case["mode"] == "fixed":
+        ls, sf, sn = case["length_scales"], case["signal_std"], case["noise_std"]
+        mean, std = predict(demos, queries, ls, sf, sn)
+        out["expected_totals"] = expected_totals(demos, queries, ls, sf, sn)
+    else:
+        ls, rho, floor = case["length_scales"], case["noise_ratio"], case["amplitude_floor"]
+        amp = fitted_amplitudes(demos, ls, rho, floor)
+        mean, std = predict(demos, queries, ls, amp, rho * amp)
+        theta = np.log(np.append(np.asarray(ls, dtype=float), rho))
+        args = (demos, floor, case["prior_centre"], case["prior_log_std"])
+        h = 1e-5
+        grad = []
+        for j in range(4):
+            up, down = theta.copy(), theta.copy()
+            up[j] += h
+            down[j] -= h
+            grad.append((log_posterior(up, *args) - log_posterior(down, *args)) / (2 * h))
+        out["objective_gradient"] = grad
+        out["objective"] = log_posterior(theta, *args)
+    out["mean"] = mean.tolist()
+    out["std"] = std.tolist()
+    out["u"] = trajectory_uncertainty(std).tolist()
+    return out
+
+
+if __name__ == "__main__":
+    with open(sys.argv[1], encoding="utf-8") as f:
+        json.dump(run(json.load(f)), sys.stdout)
