@@ -17,3 +17,11 @@ fn committed_files_equal_the_generator_output() {
         );
     }
 }
+
+#[test]
+fn generated_notice_is_a_valid_xml_comment() {
+    assert!(!gpdmp_models::GENERATED_NOTICE.contains("--"));
+    for file in gpdmp_models::generated_files() {
+        assert!(file.text.contains(gpdmp_models::GENERATED_NOTICE));
+    }
+}
