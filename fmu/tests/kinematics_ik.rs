@@ -226,6 +226,29 @@ fn non_finite_targets_return_the_seed_unconverged() {
 }
 
 #[test]
+fn non_finite_seed_values_start_from_rest() {
+    let arm = arm();
+    let target = arm.forward(&[0.3, 0.8, -0.2, 1.1, 0.4, 0.9, -0.5]);
+    let mut seed = HOME.to_vec();
+    seed[2] = f64::NAN;
+    seed[5] = f64::NEG_INFINITY;
+    let solution = IkSolver::default().solve(&arm, &target, &seed, &HOME);
+    assert!(solution.converged, "{solution:?}");
+    assert!(solution.q.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn a_seed_that_solves_the_target_stays_put() {
+    let arm = arm();
+    let q = [0.3, 0.8, -0.2, 1.1, 0.4, 0.9, -0.5];
+    let solution = IkSolver::default().solve(&arm, &arm.forward(&q), &q, &q);
+    assert!(solution.converged);
+    // Only the secondary-motion iteration runs, and with rest = seed it moves nothing.
+    assert_eq!(solution.iterations, 1);
+    assert!(max_step(&solution.q, &q) < 1e-9);
+}
+
+#[test]
 #[should_panic(expected = "IK seed has 3 values, the arm has 7 joints")]
 fn a_seed_of_the_wrong_length_is_a_bug() {
     let arm = arm();

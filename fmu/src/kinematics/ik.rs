@@ -43,12 +43,16 @@ pub struct IkSettings {
     /// iteration, its second-order leak into the task would stall convergence until the
     /// posture had settled in the null space.
     pub secondary_iterations: usize,
+    /// An attempt stops as stuck when its pose error has not halved over this many
+    /// iterations (0: never).
+    pub stall_window: usize,
     /// Largest joint step of one iteration, rad.
     pub max_step: f64,
     /// Further attempts, from fixed seeds, when the given seed does not converge: the
-    /// rest posture first, then points of a Halton sequence over the joint ranges.
-    /// Deterministic, but a restart can land in another branch of the redundancy:
-    /// where continuity matters more than success, set 0.
+    /// rest posture first, then points of a Halton sequence over the joint ranges. A
+    /// restart's result is used only if it converges; it may lie in another branch of
+    /// the redundancy (a jump from the seed): where continuity matters more than
+    /// success, set 0.
     pub restarts: usize,
 }
 
@@ -63,8 +67,9 @@ impl Default for IkSettings {
             limit_margin: 0.05,
             limit_gain: 0.5,
             secondary_iterations: 1,
+            stall_window: 20,
             max_step: 0.5,
-            restarts: 4,
+            restarts: 8,
         }
     }
 }
@@ -124,9 +129,11 @@ impl IkSolver {
 
     /// Joint positions that put `arm`'s tip at `target` (in the root frame), starting
     /// from `seed` (typically the previous solution, so consecutive solutions stay
-    /// close) and drifting, within the task's null space, towards `rest`. A target
-    /// with a non-finite component gives the clamped seed, infinite errors and
-    /// `converged == false`.
+    /// close) and drifting, within the task's null space, towards `rest`. Seed and rest
+    /// values outside the limits are clamped, non-finite ones replaced (the seed's by
+    /// the rest posture, the rest's by the middle of the range). A target with a
+    /// non-finite component gives the seed, infinite errors and `converged == false`;
+    /// an unreachable one the seeded attempt's closest posture, unconverged.
     ///
     /// # Panics
     /// If `seed` or `rest` does not have [`Arm::n_joints`] values.
@@ -158,20 +165,31 @@ impl IkSolver {
             upper: JointVector::zeros(),
             rest: JointVector::zeros(),
         };
+        let mut start = JointVector::zeros();
         for (i, &(lo, hi)) in arm.limits().iter().enumerate() {
             problem.lower[i] = lo;
             problem.upper[i] = hi;
-            problem.rest[i] = rest[i].clamp(lo, hi);
+            // Out-of-range values are clamped; non-finite ones fall back to the middle.
+            let usable = |v: f64| {
+                if v.is_finite() {
+                    v.clamp(lo, hi)
+                } else {
+                    0.5 * (lo + hi)
+                }
+            };
+            problem.rest[i] = usable(rest[i]);
+            start[i] = if seed[i].is_finite() {
+                seed[i].clamp(lo, hi)
+            } else {
+                problem.rest[i]
+            };
         }
-        let seed = problem.clamp(JointVector::from_fn(|i, _| {
-            seed.get(i).copied().unwrap_or(0.0)
-        }));
 
         let finite = target.translation.vector.iter().all(|v| v.is_finite())
             && target.rotation.coords.iter().all(|v| v.is_finite());
         if !finite {
             return IkSolution {
-                q: seed.as_slice()[..n].to_vec(),
+                q: start.as_slice()[..n].to_vec(),
                 position_error: f64::INFINITY,
                 orientation_error: f64::INFINITY,
                 iterations: 0,
@@ -180,37 +198,31 @@ impl IkSolver {
             };
         }
 
-        let mut iterations = 0;
-        let mut best: Option<Attempt> = None;
+        // The seeded attempt's result stands unless a restart converges: an unconverged
+        // restart may be slightly closer but in another branch, a jump in the output.
+        let mut result = self.descend(&problem, start);
+        let mut iterations = result.iterations;
         let mut restarts = 0;
-        for attempt in 0..=self.settings.restarts {
-            let start = match attempt {
-                0 => seed,
+        while !self.converged(result.position_error, result.orientation_error)
+            && restarts < self.settings.restarts
+        {
+            restarts += 1;
+            let start = match restarts {
                 1 => problem.rest,
                 k => problem.halton_posture(k - 1),
             };
-            let result = self.descend(&problem, start);
-            iterations += result.iterations;
-            restarts = attempt;
-            let converged = self.converged(result.position_error, result.orientation_error);
-            let better = best.as_ref().is_none_or(|b| {
-                result.position_error + result.orientation_error
-                    < b.position_error + b.orientation_error
-            });
-            if better {
-                best = Some(result);
-            }
-            if converged {
-                break;
+            let restarted = self.descend(&problem, start);
+            iterations += restarted.iterations;
+            if self.converged(restarted.position_error, restarted.orientation_error) {
+                result = restarted;
             }
         }
-        let best = best.expect("at least one attempt runs");
         IkSolution {
-            q: best.q.as_slice()[..n].to_vec(),
-            position_error: best.position_error,
-            orientation_error: best.orientation_error,
+            q: result.q.as_slice()[..n].to_vec(),
+            position_error: result.position_error,
+            orientation_error: result.orientation_error,
             iterations,
-            converged: self.converged(best.position_error, best.orientation_error),
+            converged: self.converged(result.position_error, result.orientation_error),
             restarts,
         }
     }
@@ -225,6 +237,7 @@ impl IkSolver {
         let s = &self.settings;
         let mut q = start;
         let mut iterations = 0;
+        let (mut window_start, mut stalled) = (f64::INFINITY, false);
         loop {
             let (pose, jacobian) = problem
                 .arm
@@ -236,7 +249,15 @@ impl IkSolver {
             // towards rest while the target holds still.
             let done = iterations >= s.secondary_iterations.min(s.max_iterations)
                 && self.converged(position_error, orientation_error);
-            if done || iterations == s.max_iterations {
+            // Near a solution the error falls quadratically; an attempt that has not
+            // halved it over a window is stuck (typically on a limit) and gives way to
+            // the next seed.
+            let error_norm = error.norm();
+            if s.stall_window > 0 && iterations % s.stall_window == 0 {
+                stalled = iterations > 0 && error_norm > 0.5 * window_start;
+                window_start = error_norm;
+            }
+            if done || stalled || iterations == s.max_iterations {
                 return Attempt {
                     q,
                     position_error,
@@ -370,4 +391,38 @@ fn pose_error(target: &Isometry3<f64>, pose: &Isometry3<f64>) -> Vector6<f64> {
     Vector6::new(
         position.x, position.y, position.z, rotation.x, rotation.y, rotation.z,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::PI;
+
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+
+    #[test]
+    fn radical_inverse_is_the_van_der_corput_sequence() {
+        let base2: Vec<f64> = (1..=4).map(|k| radical_inverse(k, 2)).collect();
+        assert_eq!(base2, [0.5, 0.25, 0.75, 0.125]);
+        assert!((radical_inverse(5, 3) - (2.0 / 3.0 + 1.0 / 9.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn pose_error_points_from_the_pose_to_the_target() {
+        let pose = Isometry3::from_parts(
+            Translation3::new(0.1, 0.2, 0.3),
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.2),
+        );
+        let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.3);
+        let target = Isometry3::from_parts(Translation3::new(0.1, 0.25, 0.3), turn * pose.rotation);
+        let error = pose_error(&target, &pose);
+        assert!((error - Vector6::new(0.0, 0.05, 0.0, 0.0, 0.0, 0.3)).norm() < 1e-12);
+        // Beyond π the shorter way round is taken.
+        let far = Isometry3::from_parts(
+            pose.translation,
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 3.5) * pose.rotation,
+        );
+        let error = pose_error(&far, &pose);
+        assert!((error.fixed_rows::<3>(3) - Vector3::new(0.0, 0.0, 3.5 - 2.0 * PI)).norm() < 1e-12);
+    }
 }
