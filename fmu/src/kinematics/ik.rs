@@ -6,10 +6,14 @@
 //! e and E = ½|e|², the step is Δq = Jᵀ(JJᵀ + λI)⁻¹e with damping λ = E + λ₀, large far
 //! from the target (short, safe steps) and vanishing near it (fast convergence). A
 //! secondary motion z (towards the rest posture, away from the limits) is projected
-//! into the task's null space, (I − J⁺J)z with the same damped J⁺. A joint whose step
-//! would cross a limit is moved onto the limit and locked for the rest of the step
-//! (the other joints take over its share of the error), so iterates never leave the
-//! limits. Everything lives in fixed-size stack matrices: no allocation per iteration.
+//! into the task's null space, (I − J⁺J)z, with J⁺ damped by λ₀ only; it acts on the
+//! first iteration(s) of a solve, so a solver called once per control step with the
+//! previous solution as seed pulls the posture towards rest a little at every step. A
+//! joint whose step would cross a limit is moved onto the limit and locked for the rest
+//! of the step (the other joints take over its share of the error), so iterates never
+//! leave the limits. An attempt that stalls (typically against a limit) gives way to
+//! restarts from fixed seeds. Everything lives in fixed-size stack matrices: no
+//! allocation per iteration.
 
 use nalgebra::{Isometry3, Matrix6, SVector, Vector6};
 
@@ -77,8 +81,8 @@ impl Default for IkSettings {
 /// The result of [`IkSolver::solve`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkSolution {
-    /// Joint positions, rad, always within the limits: the converged solution, or the
-    /// closest one found.
+    /// Joint positions, rad, always within the limits: the converged solution, or
+    /// where the attempt from the given seed ended.
     pub q: Vec<f64>,
     /// Distance of the tip from the target position at `q`, m.
     pub position_error: f64,
@@ -133,7 +137,7 @@ impl IkSolver {
     /// values outside the limits are clamped, non-finite ones replaced (the seed's by
     /// the rest posture, the rest's by the middle of the range). A target with a
     /// non-finite component gives the seed, infinite errors and `converged == false`;
-    /// an unreachable one the seeded attempt's closest posture, unconverged.
+    /// an unreachable one the posture where the seeded attempt ended, unconverged.
     ///
     /// # Panics
     /// If `seed` or `rest` does not have [`Arm::n_joints`] values.
@@ -170,14 +174,11 @@ impl IkSolver {
             problem.lower[i] = lo;
             problem.upper[i] = hi;
             // Out-of-range values are clamped; non-finite ones fall back to the middle.
-            let usable = |v: f64| {
-                if v.is_finite() {
-                    v.clamp(lo, hi)
-                } else {
-                    0.5 * (lo + hi)
-                }
+            problem.rest[i] = if rest[i].is_finite() {
+                rest[i].clamp(lo, hi)
+            } else {
+                0.5 * (lo + hi)
             };
-            problem.rest[i] = usable(rest[i]);
             start[i] = if seed[i].is_finite() {
                 seed[i].clamp(lo, hi)
             } else {
@@ -333,8 +334,8 @@ impl IkSolver {
         locked
     }
 
-    /// The secondary motion z: a pull towards the rest posture, plus a push out of the
-    /// band near each limit, both per unit of the joint's range.
+    /// The secondary motion z, rad: a pull towards the rest posture, plus a push out of
+    /// the band near each limit.
     fn secondary_motion(&self, problem: &Problem<'_>, q: &JointVector) -> JointVector {
         let s = &self.settings;
         let mut z = JointVector::zeros();
