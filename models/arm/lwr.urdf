@@ -170,7 +170,7 @@
     <child link="link_6"/>
     <origin xyz="0 0 0.19" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-2.0943951023931953" upper="2.0943951023931953" effort="30" velocity="3.2114058236695664"/>
+    <limit lower="-2.0943951023931953" upper="2.0943951023931953" effort="38" velocity="3.2114058236695664"/>
     <dynamics damping="0.5" friction="0"/>
   </joint>
   <link name="link_7">
@@ -194,7 +194,7 @@
     <child link="link_7"/>
     <origin xyz="0 0 0.078" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.9670597283903604" upper="2.9670597283903604" effort="30" velocity="3.2114058236695664"/>
+    <limit lower="-2.9670597283903604" upper="2.9670597283903604" effort="38" velocity="3.2114058236695664"/>
     <dynamics damping="0.5" friction="0"/>
   </joint>
   <link name="tool">

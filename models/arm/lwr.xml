@@ -42,11 +42,11 @@
                 <inertial pos="0 0 0.095" mass="1.7" diaginertia="0.006399791666666667 0.006399791666666667 0.00257125"/>
                 <geom name="link_5_shell" type="capsule" fromto="0 0 0 0 0 0.19" size="0.055" material="lwr_orange"/>
                 <body name="link_6" pos="0 0 0.19" gravcomp="1">
-                  <joint name="joint_6" axis="0 1 0" range="-2.0943951023931953 2.0943951023931953" armature="0.05" damping="0.5" actuatorfrcrange="-30 30"/>
+                  <joint name="joint_6" axis="0 1 0" range="-2.0943951023931953 2.0943951023931953" armature="0.05" damping="0.5" actuatorfrcrange="-38 38"/>
                   <inertial pos="0 0 0.039" mass="1.6" diaginertia="0.0018112000000000004 0.0018112000000000004 0.0020000000000000005"/>
                   <geom name="link_6_shell" type="capsule" fromto="0 0 0 0 0 0.078" size="0.05" material="lwr_orange"/>
                   <body name="link_7" pos="0 0 0.078" gravcomp="1">
-                    <joint name="joint_7" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.05" damping="0.5" actuatorfrcrange="-30 30"/>
+                    <joint name="joint_7" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.05" damping="0.5" actuatorfrcrange="-38 38"/>
                     <inertial pos="0 0 -0.0075" mass="0.3" diaginertia="0.0001575 0.0001575 0.00030375"/>
                     <geom name="link_7_shell" type="cylinder" fromto="0 0 -0.015 0 0 0" size="0.045" material="lwr_light"/>
                     <body name="tool" pos="0 0 0.08" gravcomp="1">

@@ -204,30 +204,8 @@ pub const N_JOINTS: usize = 7;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
-/// A joint with a symmetric limit and the common drive friction.
-#[allow(clippy::too_many_arguments)]
-const fn joint(
-    name: &'static str,
-    servo: &'static str,
-    axis: Axis,
-    limit_deg: f64,
-    effort: f64,
-    velocity_deg: f64,
-    armature: f64,
-    servo_inertia: f64,
-) -> Joint {
-    Joint {
-        name,
-        servo,
-        axis,
-        limit: limit_deg * DEG,
-        effort,
-        velocity: velocity_deg * DEG,
-        armature,
-        damping: 0.5,
-        servo_inertia,
-    }
-}
+/// Viscous friction of every drive, N m s/rad.
+const DRIVE_DAMPING: f64 = 0.5;
 
 const fn link_shell(radius: f64, length: f64) -> Shell {
     Shell {
@@ -239,7 +217,7 @@ const fn link_shell(radius: f64, length: f64) -> Shell {
     }
 }
 
-/// The arm. Masses after the LWR 4+ (about 16 kg moving), torque and velocity limits
+/// The arm. Masses after the LWR 4+ (14.6 kg moving here), torque and velocity limits
 /// after its data sheet.
 pub const ARM: Arm = Arm {
     name: "lwr",
@@ -261,16 +239,17 @@ pub const ARM: Arm = Arm {
                 mass: 2.7,
                 shell: link_shell(0.065, 0.2005),
             },
-            joint: joint(
-                "joint_1",
-                "servo_1",
-                Axis::Z,
-                170.0,
-                176.0,
-                110.0,
-                0.30,
-                3.6,
-            ),
+            joint: Joint {
+                name: "joint_1",
+                servo: "servo_1",
+                axis: Axis::Z,
+                limit: 170.0 * DEG,
+                effort: 176.0,
+                velocity: 110.0 * DEG,
+                armature: 0.30,
+                damping: DRIVE_DAMPING,
+                servo_inertia: 3.6,
+            },
             origin: [0.0, 0.0, 0.11],
         },
         Link {
@@ -279,16 +258,17 @@ pub const ARM: Arm = Arm {
                 mass: 2.7,
                 shell: link_shell(0.065, 0.20),
             },
-            joint: joint(
-                "joint_2",
-                "servo_2",
-                Axis::Y,
-                120.0,
-                176.0,
-                110.0,
-                0.30,
-                3.6,
-            ),
+            joint: Joint {
+                name: "joint_2",
+                servo: "servo_2",
+                axis: Axis::Y,
+                limit: 120.0 * DEG,
+                effort: 176.0,
+                velocity: 110.0 * DEG,
+                armature: 0.30,
+                damping: DRIVE_DAMPING,
+                servo_inertia: 3.6,
+            },
             origin: [0.0, 0.0, 0.2005],
         },
         Link {
@@ -297,16 +277,17 @@ pub const ARM: Arm = Arm {
                 mass: 2.7,
                 shell: link_shell(0.06, 0.20),
             },
-            joint: joint(
-                "joint_3",
-                "servo_3",
-                Axis::Z,
-                170.0,
-                100.0,
-                128.0,
-                0.20,
-                0.81,
-            ),
+            joint: Joint {
+                name: "joint_3",
+                servo: "servo_3",
+                axis: Axis::Z,
+                limit: 170.0 * DEG,
+                effort: 100.0,
+                velocity: 128.0 * DEG,
+                armature: 0.20,
+                damping: DRIVE_DAMPING,
+                servo_inertia: 0.81,
+            },
             origin: [0.0, 0.0, 0.20],
         },
         Link {
@@ -315,16 +296,17 @@ pub const ARM: Arm = Arm {
                 mass: 2.7,
                 shell: link_shell(0.06, 0.20),
             },
-            joint: joint(
-                "joint_4",
-                "servo_4",
-                Axis::Y,
-                120.0,
-                100.0,
-                128.0,
-                0.20,
-                0.80,
-            ),
+            joint: Joint {
+                name: "joint_4",
+                servo: "servo_4",
+                axis: Axis::Y,
+                limit: 120.0 * DEG,
+                effort: 100.0,
+                velocity: 128.0 * DEG,
+                armature: 0.20,
+                damping: DRIVE_DAMPING,
+                servo_inertia: 0.80,
+            },
             origin: [0.0, 0.0, 0.20],
         },
         Link {
@@ -333,16 +315,17 @@ pub const ARM: Arm = Arm {
                 mass: 1.7,
                 shell: link_shell(0.055, 0.19),
             },
-            joint: joint(
-                "joint_5",
-                "servo_5",
-                Axis::Z,
-                170.0,
-                100.0,
-                204.0,
-                0.10,
-                0.11,
-            ),
+            joint: Joint {
+                name: "joint_5",
+                servo: "servo_5",
+                axis: Axis::Z,
+                limit: 170.0 * DEG,
+                effort: 100.0,
+                velocity: 204.0 * DEG,
+                armature: 0.10,
+                damping: DRIVE_DAMPING,
+                servo_inertia: 0.11,
+            },
             origin: [0.0, 0.0, 0.20],
         },
         Link {
@@ -351,16 +334,17 @@ pub const ARM: Arm = Arm {
                 mass: 1.6,
                 shell: link_shell(0.05, 0.078),
             },
-            joint: joint(
-                "joint_6",
-                "servo_6",
-                Axis::Y,
-                120.0,
-                30.0,
-                184.0,
-                0.05,
-                0.059,
-            ),
+            joint: Joint {
+                name: "joint_6",
+                servo: "servo_6",
+                axis: Axis::Y,
+                limit: 120.0 * DEG,
+                effort: 38.0,
+                velocity: 184.0 * DEG,
+                armature: 0.05,
+                damping: DRIVE_DAMPING,
+                servo_inertia: 0.059,
+            },
             origin: [0.0, 0.0, 0.19],
         },
         Link {
@@ -375,16 +359,17 @@ pub const ARM: Arm = Arm {
                     finish: Finish::Light,
                 },
             },
-            joint: joint(
-                "joint_7",
-                "servo_7",
-                Axis::Z,
-                170.0,
-                30.0,
-                184.0,
-                0.05,
-                0.050,
-            ),
+            joint: Joint {
+                name: "joint_7",
+                servo: "servo_7",
+                axis: Axis::Z,
+                limit: 170.0 * DEG,
+                effort: 38.0,
+                velocity: 184.0 * DEG,
+                armature: 0.05,
+                damping: DRIVE_DAMPING,
+                servo_inertia: 0.050,
+            },
             origin: [0.0, 0.0, 0.078],
         },
     ],
