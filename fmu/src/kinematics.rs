@@ -2,9 +2,10 @@
 //! the geometric Jacobian ([`Arm`]), and inverse kinematics ([`IkSolver`]) by damped
 //! least squares with a null-space pull towards a rest posture (DESIGN.md §2).
 //!
-//! The FMU uses forward kinematics to record the hand while it is taught (the paper's
-//! demonstrations are Cartesian hand trajectories, Sec. 3) and inverse kinematics to
-//! turn the generated Cartesian movement into joint references.
+//! The FMU uses forward kinematics to record the hand while it is taught (the paper
+//! models Cartesian hand trajectories, Sec. 3.1) and inverse kinematics to turn the
+//! generated Cartesian movement into joint references ("Inverse kinematics was used to
+//! execute the joint-space tracking controllers", Sec. 4).
 
 mod chain;
 mod ik;
