@@ -1,1 +1,866 @@
-//! (to be written)
+//! The learner behind the FMU: Algorithm 1 of the paper as a state machine driven by
+//! co-simulation steps.
+//!
+//! Each `fmi2DoStep` reads the inputs of the step's start time and
+//! - while `teach` is high records the hand pose, the forward kinematics of `q_meas`;
+//!   the falling edge resamples the recording into a demonstration (Sec. 3.1), adds
+//!   it to the GPs (incrementally, or re-optimising the hyperparameters when
+//!   `gp.optimize`), saves the library and clears `request_demo`;
+//! - on the rising edge of `execute` compares the uncertainty of the goal (Eq. 5)
+//!   with `u_trig` (Algorithm 1, line 4): below it, a DMP (Eq. 6) is fitted on the GP
+//!   mean for the goal and rolled out from the current hand position over `duration`,
+//!   the orientation is slerped from the current hand orientation to the goal's
+//!   (Sec. 4), and every step's Cartesian reference becomes `q_ref` by inverse
+//!   kinematics; otherwise `request_demo` is raised and the arm held (line 8);
+//! - keeps `uncertainty`, `confident`, `candidate_u[k]`, `next_request` and
+//!   `all_confident` current whenever the goal, the candidates or the library change.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::demonstration::Demonstration;
+use crate::dmp::{CartesianDmp, DmpRollout, DmpSettings};
+use crate::fmi2::model::{Failure, Model, Notes, ScalarVariable};
+use crate::gp::{GpSettings, TrajectoryGp, UnitKernel};
+use crate::kinematics::{Arm, IkSettings, IkSolver};
+use crate::library::Library;
+use crate::policy::{RequestPolicy, next_request};
+use crate::variables::{self, MAX_CANDIDATES, N_JOINTS, Var, Variable};
+
+/// File name of the arm's URDF inside the FMU's `resources/`.
+pub const URDF_RESOURCE: &str = "lwr.urdf";
+/// The link whose pose is the hand.
+pub const TIP_LINK: &str = "tool";
+/// Goals and candidates farther than this from the arm's base (metres, per
+/// coordinate) are input errors, not reaching targets.
+pub const MAX_COORDINATE: f64 = 10.0;
+/// A goal pose whose inverse kinematics leaves a larger position error (metres) is
+/// out of reach.
+pub const REACH_TOLERANCE: f64 = 1e-3;
+
+/// The parameters of DESIGN.md §3, with the start values of modelDescription.xml.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Parameters {
+    pub u_trig: f64,
+    pub n_samples: usize,
+    pub duration: f64,
+    pub dmp: DmpSettings,
+    pub gp: GpSettings,
+    pub library_path: String,
+    pub robot_description: String,
+    pub policy: i32,
+    pub seed: i32,
+    pub candidates_n: usize,
+    pub candidates: [[f64; 3]; MAX_CANDIDATES],
+}
+
+impl Default for Parameters {
+    /// `u_trig` = 0.09 m and N = 100 as in the paper (Sec. 4); the DMP and GP
+    /// settings are the core's defaults.
+    fn default() -> Self {
+        Self {
+            u_trig: 0.09,
+            n_samples: 100,
+            duration: 3.0,
+            dmp: DmpSettings::default(),
+            gp: GpSettings::default(),
+            library_path: String::new(),
+            robot_description: String::new(),
+            policy: 1,
+            seed: 0,
+            candidates_n: 0,
+            candidates: [[0.0; 3]; MAX_CANDIDATES],
+        }
+    }
+}
+
+/// The inputs, with their start values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Inputs {
+    pub goal_position: [f64; 3],
+    /// `w, x, y, z`
+    pub goal_orientation: [f64; 4],
+    pub q_meas: [f64; N_JOINTS],
+    pub execute: bool,
+    pub teach: bool,
+}
+
+impl Default for Inputs {
+    fn default() -> Self {
+        Self {
+            goal_position: [0.5, 0.0, 0.5],
+            goal_orientation: [1.0, 0.0, 0.0, 0.0],
+            q_meas: [0.0; N_JOINTS],
+            execute: false,
+            teach: false,
+        }
+    }
+}
+
+/// The outputs; before initialisation all zero.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Outputs {
+    pub q_ref: [f64; N_JOINTS],
+    pub x_ref_position: [f64; 3],
+    pub x_ref_orientation: [f64; 4],
+    pub uncertainty: f64,
+    pub confident: bool,
+    pub request_demo: bool,
+    pub executing: bool,
+    pub phase: f64,
+    pub n_demos: i32,
+    pub candidate_u: Vec<f64>,
+    pub next_request: i32,
+    pub all_confident: bool,
+    pub ik_residual: f64,
+}
+
+/// What the learner has after initialisation: the arm, the GPs and the policy's
+/// random stream.
+#[derive(Clone)]
+struct Session {
+    arm: Arc<Arm>,
+    ik: IkSolver,
+    gp: TrajectoryGp,
+    rng: ChaCha8Rng,
+}
+
+/// The hand recorded while `teach` is high.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+struct Recording {
+    times: Vec<f64>,
+    positions: Vec<[f64; 3]>,
+    /// `w, x, y, z` of the last sample.
+    final_orientation: [f64; 4],
+}
+
+/// What determines a movement; the rollout is rebuilt from it when a serialized
+/// state is restored. Orientations are `w, x, y, z`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct MovementPlan {
+    start: [f64; 3],
+    goal: [f64; 3],
+    duration: f64,
+    start_orientation: [f64; 4],
+    goal_orientation: [f64; 4],
+    /// The null-space target of the IK: `q_meas` at the rising edge of `execute`.
+    rest: [f64; N_JOINTS],
+    /// Time since the rising edge.
+    elapsed: f64,
+}
+
+#[derive(Clone)]
+struct Movement {
+    plan: MovementPlan,
+    rollout: DmpRollout,
+    /// One IK warning per movement is enough to diagnose it.
+    ik_warned: bool,
+}
+
+/// The learner: Algorithm 1 of the paper behind the FMU's variables.
+#[derive(Clone)]
+pub struct Learner {
+    table: Arc<Vec<Variable>>,
+    resources: Option<PathBuf>,
+    parameters: Parameters,
+    inputs: Inputs,
+    outputs: Outputs,
+    session: Option<Session>,
+    recording: Option<Recording>,
+    movement: Option<Movement>,
+    last_execute: bool,
+    last_teach: bool,
+    /// The goal, candidates or library changed since the outputs were computed.
+    stale: bool,
+}
+
+/// Everything [`Model::to_bytes`] writes. The GPs are rebuilt from the library with
+/// the saved kernel, the rollout from its plan, the arm from the URDF.
+#[derive(Serialize, Deserialize)]
+struct Snapshot {
+    parameters: Parameters,
+    inputs: Inputs,
+    outputs: Outputs,
+    last_execute: bool,
+    last_teach: bool,
+    stale: bool,
+    recording: Option<Recording>,
+    /// `None` before initialisation.
+    session: Option<SessionSnapshot>,
+    movement: Option<MovementPlan>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct SessionSnapshot {
+    library: Vec<u8>,
+    kernel: UnitKernel,
+    /// The policy's random stream: seed and position.
+    rng_seed: [u8; 32],
+    rng_word_pos: u128,
+}
+
+fn check_coordinate(value: f64) -> Result<(), Failure> {
+    if value.is_finite() && value.abs() <= MAX_COORDINATE {
+        Ok(())
+    } else {
+        Err(Failure::error(format!(
+            "{value} m is not a finite coordinate within ±{MAX_COORDINATE} m of the base"
+        )))
+    }
+}
+
+fn check_positive(value: f64) -> Result<(), Failure> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(Failure::error(format!(
+            "{value} must be finite and positive"
+        )))
+    }
+}
+
+fn check_count(value: i32, min: i32, max: i32) -> Result<usize, Failure> {
+    if (min..=max).contains(&value) {
+        Ok(value as usize)
+    } else {
+        Err(Failure::error(format!("{value} is outside [{min}, {max}]")))
+    }
+}
+
+fn quaternion_components(q: &UnitQuaternion<f64>) -> [f64; 4] {
+    [q.w, q.i, q.j, q.k]
+}
+
+fn unit_quaternion([w, x, y, z]: [f64; 4]) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z))
+}
+
+impl Learner {
+    /// The parameters as currently set.
+    pub fn parameters(&self) -> &Parameters {
+        &self.parameters
+    }
+
+    /// The outputs of the last step.
+    pub fn outputs(&self) -> &Outputs {
+        &self.outputs
+    }
+
+    fn urdf_path(&self) -> Result<PathBuf, Failure> {
+        if !self.parameters.robot_description.is_empty() {
+            return Ok(PathBuf::from(&self.parameters.robot_description));
+        }
+        match &self.resources {
+            Some(resources) => Ok(resources.join(URDF_RESOURCE)),
+            None => Err(Failure::error(
+                "robot_description is empty and the importer gave no resource location to find the shipped URDF in",
+            )),
+        }
+    }
+
+    fn load_arm(&self) -> Result<Arm, Failure> {
+        let path = self.urdf_path()?;
+        let arm = Arm::from_urdf_file(&path, TIP_LINK).map_err(|e| {
+            Failure::error(format!("cannot load the arm from {}: {e}", path.display()))
+        })?;
+        if arm.n_joints() != N_JOINTS {
+            return Err(Failure::error(format!(
+                "the arm in {} has {} joints up to link `{TIP_LINK}`, the FMU needs {N_JOINTS}",
+                path.display(),
+                arm.n_joints()
+            )));
+        }
+        Ok(arm)
+    }
+
+    /// Loads `library_path`: a missing file is an empty library; anything unreadable
+    /// is an error and the file is left as it is (it is only ever written after a
+    /// demonstration was added to what it held).
+    fn load_library(&self) -> Result<Library, Failure> {
+        let path = Path::new(&self.parameters.library_path);
+        if self.parameters.library_path.is_empty() || !path.exists() {
+            return Ok(Library::new());
+        }
+        Library::load(path)
+            .map_err(|e| Failure::error(format!("cannot load the library {}: {e}", path.display())))
+    }
+
+    fn gp_from(&self, demonstrations: &[Demonstration]) -> Result<TrajectoryGp, Failure> {
+        let settings = self.parameters.gp;
+        let gp = if demonstrations.is_empty() {
+            TrajectoryGp::new(self.parameters.n_samples, settings)
+        } else {
+            TrajectoryGp::fit(demonstrations, settings)
+        };
+        gp.map_err(|e| Failure::error(format!("cannot build the GPs: {e}")))
+    }
+
+    fn check_library(&self, library: &Library) -> Result<(), Failure> {
+        match library
+            .demonstrations()
+            .iter()
+            .find(|d| d.n_samples() != self.parameters.n_samples)
+        {
+            Some(d) => Err(Failure::error(format!(
+                "the library {} holds demonstrations of {} samples but n_samples is {}",
+                self.parameters.library_path,
+                d.n_samples(),
+                self.parameters.n_samples
+            ))),
+            None => Ok(()),
+        }
+    }
+
+    fn hand(arm: &Arm, q: &[f64; N_JOINTS]) -> Isometry3<f64> {
+        arm.forward(q)
+    }
+
+    fn set_reference(&mut self, q: [f64; N_JOINTS], pose: &Isometry3<f64>) {
+        self.outputs.q_ref = q;
+        self.outputs.x_ref_position = pose.translation.vector.into();
+        self.outputs.x_ref_orientation = quaternion_components(&pose.rotation);
+    }
+
+    fn goal(&self) -> Vector3<f64> {
+        Vector3::from(self.inputs.goal_position)
+    }
+
+    /// Recomputes the uncertainty outputs (Eq. 5) and the policy's next request.
+    fn refresh(&mut self) {
+        let Some(session) = self.session.as_mut() else {
+            return;
+        };
+        let n = self.parameters.candidates_n;
+        let mut contexts = vec![Vector3::from(self.inputs.goal_position)];
+        contexts.extend(
+            self.parameters.candidates[..n]
+                .iter()
+                .map(|c| Vector3::from(*c)),
+        );
+        let u = session.gp.uncertainties(&contexts);
+        let u_trig = self.parameters.u_trig;
+        self.outputs.uncertainty = u[0];
+        self.outputs.confident = u[0] < u_trig;
+        self.outputs.candidate_u = u[1..].to_vec();
+        self.outputs.candidate_u.resize(MAX_CANDIDATES, 0.0);
+        self.outputs.all_confident = u[1..].iter().all(|u| *u < u_trig);
+        let policy =
+            RequestPolicy::try_from(self.parameters.policy).unwrap_or(RequestPolicy::MostUncertain);
+        let request = next_request(
+            policy,
+            &session.gp,
+            &contexts[1..],
+            u_trig,
+            &mut session.rng,
+        );
+        self.outputs.next_request = request.map_or(0, |k| k as i32 + 1);
+        self.stale = false;
+    }
+
+    fn record(&mut self, time: f64, hand: &Isometry3<f64>) {
+        let recording = self.recording.get_or_insert_with(Recording::default);
+        recording.times.push(time);
+        recording.positions.push(hand.translation.vector.into());
+        recording.final_orientation = quaternion_components(&hand.rotation);
+    }
+
+    /// The falling edge of `teach`: the recording becomes a demonstration, or is
+    /// rejected with a warning.
+    fn finish_recording(&mut self, notes: &mut Notes) {
+        let Some(recording) = self.recording.take() else {
+            return;
+        };
+        let positions: Vec<Vector3<f64>> = recording
+            .positions
+            .iter()
+            .map(|p| Vector3::from(*p))
+            .collect();
+        let demo = match Demonstration::resample(
+            &recording.times,
+            &positions,
+            unit_quaternion(recording.final_orientation),
+            self.parameters.n_samples,
+        ) {
+            Ok(demo) => demo,
+            Err(e) => {
+                notes.warn(format!("demonstration rejected, nothing added: {e}"));
+                return;
+            }
+        };
+        let Some(session) = self.session.as_mut() else {
+            return;
+        };
+        let mut gp = session.gp.clone();
+        let added = if self.parameters.gp.optimize {
+            gp.add(&demo).and_then(|()| gp.refit())
+        } else {
+            gp.add(&demo)
+        };
+        if let Err(e) = added {
+            notes.warn(format!("demonstration rejected, nothing added: {e}"));
+            return;
+        }
+        if !self.parameters.library_path.is_empty() {
+            let library = Library::from_demonstrations(gp.demonstrations().to_vec());
+            if let Err(e) = library.save(Path::new(&self.parameters.library_path)) {
+                notes.warn(format!(
+                    "demonstration added in memory, but saving the library {} failed: {e}",
+                    self.parameters.library_path
+                ));
+            }
+        }
+        session.gp = gp;
+        let context = demo.context();
+        self.outputs.n_demos = session.gp.n_demos() as i32;
+        self.outputs.request_demo = false;
+        self.stale = true;
+        notes.event(format!(
+            "demonstration {} added: {} samples recorded, context ({:.3}, {:.3}, {:.3}) m",
+            self.outputs.n_demos,
+            recording.times.len(),
+            context.x,
+            context.y,
+            context.z
+        ));
+    }
+
+    /// The rising edge of `execute` (Algorithm 1, lines 4-8).
+    fn start_movement(&mut self, hand: &Isometry3<f64>, notes: &mut Notes) -> Result<(), Failure> {
+        let goal = self.goal();
+        if !self.outputs.confident {
+            self.outputs.request_demo = true;
+            self.movement = None;
+            self.outputs.executing = false;
+            notes.event(format!(
+                "uncertainty {:.4} m of goal ({:.3}, {:.3}, {:.3}) is not below u_trig {} m: demonstration requested",
+                self.outputs.uncertainty, goal.x, goal.y, goal.z, self.parameters.u_trig
+            ));
+            return Ok(());
+        }
+        let [w, x, y, z] = self.inputs.goal_orientation;
+        let quaternion = Quaternion::new(w, x, y, z);
+        if quaternion.norm().is_nan() || quaternion.norm() <= 1e-6 {
+            return Err(Failure::discard(format!(
+                "goal orientation ({w}, {x}, {y}, {z}) is not a rotation quaternion; movement not started"
+            )));
+        }
+        let goal_orientation = UnitQuaternion::from_quaternion(quaternion);
+        let Some(session) = self.session.as_mut() else {
+            return Ok(());
+        };
+        let rest = self.inputs.q_meas;
+        let target = Isometry3::from_parts(Translation3::from(goal), goal_orientation);
+        let reach = session.ik.solve(&session.arm, &target, &rest, &rest);
+        if reach.position_error.is_nan() || reach.position_error > REACH_TOLERANCE {
+            return Err(Failure::discard(format!(
+                "goal ({:.3}, {:.3}, {:.3}) m with the given orientation is out of reach (IK position error {:.4} m); arm held",
+                goal.x, goal.y, goal.z, reach.position_error
+            )));
+        }
+        let plan = MovementPlan {
+            start: hand.translation.vector.into(),
+            goal: goal.into(),
+            duration: self.parameters.duration,
+            start_orientation: quaternion_components(&hand.rotation),
+            goal_orientation: quaternion_components(&goal_orientation),
+            rest,
+            elapsed: 0.0,
+        };
+        let rollout = Self::rollout(&session.gp, &self.parameters.dmp, &plan)?;
+        notes.event(format!(
+            "uncertainty {:.4} m below u_trig: moving to ({:.3}, {:.3}, {:.3}) m in {} s",
+            self.outputs.uncertainty, goal.x, goal.y, goal.z, plan.duration
+        ));
+        self.outputs.request_demo = false;
+        self.outputs.executing = true;
+        self.outputs.phase = 0.0;
+        self.outputs.q_ref = rest;
+        self.movement = Some(Movement {
+            plan,
+            rollout,
+            ik_warned: false,
+        });
+        Ok(())
+    }
+
+    /// The DMP on the GP mean for the goal (Eq. 3), started at the plan's start.
+    fn rollout(
+        gp: &TrajectoryGp,
+        settings: &DmpSettings,
+        plan: &MovementPlan,
+    ) -> Result<DmpRollout, Failure> {
+        let goal = Vector3::from(plan.goal);
+        let prediction = gp.predict(&[goal]).remove(0);
+        let dmp = CartesianDmp::fit(&prediction.mean, *settings)
+            .map_err(|e| Failure::discard(format!("cannot fit the DMP on the GP mean: {e}")))?;
+        Ok(dmp.rollout(Vector3::from(plan.start), goal, plan.duration))
+    }
+
+    /// Advances the running movement to `elapsed` and solves its IK.
+    fn advance_movement(&mut self, elapsed: f64, notes: &mut Notes) {
+        let (Some(movement), Some(session)) = (self.movement.as_mut(), self.session.as_mut())
+        else {
+            return;
+        };
+        let plan = &mut movement.plan;
+        plan.elapsed = elapsed;
+        let position = movement.rollout.advance_to(elapsed);
+        let tau = (elapsed / plan.duration).clamp(0.0, 1.0);
+        // Smoothstep time scaling: the slerp starts and ends at rest (zero angular velocity).
+        let s = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau);
+        let orientation = unit_quaternion(plan.start_orientation)
+            .slerp(&unit_quaternion(plan.goal_orientation), s);
+        let target = Isometry3::from_parts(Translation3::from(position), orientation);
+        let solution = session
+            .ik
+            .solve(&session.arm, &target, &self.outputs.q_ref, &plan.rest);
+        if !solution.converged && !movement.ik_warned {
+            movement.ik_warned = true;
+            notes.warn(format!(
+                "IK did not converge at phase {tau:.3}: position error {:.4} m, orientation error {:.4} rad",
+                solution.position_error, solution.orientation_error
+            ));
+        }
+        let finished = tau >= 1.0 && movement.rollout.finished();
+        let q: [f64; N_JOINTS] = solution
+            .q
+            .as_slice()
+            .try_into()
+            .unwrap_or(self.outputs.q_ref);
+        let pose = session.arm.forward(&q);
+        self.outputs.ik_residual = solution.position_error;
+        self.outputs.phase = tau;
+        self.set_reference(q, &pose);
+        if finished {
+            self.movement = None;
+            self.outputs.executing = false;
+            notes.event(format!(
+                "movement finished, IK residual {:.2e} m",
+                self.outputs.ik_residual
+            ));
+        }
+    }
+}
+
+impl Model for Learner {
+    type Id = Var;
+
+    fn guid() -> String {
+        variables::guid(&variables::table())
+    }
+
+    fn variables(&self) -> &[ScalarVariable<Var>] {
+        &self.table
+    }
+
+    fn instantiate(resources: Option<&Path>) -> Result<Self, Failure> {
+        Ok(Self {
+            table: Arc::new(variables::table()),
+            resources: resources.map(Path::to_path_buf),
+            parameters: Parameters::default(),
+            inputs: Inputs::default(),
+            outputs: Outputs {
+                candidate_u: vec![0.0; MAX_CANDIDATES],
+                ..Outputs::default()
+            },
+            session: None,
+            recording: None,
+            movement: None,
+            last_execute: false,
+            last_teach: false,
+            stale: true,
+        })
+    }
+
+    fn reset(&mut self) -> Result<(), Failure> {
+        let table = Arc::clone(&self.table);
+        *self = Self::instantiate(self.resources.as_deref())?;
+        self.table = table;
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, notes: &mut Notes) -> Result<(), Failure> {
+        let arm = self.load_arm()?;
+        let library = self.load_library()?;
+        self.check_library(&library)?;
+        let gp = self.gp_from(library.demonstrations())?;
+        let ik = IkSolver::new(IkSettings::default());
+        let hand = Self::hand(&arm, &self.inputs.q_meas);
+        if !library.demonstrations().is_empty() {
+            notes.event(format!(
+                "library {} loaded: {} demonstrations",
+                self.parameters.library_path,
+                library.demonstrations().len()
+            ));
+        }
+        self.outputs.n_demos = gp.n_demos() as i32;
+        self.session = Some(Session {
+            arm: Arc::new(arm),
+            ik,
+            gp,
+            rng: ChaCha8Rng::seed_from_u64(self.parameters.seed as u64),
+        });
+        self.set_reference(self.inputs.q_meas, &hand);
+        self.last_execute = self.inputs.execute;
+        self.last_teach = self.inputs.teach;
+        self.refresh();
+        Ok(())
+    }
+
+    fn do_step(&mut self, time: f64, step: f64, notes: &mut Notes) -> Result<(), Failure> {
+        let Some(session) = self.session.as_ref() else {
+            return Err(Failure::error("the learner is not initialised"));
+        };
+        let hand = Self::hand(&session.arm, &self.inputs.q_meas);
+        if self.stale {
+            self.refresh();
+        }
+        let (teach, execute) = (self.inputs.teach, self.inputs.execute);
+        let mut result = Ok(());
+        if teach {
+            if !self.last_teach && self.movement.take().is_some() {
+                self.outputs.executing = false;
+                notes.event("teaching started: the running movement is abandoned");
+            }
+            self.record(time, &hand);
+        } else if self.last_teach {
+            self.finish_recording(notes);
+            if self.stale {
+                self.refresh();
+            }
+        }
+        if execute && !self.last_execute {
+            if teach {
+                notes.warn("execute ignored while teach is high");
+            } else {
+                result = self.start_movement(&hand, notes);
+            }
+        }
+        self.last_teach = teach;
+        self.last_execute = execute;
+        if teach {
+            self.set_reference(self.inputs.q_meas, &hand);
+        } else if let Some(movement) = &self.movement {
+            let elapsed = movement.plan.elapsed + step;
+            self.advance_movement(elapsed, notes);
+        }
+        result
+    }
+
+    fn get_real(&self, id: Var) -> f64 {
+        let (p, i, o) = (&self.parameters, &self.inputs, &self.outputs);
+        match id {
+            Var::UTrig => p.u_trig,
+            Var::Duration => p.duration,
+            Var::DmpAlphaY => p.dmp.alpha_y,
+            Var::DmpBetaY => p.dmp.beta_y,
+            Var::DmpAlphaZ => p.dmp.alpha_z,
+            Var::GpLengthScale(a) => p.gp.initial.length_scales[a],
+            Var::GpSignalStd => p.gp.initial.signal_std,
+            Var::GpNoiseStd => p.gp.initial.noise_std,
+            Var::Candidate(k, a) => p.candidates[k][a],
+            Var::GoalPosition(a) => i.goal_position[a],
+            Var::GoalOrientation(c) => i.goal_orientation[c],
+            Var::QMeas(j) => i.q_meas[j],
+            Var::QRef(j) => o.q_ref[j],
+            Var::XRefPosition(a) => o.x_ref_position[a],
+            Var::XRefOrientation(c) => o.x_ref_orientation[c],
+            Var::Uncertainty => o.uncertainty,
+            Var::Phase => o.phase,
+            Var::CandidateU(k) => o.candidate_u[k],
+            Var::IkResidual => o.ik_residual,
+            _ => f64::NAN,
+        }
+    }
+
+    fn get_integer(&self, id: Var) -> i32 {
+        match id {
+            Var::NSamples => self.parameters.n_samples as i32,
+            Var::DmpNBasis => self.parameters.dmp.n_basis as i32,
+            Var::Policy => self.parameters.policy,
+            Var::Seed => self.parameters.seed,
+            Var::CandidatesN => self.parameters.candidates_n as i32,
+            Var::NDemos => self.outputs.n_demos,
+            Var::NextRequest => self.outputs.next_request,
+            _ => 0,
+        }
+    }
+
+    fn get_boolean(&self, id: Var) -> bool {
+        match id {
+            Var::GpOptimize => self.parameters.gp.optimize,
+            Var::Execute => self.inputs.execute,
+            Var::Teach => self.inputs.teach,
+            Var::Confident => self.outputs.confident,
+            Var::RequestDemo => self.outputs.request_demo,
+            Var::Executing => self.outputs.executing,
+            Var::AllConfident => self.outputs.all_confident,
+            _ => false,
+        }
+    }
+
+    fn get_string(&self, id: Var) -> &str {
+        match id {
+            Var::LibraryPath => &self.parameters.library_path,
+            Var::RobotDescription => &self.parameters.robot_description,
+            _ => "",
+        }
+    }
+
+    fn set_real(&mut self, id: Var, value: f64) -> Result<(), Failure> {
+        let p = &mut self.parameters;
+        match id {
+            Var::UTrig => check_positive(value).map(|()| p.u_trig = value)?,
+            Var::Duration => check_positive(value).map(|()| p.duration = value)?,
+            Var::DmpAlphaY => check_positive(value).map(|()| p.dmp.alpha_y = value)?,
+            Var::DmpBetaY => check_positive(value).map(|()| p.dmp.beta_y = value)?,
+            Var::DmpAlphaZ => check_positive(value).map(|()| p.dmp.alpha_z = value)?,
+            Var::GpLengthScale(a) => {
+                check_positive(value).map(|()| p.gp.initial.length_scales[a] = value)?
+            }
+            Var::GpSignalStd => check_positive(value).map(|()| p.gp.initial.signal_std = value)?,
+            Var::GpNoiseStd => check_positive(value).map(|()| p.gp.initial.noise_std = value)?,
+            Var::Candidate(k, a) => check_coordinate(value).map(|()| p.candidates[k][a] = value)?,
+            Var::GoalPosition(a) => {
+                check_coordinate(value).map(|()| self.inputs.goal_position[a] = value)?
+            }
+            Var::GoalOrientation(c) => {
+                if !value.is_finite() {
+                    return Err(Failure::error(format!(
+                        "{value} is not a finite quaternion component"
+                    )));
+                }
+                self.inputs.goal_orientation[c] = value;
+            }
+            Var::QMeas(j) => {
+                if !value.is_finite() {
+                    return Err(Failure::error(format!(
+                        "{value} rad is not a finite joint position"
+                    )));
+                }
+                self.inputs.q_meas[j] = value;
+                return Ok(());
+            }
+            _ => return Err(Failure::error("not a settable Real")),
+        }
+        self.stale = true;
+        Ok(())
+    }
+
+    fn set_integer(&mut self, id: Var, value: i32) -> Result<(), Failure> {
+        let p = &mut self.parameters;
+        match id {
+            Var::NSamples => p.n_samples = check_count(value, 2, 10_000)?,
+            Var::DmpNBasis => p.dmp.n_basis = check_count(value, 1, 1_000)?,
+            Var::Policy => {
+                RequestPolicy::try_from(value).map_err(|e| Failure::error(e.to_string()))?;
+                p.policy = value;
+            }
+            Var::Seed => {
+                p.seed = value;
+                if let Some(session) = self.session.as_mut() {
+                    session.rng = ChaCha8Rng::seed_from_u64(value as u64);
+                }
+            }
+            Var::CandidatesN => p.candidates_n = check_count(value, 0, MAX_CANDIDATES as i32)?,
+            _ => return Err(Failure::error("not a settable Integer")),
+        }
+        self.stale = true;
+        Ok(())
+    }
+
+    fn set_boolean(&mut self, id: Var, value: bool) -> Result<(), Failure> {
+        match id {
+            Var::GpOptimize => self.parameters.gp.optimize = value,
+            Var::Execute => self.inputs.execute = value,
+            Var::Teach => self.inputs.teach = value,
+            _ => return Err(Failure::error("not a settable Boolean")),
+        }
+        Ok(())
+    }
+
+    fn set_string(&mut self, id: Var, value: &str) -> Result<(), Failure> {
+        match id {
+            Var::LibraryPath => self.parameters.library_path = value.to_owned(),
+            Var::RobotDescription => self.parameters.robot_description = value.to_owned(),
+            _ => return Err(Failure::error("not a settable String")),
+        }
+        Ok(())
+    }
+
+    fn to_bytes(&self) -> Result<Vec<u8>, Failure> {
+        let session = self.session.as_ref().map(|s| SessionSnapshot {
+            library: Library::from_demonstrations(s.gp.demonstrations().to_vec()).to_bytes(),
+            kernel: s.gp.kernel(),
+            rng_seed: s.rng.get_seed(),
+            rng_word_pos: s.rng.get_word_pos(),
+        });
+        let snapshot = Snapshot {
+            parameters: self.parameters.clone(),
+            inputs: self.inputs.clone(),
+            outputs: self.outputs.clone(),
+            last_execute: self.last_execute,
+            last_teach: self.last_teach,
+            stale: self.stale,
+            recording: self.recording.clone(),
+            session,
+            movement: self.movement.as_ref().map(|m| m.plan.clone()),
+        };
+        serde_json::to_vec(&snapshot)
+            .map_err(|e| Failure::error(format!("cannot serialize the state: {e}")))
+    }
+
+    fn restore(&self, bytes: &[u8]) -> Result<Self, Failure> {
+        let snapshot: Snapshot = serde_json::from_slice(bytes)
+            .map_err(|e| Failure::error(format!("not a serialized state: {e}")))?;
+        let mut learner = Self {
+            table: Arc::clone(&self.table),
+            resources: self.resources.clone(),
+            parameters: snapshot.parameters,
+            inputs: snapshot.inputs,
+            outputs: snapshot.outputs,
+            session: None,
+            recording: snapshot.recording,
+            movement: None,
+            last_execute: snapshot.last_execute,
+            last_teach: snapshot.last_teach,
+            stale: snapshot.stale,
+        };
+        if let Some(saved) = snapshot.session {
+            let library = Library::from_bytes(&saved.library)
+                .map_err(|e| Failure::error(format!("the serialized library is corrupt: {e}")))?;
+            learner.check_library(&library)?;
+            let demonstrations = library.demonstrations();
+            let gp = if demonstrations.is_empty() {
+                TrajectoryGp::new(learner.parameters.n_samples, learner.parameters.gp)
+            } else {
+                TrajectoryGp::fit_with_kernel(demonstrations, learner.parameters.gp, saved.kernel)
+            }
+            .map_err(|e| Failure::error(format!("cannot rebuild the GPs: {e}")))?;
+            let arm = learner.load_arm()?;
+            if let Some(plan) = snapshot.movement {
+                let mut rollout = Self::rollout(&gp, &learner.parameters.dmp, &plan)?;
+                rollout.advance_to(plan.elapsed);
+                learner.movement = Some(Movement {
+                    plan,
+                    rollout,
+                    ik_warned: false,
+                });
+            }
+            let mut rng = ChaCha8Rng::from_seed(saved.rng_seed);
+            rng.set_word_pos(saved.rng_word_pos);
+            learner.session = Some(Session {
+                arm: Arc::new(arm),
+                ik: IkSolver::new(IkSettings::default()),
+                gp,
+                rng,
+            });
+        }
+        Ok(learner)
+    }
+}

@@ -1,1 +1,552 @@
-//! (to be written)
+//! The FMU's variable table (DESIGN.md §3): the single source of truth for value
+//! references, types, causality, variability, start values and units. The FMI layer
+//! dispatches on it, `packaging` writes modelDescription.xml from it, and the GUID
+//! is a hash of it.
+
+use sha2::{Digest, Sha256};
+
+use crate::fmi2::model::{Causality, Initial, ScalarVariable, Start, ValueType, Variability};
+use crate::learner::Parameters;
+
+/// Number of candidate contexts the FMU can rank (`candidate[1..32]`).
+pub const MAX_CANDIDATES: usize = 32;
+/// Joints of the arm (`q_meas[1..7]`, `q_ref[1..7]`).
+pub const N_JOINTS: usize = 7;
+
+/// Every variable of the interface; indices are 0-based, names 1-based.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Var {
+    UTrig,
+    NSamples,
+    Duration,
+    DmpNBasis,
+    DmpAlphaY,
+    DmpBetaY,
+    DmpAlphaZ,
+    GpOptimize,
+    /// `gp.length_scale[i + 1]`
+    GpLengthScale(usize),
+    GpSignalStd,
+    GpNoiseStd,
+    LibraryPath,
+    RobotDescription,
+    Policy,
+    Seed,
+    CandidatesN,
+    /// `candidate[k + 1].x/.y/.z` for axis 0, 1, 2.
+    Candidate(usize, usize),
+    /// `goal.x/.y/.z` for axis 0, 1, 2.
+    GoalPosition(usize),
+    /// `goal.qw/.qx/.qy/.qz` for 0..4.
+    GoalOrientation(usize),
+    /// `q_meas[i + 1]`
+    QMeas(usize),
+    Execute,
+    Teach,
+    /// `q_ref[i + 1]`
+    QRef(usize),
+    /// `x_ref.x/.y/.z` for axis 0, 1, 2.
+    XRefPosition(usize),
+    /// `x_ref.qw/.qx/.qy/.qz` for 0..4.
+    XRefOrientation(usize),
+    Uncertainty,
+    Confident,
+    RequestDemo,
+    Executing,
+    Phase,
+    NDemos,
+    /// `candidate_u[k + 1]`
+    CandidateU(usize),
+    NextRequest,
+    AllConfident,
+    IkResidual,
+}
+
+pub type Variable = ScalarVariable<Var>;
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+const QUATERNION: [&str; 4] = ["qw", "qx", "qy", "qz"];
+
+/// Builds rows in order, assigning value references 0, 1, 2, …
+struct TableBuilder(Vec<Variable>);
+
+impl TableBuilder {
+    #[allow(clippy::too_many_arguments)]
+    fn add(
+        &mut self,
+        id: Var,
+        name: String,
+        causality: Causality,
+        variability: Variability,
+        start: Start,
+        unit: Option<&'static str>,
+        description: String,
+    ) {
+        let initial = match causality {
+            Causality::Output => Initial::Calculated,
+            Causality::Parameter | Causality::Input => Initial::Exact,
+        };
+        let value_reference = self.0.len() as u32;
+        self.0.push(ScalarVariable {
+            id,
+            name,
+            value_reference,
+            causality,
+            variability,
+            initial,
+            start,
+            unit,
+            description,
+        });
+    }
+
+    fn parameter(
+        &mut self,
+        id: Var,
+        name: &str,
+        tunable: bool,
+        start: Start,
+        unit: Option<&'static str>,
+        description: &str,
+    ) {
+        let variability = if tunable {
+            Variability::Tunable
+        } else {
+            Variability::Fixed
+        };
+        self.add(
+            id,
+            name.to_owned(),
+            Causality::Parameter,
+            variability,
+            start,
+            unit,
+            description.to_owned(),
+        );
+    }
+
+    fn input(
+        &mut self,
+        id: Var,
+        name: String,
+        start: Start,
+        unit: Option<&'static str>,
+        description: String,
+    ) {
+        let variability = discrete_unless_real(start.value_type());
+        self.add(
+            id,
+            name,
+            Causality::Input,
+            variability,
+            start,
+            unit,
+            description,
+        );
+    }
+
+    fn output(
+        &mut self,
+        id: Var,
+        name: String,
+        value_type: ValueType,
+        unit: Option<&'static str>,
+        description: String,
+    ) {
+        let variability = discrete_unless_real(value_type);
+        self.add(
+            id,
+            name,
+            Causality::Output,
+            variability,
+            Start::None(value_type),
+            unit,
+            description,
+        );
+    }
+}
+
+/// FMI 2.0 §2.2.7: only Real variables may be continuous.
+fn discrete_unless_real(value_type: ValueType) -> Variability {
+    if value_type == ValueType::Real {
+        Variability::Continuous
+    } else {
+        Variability::Discrete
+    }
+}
+
+/// The variable table, start values from [`Parameters::default`] and the inputs'
+/// rest values.
+pub fn table() -> Vec<Variable> {
+    use Start::{Boolean, Integer, Real};
+    let p = Parameters::default();
+    let mut t = TableBuilder(Vec::new());
+    let (m, rad, s) = (Some("m"), Some("rad"), Some("s"));
+
+    t.parameter(
+        Var::UTrig,
+        "u_trig",
+        true,
+        Real(p.u_trig),
+        m,
+        "Uncertainty threshold u_trig (Algorithm 1, line 4)",
+    );
+    t.parameter(
+        Var::NSamples,
+        "n_samples",
+        false,
+        Integer(p.n_samples as i32),
+        None,
+        "Samples per trajectory N",
+    );
+    t.parameter(
+        Var::Duration,
+        "duration",
+        true,
+        Real(p.duration),
+        s,
+        "Duration of a generated movement",
+    );
+    t.parameter(
+        Var::DmpNBasis,
+        "dmp.n_basis",
+        false,
+        Integer(p.dmp.n_basis as i32),
+        None,
+        "DMP basis functions per axis (Eq. 6)",
+    );
+    t.parameter(
+        Var::DmpAlphaY,
+        "dmp.alpha_y",
+        false,
+        Real(p.dmp.alpha_y),
+        None,
+        "DMP spring gain alpha_y (Eq. 6)",
+    );
+    t.parameter(
+        Var::DmpBetaY,
+        "dmp.beta_y",
+        false,
+        Real(p.dmp.beta_y),
+        None,
+        "DMP damper gain beta_y (Eq. 6)",
+    );
+    t.parameter(
+        Var::DmpAlphaZ,
+        "dmp.alpha_z",
+        false,
+        Real(p.dmp.alpha_z),
+        None,
+        "DMP phase decay alpha_z (Eq. 6)",
+    );
+    t.parameter(
+        Var::GpOptimize,
+        "gp.optimize",
+        false,
+        Boolean(p.gp.optimize),
+        None,
+        "Fit the GP hyperparameters by maximum likelihood, or use the given ones",
+    );
+    for (i, length_scale) in p.gp.initial.length_scales.iter().enumerate() {
+        let name = format!("gp.length_scale[{}]", i + 1);
+        let description = format!(
+            "GP length scale of context axis {} (Eq. 1), initial or fixed",
+            AXES[i]
+        );
+        t.parameter(
+            Var::GpLengthScale(i),
+            &name,
+            false,
+            Real(*length_scale),
+            m,
+            &description,
+        );
+    }
+    t.parameter(
+        Var::GpSignalStd,
+        "gp.signal_std",
+        false,
+        Real(p.gp.initial.signal_std),
+        m,
+        "GP signal standard deviation (Eq. 1), initial or fixed",
+    );
+    t.parameter(
+        Var::GpNoiseStd,
+        "gp.noise_std",
+        false,
+        Real(p.gp.initial.noise_std),
+        m,
+        "GP noise standard deviation (Eq. 2), initial or fixed",
+    );
+    t.parameter(Var::LibraryPath, "library_path", false, Start::String(p.library_path.clone()), None, "Demonstration library file: loaded at initialisation, saved atomically after every new demonstration; empty keeps it in memory");
+    t.parameter(
+        Var::RobotDescription,
+        "robot_description",
+        false,
+        Start::String(p.robot_description.clone()),
+        None,
+        "URDF of the arm; empty means the arm shipped in resources/",
+    );
+    t.parameter(
+        Var::Policy,
+        "policy",
+        true,
+        Integer(p.policy),
+        None,
+        "Request policy: 1 most uncertain, 2 uniform random, 3 greatest expected reduction",
+    );
+    t.parameter(
+        Var::Seed,
+        "seed",
+        true,
+        Integer(p.seed),
+        None,
+        "Seed of the random request policy",
+    );
+    t.parameter(
+        Var::CandidatesN,
+        "candidates.n",
+        true,
+        Integer(p.candidates_n as i32),
+        None,
+        "Number of candidate contexts in use (0 to 32)",
+    );
+    for k in 0..MAX_CANDIDATES {
+        for (a, axis) in AXES.iter().enumerate() {
+            let name = format!("candidate[{}].{axis}", k + 1);
+            let description = format!("Candidate context {}, {axis} coordinate", k + 1);
+            t.parameter(
+                Var::Candidate(k, a),
+                &name,
+                true,
+                Real(p.candidates[k][a]),
+                m,
+                &description,
+            );
+        }
+    }
+
+    let goal = crate::learner::Inputs::default();
+    for (a, axis) in AXES.iter().enumerate() {
+        t.input(
+            Var::GoalPosition(a),
+            format!("goal.{axis}"),
+            Real(goal.goal_position[a]),
+            m,
+            format!("Goal (the context): {axis} of the hand position"),
+        );
+    }
+    for (i, component) in QUATERNION.iter().enumerate() {
+        t.input(
+            Var::GoalOrientation(i),
+            format!("goal.{component}"),
+            Real(goal.goal_orientation[i]),
+            None,
+            format!("Hand orientation at the goal, quaternion {component}"),
+        );
+    }
+    for i in 0..N_JOINTS {
+        t.input(
+            Var::QMeas(i),
+            format!("q_meas[{}]", i + 1),
+            Real(goal.q_meas[i]),
+            rad,
+            format!("Measured position of joint {}", i + 1),
+        );
+    }
+    t.input(
+        Var::Execute,
+        "execute".into(),
+        Boolean(goal.execute),
+        None,
+        "Rising edge: reach the goal if confident, else raise request_demo".into(),
+    );
+    t.input(
+        Var::Teach,
+        "teach".into(),
+        Boolean(goal.teach),
+        None,
+        "While true the hand is recorded; the falling edge adds the demonstration".into(),
+    );
+
+    for i in 0..N_JOINTS {
+        t.output(
+            Var::QRef(i),
+            format!("q_ref[{}]", i + 1),
+            ValueType::Real,
+            rad,
+            format!("Reference position of joint {}", i + 1),
+        );
+    }
+    for (a, axis) in AXES.iter().enumerate() {
+        t.output(
+            Var::XRefPosition(a),
+            format!("x_ref.{axis}"),
+            ValueType::Real,
+            m,
+            format!("Cartesian hand reference, {axis}"),
+        );
+    }
+    for (i, component) in QUATERNION.iter().enumerate() {
+        t.output(
+            Var::XRefOrientation(i),
+            format!("x_ref.{component}"),
+            ValueType::Real,
+            None,
+            format!("Hand orientation reference, quaternion {component}"),
+        );
+    }
+    t.output(
+        Var::Uncertainty,
+        "uncertainty".into(),
+        ValueType::Real,
+        m,
+        "Uncertainty u of the current goal (Eq. 5)".into(),
+    );
+    t.output(
+        Var::Confident,
+        "confident".into(),
+        ValueType::Boolean,
+        None,
+        "u < u_trig".into(),
+    );
+    t.output(
+        Var::RequestDemo,
+        "request_demo".into(),
+        ValueType::Boolean,
+        None,
+        "The learner asks for a demonstration of the current goal".into(),
+    );
+    t.output(
+        Var::Executing,
+        "executing".into(),
+        ValueType::Boolean,
+        None,
+        "A generated movement is running".into(),
+    );
+    t.output(
+        Var::Phase,
+        "phase".into(),
+        ValueType::Real,
+        None,
+        "Phase of the running movement in [0, 1]".into(),
+    );
+    t.output(
+        Var::NDemos,
+        "n_demos".into(),
+        ValueType::Integer,
+        None,
+        "Demonstrations in the library".into(),
+    );
+    for k in 0..MAX_CANDIDATES {
+        t.output(
+            Var::CandidateU(k),
+            format!("candidate_u[{}]", k + 1),
+            ValueType::Real,
+            m,
+            format!("Uncertainty u of candidate {} (Eq. 5)", k + 1),
+        );
+    }
+    t.output(
+        Var::NextRequest,
+        "next_request".into(),
+        ValueType::Integer,
+        None,
+        "Candidate (1-based) the policy asks to demonstrate next; 0 = none".into(),
+    );
+    t.output(
+        Var::AllConfident,
+        "all_confident".into(),
+        ValueType::Boolean,
+        None,
+        "Every candidate is below u_trig".into(),
+    );
+    t.output(
+        Var::IkResidual,
+        "ik_residual".into(),
+        ValueType::Real,
+        m,
+        "Position error of the inverse-kinematics solution".into(),
+    );
+    t.0
+}
+
+/// The GUID: a SHA-256 of every attribute of the table (descriptions included), in
+/// the 8-4-4-4-12 form. Any change of the interface changes it, and the
+/// modelDescription.xml written from the same table carries the same value.
+pub fn guid(table: &[Variable]) -> String {
+    let mut hash = Sha256::new();
+    hash.update(b"GpDmpActiveLearner/FMI2-CS\n");
+    for v in table {
+        let row = format!(
+            "{}|{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{}\n",
+            v.value_reference,
+            v.name,
+            v.value_type(),
+            v.causality,
+            v.variability,
+            v.initial,
+            v.start,
+            v.unit,
+            v.description
+        );
+        hash.update(row.as_bytes());
+    }
+    let hex: String = hash
+        .finalize()
+        .iter()
+        .take(16)
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &hex[0..8],
+        &hex[8..12],
+        &hex[12..16],
+        &hex[16..20],
+        &hex[20..32]
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashSet;
+
+    #[test]
+    fn value_references_are_indices_and_names_unique() {
+        let table = table();
+        let mut names = HashSet::new();
+        for (i, v) in table.iter().enumerate() {
+            assert_eq!(v.value_reference as usize, i);
+            assert!(names.insert(v.name.clone()), "duplicate {}", v.name);
+        }
+        assert!(
+            names.contains("candidate[32].z")
+                && names.contains("candidate_u[32]")
+                && names.contains("q_ref[7]")
+        );
+    }
+
+    #[test]
+    fn outputs_have_no_start_and_others_do() {
+        for v in table() {
+            let has_start = !matches!(v.start, Start::None(_));
+            assert_eq!(has_start, v.causality != Causality::Output, "{}", v.name);
+        }
+    }
+
+    #[test]
+    fn guid_follows_the_interface() {
+        let table = table();
+        let guid = guid(&table);
+        assert_eq!(guid.len(), 38);
+        assert_eq!(guid, super::guid(&super::table()));
+        let mut renamed = table.clone();
+        renamed[0].name = "u_threshold".into();
+        assert_ne!(guid, super::guid(&renamed));
+        let mut restarted = table;
+        restarted[0].start = Start::Real(0.1);
+        assert_ne!(guid, super::guid(&restarted));
+    }
+}

@@ -1,0 +1,219 @@
+//! What the generic FMI 2.0 layer needs from a model: its variable table and the
+//! safe [`Model`] trait that the C entry points dispatch to.
+//!
+//! Nothing here is unsafe or C-typed; a model implements [`Model`] in plain Rust.
+
+use std::path::Path;
+
+/// The `causality` attribute of a ScalarVariable (FMI 2.0 §2.2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+}
+
+/// The `variability` attribute of a ScalarVariable (FMI 2.0 §2.2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// The `initial` attribute of a ScalarVariable (FMI 2.0 §2.2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Calculated,
+}
+
+/// The four FMI 2.0 value types.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ValueType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+/// A start value; variables with `initial = calculated` have none.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Start {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+    /// No start value, of the given type.
+    None(ValueType),
+}
+
+impl Start {
+    /// The value type this start value belongs to.
+    pub fn value_type(&self) -> ValueType {
+        match self {
+            Start::Real(_) => ValueType::Real,
+            Start::Integer(_) => ValueType::Integer,
+            Start::Boolean(_) => ValueType::Boolean,
+            Start::String(_) => ValueType::String,
+            Start::None(value_type) => *value_type,
+        }
+    }
+}
+
+/// One ScalarVariable of modelDescription.xml; `id` is the model's own name for it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScalarVariable<Id> {
+    pub id: Id,
+    pub name: String,
+    pub value_reference: u32,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Initial,
+    pub start: Start,
+    pub unit: Option<&'static str>,
+    pub description: String,
+}
+
+impl<Id> ScalarVariable<Id> {
+    pub fn value_type(&self) -> ValueType {
+        self.start.value_type()
+    }
+}
+
+/// Severity of a failed model call, mapped to `fmi2Discard`, `fmi2Error`, `fmi2Fatal`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Severity {
+    /// The call was refused but the instance is unchanged and usable (`fmi2Discard`).
+    Discard,
+    /// The call failed (`fmi2Error`).
+    Error,
+}
+
+/// A failed model call: its severity and a message for the logger.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+pub struct Failure {
+    pub severity: Severity,
+    pub message: String,
+}
+
+impl Failure {
+    pub fn error(message: impl Into<String>) -> Self {
+        Self {
+            severity: Severity::Error,
+            message: message.into(),
+        }
+    }
+    pub fn discard(message: impl Into<String>) -> Self {
+        Self {
+            severity: Severity::Discard,
+            message: message.into(),
+        }
+    }
+}
+
+/// Log categories declared in modelDescription.xml; `LogCategories` there lists
+/// [`LogCategory::ALL`] in this order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LogCategory {
+    /// Calls answered with `fmi2Error` or `fmi2Discard`.
+    StatusError,
+    /// Calls answered with `fmi2Warning`.
+    StatusWarning,
+    /// What the model did: demonstrations added, movements started and finished.
+    Events,
+}
+
+impl LogCategory {
+    pub const ALL: [LogCategory; 3] = [
+        LogCategory::StatusError,
+        LogCategory::StatusWarning,
+        LogCategory::Events,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            LogCategory::StatusError => "logStatusError",
+            LogCategory::StatusWarning => "logStatusWarning",
+            LogCategory::Events => "logEvents",
+        }
+    }
+
+    pub fn description(self) -> &'static str {
+        match self {
+            LogCategory::StatusError => {
+                "Calls that return fmi2Error or fmi2Discard, with the reason"
+            }
+            LogCategory::StatusWarning => {
+                "Calls that return fmi2Warning, e.g. a rejected demonstration"
+            }
+            LogCategory::Events => {
+                "Demonstrations added, requests raised, movements started and finished"
+            }
+        }
+    }
+}
+
+/// Messages a model call emits besides its result: warnings (the call then returns
+/// `fmi2Warning`) and events.
+#[derive(Debug, Default)]
+pub struct Notes {
+    pub warnings: Vec<String>,
+    pub events: Vec<String>,
+}
+
+impl Notes {
+    pub fn warn(&mut self, message: impl Into<String>) {
+        self.warnings.push(message.into());
+    }
+    pub fn event(&mut self, message: impl Into<String>) {
+        self.events.push(message.into());
+    }
+}
+
+/// A model exported through the FMI 2.0 Co-Simulation layer.
+///
+/// Value references index [`Model::variables`]; the layer checks type, causality
+/// and the instance state before calling a getter or setter, so the model only
+/// validates values.
+pub trait Model: Sized + Send + Clone {
+    /// The model's own name for a variable.
+    type Id: Copy;
+
+    /// The GUID written into modelDescription.xml and checked by `fmi2Instantiate`.
+    fn guid() -> String;
+
+    /// Every variable, with `value_reference` equal to its index.
+    fn variables(&self) -> &[ScalarVariable<Self::Id>];
+
+    /// A new instance with start values. `resources` is the unpacked `resources/`
+    /// folder of the FMU, if the importer gave one.
+    fn instantiate(resources: Option<&Path>) -> Result<Self, Failure>;
+
+    /// Back to start values (`fmi2Reset`), keeping the resource folder.
+    fn reset(&mut self) -> Result<(), Failure>;
+
+    /// Called by `fmi2ExitInitializationMode`: parameters are final.
+    fn exit_initialization(&mut self, notes: &mut Notes) -> Result<(), Failure>;
+
+    /// One communication step from `time` to `time + step` (`fmi2DoStep`).
+    fn do_step(&mut self, time: f64, step: f64, notes: &mut Notes) -> Result<(), Failure>;
+
+    fn get_real(&self, id: Self::Id) -> f64;
+    fn get_integer(&self, id: Self::Id) -> i32;
+    fn get_boolean(&self, id: Self::Id) -> bool;
+    fn get_string(&self, id: Self::Id) -> &str;
+    fn set_real(&mut self, id: Self::Id, value: f64) -> Result<(), Failure>;
+    fn set_integer(&mut self, id: Self::Id, value: i32) -> Result<(), Failure>;
+    fn set_boolean(&mut self, id: Self::Id, value: bool) -> Result<(), Failure>;
+    fn set_string(&mut self, id: Self::Id, value: &str) -> Result<(), Failure>;
+
+    /// The complete state as bytes (`fmi2SerializeFMUstate`); `fmi2GetFMUstate`
+    /// keeps a clone instead.
+    fn to_bytes(&self) -> Result<Vec<u8>, Failure>;
+    /// The state [`Model::to_bytes`] wrote, rebuilt in this instance's environment
+    /// (its resource folder).
+    fn restore(&self, bytes: &[u8]) -> Result<Self, Failure>;
+}
