@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use crate::demonstration::Demonstration;
 use crate::dmp::{CartesianDmp, DmpRollout, DmpSettings};
 use crate::fmi2::model::{Failure, Model, Notes, ScalarVariable};
-use crate::gp::{GpSettings, TrajectoryGp, UnitKernel};
+use crate::gp::{GpSettings, TrajectoryGp};
 use crate::kinematics::{Arm, IkSettings, IkSolver};
 use crate::library::Library;
 use crate::policy::{RequestPolicy, next_request};
@@ -197,8 +197,8 @@ struct Snapshot {
 
 #[derive(Serialize, Deserialize)]
 struct SessionSnapshot {
+    /// The library file format, which carries the kernel in use.
     library: Vec<u8>,
-    kernel: UnitKernel,
     /// The policy's random stream: seed and position.
     rng_seed: [u8; 32],
     rng_word_pos: u128,
@@ -278,42 +278,46 @@ impl Learner {
         Ok(arm)
     }
 
-    /// Loads `library_path`: a missing file is an empty library; anything unreadable
-    /// is an error and the file is left as it is (it is only ever written after a
-    /// demonstration was added to what it held).
-    fn load_library(&self) -> Result<Library, Failure> {
+    /// Loads `library_path`: a missing file (or no path) is an empty library; a file
+    /// that cannot be read or parsed is an error and is left as it is (it is only
+    /// ever written after a demonstration was added to everything it held).
+    fn load_library(&self) -> Result<Option<Library>, Failure> {
         let path = Path::new(&self.parameters.library_path);
         if self.parameters.library_path.is_empty() || !path.exists() {
-            return Ok(Library::new());
+            return Ok(None);
         }
-        Library::load(path)
-            .map_err(|e| Failure::error(format!("cannot load the library {}: {e}", path.display())))
+        let library = Library::load(path)
+            .map_err(|e| Failure::error(format!("cannot load the library {}: {e}", path.display())))?;
+        if library.n_samples() != self.parameters.n_samples {
+            return Err(Failure::error(format!(
+                "the library {} holds demonstrations of {} samples but n_samples is {}",
+                path.display(),
+                library.n_samples(),
+                self.parameters.n_samples
+            )));
+        }
+        Ok(Some(library))
     }
 
-    fn gp_from(&self, demonstrations: &[Demonstration]) -> Result<TrajectoryGp, Failure> {
+    /// The GPs of a library: with its stored kernel when it was built with the FMU's
+    /// GP settings, re-fitted under the FMU's settings otherwise.
+    fn gp_of(&self, library: Option<&Library>, notes: &mut Notes) -> Result<TrajectoryGp, Failure> {
         let settings = self.parameters.gp;
-        let gp = if demonstrations.is_empty() {
-            TrajectoryGp::new(self.parameters.n_samples, settings)
-        } else {
-            TrajectoryGp::fit(demonstrations, settings)
+        let gp = match library {
+            None => TrajectoryGp::new(self.parameters.n_samples, settings),
+            Some(library) if *library.gp_settings() == settings => {
+                return library.to_gp().map_err(|e| Failure::error(format!("cannot rebuild the GPs: {e}")));
+            }
+            Some(library) => {
+                notes.event("the library was built with other GP settings: re-fitting under the FMU's");
+                if library.demonstrations().is_empty() {
+                    TrajectoryGp::new(self.parameters.n_samples, settings)
+                } else {
+                    TrajectoryGp::fit(library.demonstrations(), settings)
+                }
+            }
         };
         gp.map_err(|e| Failure::error(format!("cannot build the GPs: {e}")))
-    }
-
-    fn check_library(&self, library: &Library) -> Result<(), Failure> {
-        match library
-            .demonstrations()
-            .iter()
-            .find(|d| d.n_samples() != self.parameters.n_samples)
-        {
-            Some(d) => Err(Failure::error(format!(
-                "the library {} holds demonstrations of {} samples but n_samples is {}",
-                self.parameters.library_path,
-                d.n_samples(),
-                self.parameters.n_samples
-            ))),
-            None => Ok(()),
-        }
     }
 
     fn hand(arm: &Arm, q: &[f64; N_JOINTS]) -> Isometry3<f64> {
@@ -406,8 +410,7 @@ impl Learner {
             return;
         }
         if !self.parameters.library_path.is_empty() {
-            let library = Library::from_demonstrations(gp.demonstrations().to_vec());
-            if let Err(e) = library.save(Path::new(&self.parameters.library_path)) {
+            if let Err(e) = Library::from_gp(&gp).save(Path::new(&self.parameters.library_path)) {
                 notes.warn(format!(
                     "demonstration added in memory, but saving the library {} failed: {e}",
                     self.parameters.library_path
@@ -496,9 +499,9 @@ impl Learner {
     ) -> Result<DmpRollout, Failure> {
         let goal = Vector3::from(plan.goal);
         let prediction = gp.predict(&[goal]).remove(0);
-        let dmp = CartesianDmp::fit(&prediction.mean, *settings)
-            .map_err(|e| Failure::discard(format!("cannot fit the DMP on the GP mean: {e}")))?;
-        Ok(dmp.rollout(Vector3::from(plan.start), goal, plan.duration))
+        CartesianDmp::fit(&prediction.mean, *settings)
+            .and_then(|dmp| dmp.rollout(Vector3::from(plan.start), goal, plan.duration))
+            .map_err(|e| Failure::discard(format!("cannot generate the movement from the GP mean: {e}")))
     }
 
     /// Advances the running movement to `elapsed` and solves its IK.
@@ -587,11 +590,10 @@ impl Model for Learner {
     fn exit_initialization(&mut self, notes: &mut Notes) -> Result<(), Failure> {
         let arm = self.load_arm()?;
         let library = self.load_library()?;
-        self.check_library(&library)?;
-        let gp = self.gp_from(library.demonstrations())?;
+        let gp = self.gp_of(library.as_ref(), notes)?;
         let ik = IkSolver::new(IkSettings::default());
         let hand = Self::hand(&arm, &self.inputs.q_meas);
-        if !library.demonstrations().is_empty() {
+        if let Some(library) = &library {
             notes.event(format!(
                 "library {} loaded: {} demonstrations",
                 self.parameters.library_path,
@@ -795,8 +797,7 @@ impl Model for Learner {
 
     fn to_bytes(&self) -> Result<Vec<u8>, Failure> {
         let session = self.session.as_ref().map(|s| SessionSnapshot {
-            library: Library::from_demonstrations(s.gp.demonstrations().to_vec()).to_bytes(),
-            kernel: s.gp.kernel(),
+            library: Library::from_gp(&s.gp).to_bytes(),
             rng_seed: s.rng.get_seed(),
             rng_word_pos: s.rng.get_word_pos(),
         });
@@ -832,16 +833,9 @@ impl Model for Learner {
             stale: snapshot.stale,
         };
         if let Some(saved) = snapshot.session {
-            let library = Library::from_bytes(&saved.library)
-                .map_err(|e| Failure::error(format!("the serialized library is corrupt: {e}")))?;
-            learner.check_library(&library)?;
-            let demonstrations = library.demonstrations();
-            let gp = if demonstrations.is_empty() {
-                TrajectoryGp::new(learner.parameters.n_samples, learner.parameters.gp)
-            } else {
-                TrajectoryGp::fit_with_kernel(demonstrations, learner.parameters.gp, saved.kernel)
-            }
-            .map_err(|e| Failure::error(format!("cannot rebuild the GPs: {e}")))?;
+            let gp = Library::from_bytes(&saved.library)
+                .and_then(|library| library.to_gp())
+                .map_err(|e| Failure::error(format!("the serialized library is unusable: {e}")))?;
             let arm = learner.load_arm()?;
             if let Some(plan) = snapshot.movement {
                 let mut rollout = Self::rollout(&gp, &learner.parameters.dmp, &plan)?;
