@@ -26,7 +26,7 @@ const DEFAULT_FMU: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../target/fmu/Gp
 /// the learner GpDmp.fmu (Maeda et al., CoRL 2017), coupled through FMI 2.0 Co-Simulation.
 ///
 /// Scenes are `assembly`, `table` and `free` (models/scenes/*.xml) or a path to an MJCF file
-/// that includes models/arm/lwr.xml. Goals are the scene's `goal:<name>` sites, or `x,y,z`
+/// that includes models/arm/lwr.xml. Goals are the scene's `goal:<name>` sites, or `[x,y,z]`
 /// positions (m, world frame) reached with the hand's start orientation.
 #[derive(Parser)]
 #[command(name = "gpdmp", version)]

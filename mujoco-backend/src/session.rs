@@ -46,7 +46,7 @@ pub struct SessionConfig {
     /// Time (s) the arm is held still after a movement before it is measured, and while
     /// still teaching after a demonstration.
     pub settle_time: f64,
-    /// Duration (s) of the return to the start posture between movements.
+    /// Duration (s) of the final joint blend onto the start posture after the return route.
     pub return_duration: f64,
     /// Seed of the teacher's variability.
     pub seed: u64,
@@ -63,7 +63,7 @@ impl Default for SessionConfig {
         Self {
             control_period: 0.01,
             settle_time: 0.3,
-            return_duration: 2.0,
+            return_duration: 0.5,
             seed: 1,
             teacher: TeacherSettings::default(),
             teacher_avoids_obstacles: true,
@@ -232,10 +232,29 @@ impl Session {
         Ok(())
     }
 
-    /// Drives the arm back to its start posture along a minimum-jerk joint motion.
+    /// Brings the arm back to its start posture the way it came: along the teacher's
+    /// obstacle-aware route to the start pose (a joint-space move could sweep the hand
+    /// through the table), then a short minimum-jerk joint blend onto the exact posture.
     pub fn return_to_start(&mut self) -> Result<(), SessionError> {
-        let from = self.sim.joint_positions();
         let to = self.start_posture();
+        let home = Goal {
+            name: "start".into(),
+            pose: self.kinematics.forward(&to),
+        };
+        let route = self.teacher.intended_motion(
+            &self.sim.hand_pose(),
+            &self.sim.joint_positions(),
+            &home,
+            self.config.control_period,
+            &mut self.kinematics,
+        );
+        // Already at the start, or no route: the blend alone moves the arm.
+        if let Ok(route) = route {
+            for q in &route.joints {
+                self.control_step(Some(q))?;
+            }
+        }
+        let from = self.sim.joint_positions();
         let steps = (self.config.return_duration / self.config.control_period).ceil() as usize;
         for k in 1..=steps {
             let s = minimum_jerk(k as f64 / steps as f64);

@@ -141,6 +141,36 @@ impl Teacher {
             bow,
             duration_scale,
         };
+        self.joint_motion(start, q_start, goal, period, kinematics, variation)
+    }
+
+    /// The intended (noise-free) path as joint references, e.g. for the robot's return to
+    /// its start posture along an obstacle-free route.
+    pub fn intended_motion(
+        &self,
+        start: &Pose,
+        q_start: &JointVector,
+        goal: &Goal,
+        period: f64,
+        kinematics: &mut HandKinematics,
+    ) -> Result<Demonstration, TeacherError> {
+        let variation = Variation {
+            duration_scale: 1.0,
+            ..Variation::default()
+        };
+        self.joint_motion(start, q_start, goal, period, kinematics, variation)
+    }
+
+    /// The path for `variation`, solved into joint references seeded at `q_start`.
+    fn joint_motion(
+        &self,
+        start: &Pose,
+        q_start: &JointVector,
+        goal: &Goal,
+        period: f64,
+        kinematics: &mut HandKinematics,
+        variation: Variation,
+    ) -> Result<Demonstration, TeacherError> {
         let hand = self.path(start, goal, period, variation)?;
         let mut joints = Vec::with_capacity(hand.len());
         let mut seed = *q_start;
