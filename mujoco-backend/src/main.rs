@@ -634,10 +634,15 @@ fn run_bench(args: BenchArgs) -> Result<()> {
     session.teach(&taught)?;
     session.return_to_start()?;
     let bar = progress(args.seconds.ceil() as usize, "simulated s");
-    let (t0, began) = (session.time(), Instant::now());
-    let mut executed = 0;
+    let t0 = session.time();
+    let began = Instant::now();
+    // Time spent in the FMU-driven executions alone (no teacher IK for the return).
+    let (mut executing_sim, mut executing_wall, mut executed) = (0.0, 0.0, 0);
     while session.time() - t0 < args.seconds {
+        let (sim_before, wall_before) = (session.time(), Instant::now());
         let record = session.attempt(&nearby)?;
+        executing_wall += wall_before.elapsed().as_secs_f64();
+        executing_sim += session.time() - sim_before;
         executed += usize::from(record.execution.is_some());
         session.return_to_start()?;
         bar.set_position((session.time() - t0) as u64);
@@ -646,8 +651,15 @@ fn run_bench(args: BenchArgs) -> Result<()> {
     let wall = began.elapsed().as_secs_f64();
     let simulated = session.time() - t0;
     println!(
-        "closed loop with GpDmp.fmu at {:.0} Hz: {simulated:.1} simulated s in {wall:.2} wall-clock s = {:.1} simulated s per wall-clock s ({executed} executions)",
-        1.0 / session.config().control_period,
+        "closed loop with GpDmp.fmu at {:.0} Hz ({executed} executions of a learned primitive):",
+        1.0 / session.config().control_period
+    );
+    println!(
+        "  executing: {executing_sim:.1} simulated s in {executing_wall:.2} wall-clock s = {:.1} simulated s per wall-clock s",
+        executing_sim / executing_wall
+    );
+    println!(
+        "  with the returns to the start posture: {simulated:.1} simulated s in {wall:.2} wall-clock s = {:.1} simulated s per wall-clock s",
         simulated / wall
     );
     session.finish()?;

@@ -1,0 +1,179 @@
+//! Closed-loop runs of GpDmp.fmu with the MuJoCo arm, through FMI as any tool would use it.
+//! Needs the packaged FMU at target/fmu/GpDmp.fmu (the test command builds it first).
+
+use std::path::PathBuf;
+
+use gpdmp_host::fmu::FmuError;
+use gpdmp_host::pose::Pose;
+use gpdmp_host::scene::{self, Goal};
+use gpdmp_host::session::{Session, SessionConfig, SessionError};
+use nalgebra::Vector3;
+
+fn fmu_path() -> PathBuf {
+    let path = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../target/fmu/GpDmp.fmu"
+    ));
+    assert!(
+        path.is_file(),
+        "{} is missing: build it first with `cargo run --release -p gpdmp-packaging --bin package-fmu`",
+        path.display()
+    );
+    path
+}
+
+fn session(scene_name: &str, config: SessionConfig) -> Session {
+    Session::new(&scene::scene_path(scene_name), &fmu_path(), config).expect("session starts")
+}
+
+fn goal_at(name: &str, start: &Pose, x: f64, y: f64, z: f64) -> Goal {
+    Goal {
+        name: name.into(),
+        pose: Pose::new(Vector3::new(x, y, z), start.orientation),
+    }
+}
+
+#[test]
+fn one_demonstration_taught_through_mujoco_lets_the_fmu_reach_a_nearby_goal_within_5_mm() {
+    let mut s = session("free", SessionConfig::default());
+    let start = s.hand_pose();
+    let taught = s
+        .teach(&goal_at("taught", &start, 0.45, 0.25, 0.25))
+        .unwrap();
+    assert_eq!(taught.n_demos, 1);
+    assert!(taught.metrics.contacts.is_empty());
+    s.return_to_start().unwrap();
+
+    let nearby = goal_at("nearby", &start, 0.47, 0.22, 0.27);
+    let attempt = s.attempt(&nearby).unwrap();
+    assert!(
+        attempt.confident,
+        "u = {} vs {}",
+        attempt.uncertainty, attempt.u_trig
+    );
+    assert!(attempt.uncertainty < attempt.u_trig);
+    assert!(!attempt.requested_demo);
+    let execution = attempt.execution.expect("the FMU executed");
+    assert!(
+        execution.metrics.final_position_error < 5e-3,
+        "ended {:.1} mm from the goal",
+        execution.metrics.final_position_error * 1e3
+    );
+    assert!(execution.metrics.contacts.is_empty());
+    // It moved: the executed path starts at the start pose and is several seconds long.
+    let first = execution.executed.poses[0].position;
+    assert!((first - start.position).norm() < 5e-3);
+    assert!(execution.executed.duration() > 2.0);
+    // The hand followed the FMU's Cartesian reference.
+    let reference_end = execution.reference.poses.last().unwrap().position;
+    assert!((reference_end - nearby.pose.position).norm() < 5e-3);
+}
+
+#[test]
+fn a_far_goal_is_requested_and_executed_once_it_has_been_demonstrated() {
+    let mut s = session("free", SessionConfig::default());
+    let start = s.hand_pose();
+    s.teach(&goal_at("taught", &start, 0.45, 0.25, 0.25))
+        .unwrap();
+    s.return_to_start().unwrap();
+    let far = goal_at("far", &start, 0.30, -0.45, 0.45);
+    let attempt = s.attempt(&far).unwrap();
+    assert!(
+        !attempt.confident && attempt.requested_demo,
+        "u = {}",
+        attempt.uncertainty
+    );
+    assert!(attempt.uncertainty >= attempt.u_trig);
+    assert!(attempt.execution.is_none());
+    // Nothing moved while the robot asked for help.
+    assert!((s.hand_pose().position - start.position).norm() < 2e-3);
+
+    let answer = s.teach(&far).unwrap();
+    assert_eq!(answer.n_demos, 2);
+    s.return_to_start().unwrap();
+    let again = s.attempt(&far).unwrap();
+    assert!(
+        again.confident,
+        "u = {} after its demonstration",
+        again.uncertainty
+    );
+    let execution = again.execution.expect("executed");
+    assert!(execution.metrics.final_position_error < 5e-3);
+}
+
+/// The learner knows nothing about obstacles: a primitive taught by a careless teacher that
+/// reaches under the table through its back edge is reproduced by the FMU, and both the
+/// demonstration's and the execution's contacts with the table are detected and reported.
+#[test]
+fn a_run_into_a_goal_behind_the_table_reports_its_contacts() {
+    let config = SessionConfig {
+        teacher_avoids_obstacles: false,
+        ..SessionConfig::default()
+    };
+    let mut s = session("table", config);
+    let start = s.hand_pose();
+    let under_table = goal_at("under_table", &start, 0.66, 0.0, 0.20);
+    let taught = s.teach(&under_table).unwrap();
+    assert!(
+        taught
+            .metrics
+            .contacts
+            .iter()
+            .any(|c| c.obstacle.starts_with("table")),
+        "{:?}",
+        taught.metrics.contacts
+    );
+    s.return_to_start().unwrap();
+    let attempt = s.attempt(&under_table).unwrap();
+    let execution = attempt
+        .execution
+        .expect("confident at its own demonstration");
+    let table = execution
+        .metrics
+        .contacts
+        .iter()
+        .find(|c| c.obstacle.starts_with("table"))
+        .unwrap_or_else(|| panic!("no table contact: {:?}", execution.metrics.contacts));
+    assert!(table.max_force > 1.0);
+    assert!(table.steps > 0);
+    let began = execution.executed.times[0];
+    assert!(
+        table.first_time >= began && table.last_time <= *execution.executed.times.last().unwrap()
+    );
+}
+
+#[test]
+fn a_missing_fmu_is_a_clear_error() {
+    let err = Session::new(
+        &scene::scene_path("free"),
+        std::path::Path::new("/nonexistent/GpDmp.fmu"),
+        SessionConfig::default(),
+    )
+    .err()
+    .expect("must fail");
+    assert!(
+        matches!(err, SessionError::Fmu(FmuError::Missing(_))),
+        "{err}"
+    );
+    assert!(err.to_string().contains("package-fmu"));
+}
+
+#[test]
+fn unknown_or_mistyped_parameters_are_refused_by_name() {
+    let bad_name = SessionConfig {
+        parameters: vec![("no_such_parameter".into(), "1".into())],
+        ..SessionConfig::default()
+    };
+    let err = Session::new(&scene::scene_path("free"), &fmu_path(), bad_name)
+        .err()
+        .expect("must fail");
+    assert!(err.to_string().contains("no_such_parameter"), "{err}");
+    let bad_value = SessionConfig {
+        parameters: vec![("u_trig".into(), "lots".into())],
+        ..SessionConfig::default()
+    };
+    let err = Session::new(&scene::scene_path("free"), &fmu_path(), bad_value)
+        .err()
+        .expect("must fail");
+    assert!(err.to_string().contains("u_trig"), "{err}");
+}
