@@ -63,7 +63,7 @@
     <geom name="block_train_table_3" class="obstacle" type="box" pos="0.68 -0.04 0.32" size="0.02 0.02 0.02" material="train"/>
     <geom name="block_test_table_1" class="obstacle" type="box" pos="0.64 -0.03 0.32" size="0.02 0.02 0.02" material="test"/>
     <geom name="block_test_table_2" class="obstacle" type="box" pos="0.65 0.06 0.32" size="0.02 0.02 0.02" material="test"/>
-    <geom name="block_test_far" class="obstacle" type="box" pos="0.58 -0.46 0.32" size="0.02 0.02 0.02" material="test"/>
+    <geom name="block_test_far" class="obstacle" type="box" pos="0.56 -0.42 0.32" size="0.02 0.02 0.02" material="test"/>
 
     <!-- Table blocks are reached from above: tool axis down, tool x axis towards the robot. -->
     <site name="goal:train_table_1" class="goal" pos="0.6 -0.12 0.39" xyaxes="-1 0 0 0 1 0"/>
@@ -71,7 +71,7 @@
     <site name="goal:train_table_3" class="goal" pos="0.68 -0.04 0.39" xyaxes="-1 0 0 0 1 0"/>
     <site name="goal:test_table_1" class="goal" pos="0.64 -0.03 0.39" xyaxes="-1 0 0 0 1 0"/>
     <site name="goal:test_table_2" class="goal" pos="0.65 0.06 0.39" xyaxes="-1 0 0 0 1 0"/>
-    <site name="goal:test_far" class="goal" pos="0.58 -0.46 0.39" xyaxes="-1 0 0 0 1 0"/>
+    <site name="goal:test_far" class="goal" pos="0.56 -0.42 0.39" xyaxes="-1 0 0 0 1 0"/>
     <!-- Pole blocks are reached horizontally from the robot side: tool axis pointing away from the base. -->
     <site name="goal:train_pole_1" class="goal" pos="0.6213 0.4833 0.220" xyaxes="0 0 -1 -0.6139 0.7894 0"/>
     <site name="goal:test_pole" class="goal" pos="0.6213 0.4833 0.340" xyaxes="0 0 -1 -0.6139 0.7894 0"/>

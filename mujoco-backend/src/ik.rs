@@ -142,12 +142,19 @@ impl HandKinematics {
                     j[(r, c)] *= s.orientation_weight;
                 }
             }
-            let jjt = j * j.transpose() + Matrix6::identity() * s.damping.powi(2);
-            let Some(jjt_inv) = jjt.try_inverse() else {
+            let jjt = j * j.transpose();
+            let Some(damped_inv) = (jjt + Matrix6::identity() * s.damping.powi(2)).try_inverse()
+            else {
                 break;
             };
-            let j_pinv = j.transpose() * jjt_inv;
-            let null = SMatrix::<f64, N_JOINTS, N_JOINTS>::identity() - j_pinv * j;
+            let j_pinv = j.transpose() * damped_inv;
+            // The null-space projector from a (nearly) undamped pseudo-inverse: with the
+            // damped one, the posture pull leaks into the task and the error stalls.
+            let exact_inv = (jjt + Matrix6::identity() * 1e-10)
+                .try_inverse()
+                .unwrap_or(damped_inv);
+            let null =
+                SMatrix::<f64, N_JOINTS, N_JOINTS>::identity() - j.transpose() * exact_inv * j;
             let mut dq = j_pinv * err + null * ((rest - q) * s.null_space_gain);
             let largest = dq.amax();
             if largest > s.max_step {
@@ -167,5 +174,34 @@ impl HandKinematics {
             orientation_error,
             converged,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene;
+    use crate::sim::ArmSim;
+
+    #[test]
+    fn solves_a_reachable_pose_from_a_nearby_seed_in_few_iterations() {
+        let sim = ArmSim::load(&scene::scene_path("free")).unwrap();
+        let start = sim.layout().start_posture(sim.model());
+        let mut kin = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
+        let mut q = start;
+        q[0] += 0.3;
+        q[1] -= 0.2;
+        q[3] += 0.25;
+        let target = kin.forward(&q);
+        let limited = IkSettings {
+            max_iterations: 30,
+            ..IkSettings::default()
+        };
+        let mut kin = kin.with_settings(limited);
+        let solution = kin.solve(&target, &start);
+        assert!(solution.converged, "{solution:?}");
+        assert!(solution.position_error < 1e-5);
+        let reached = kin.forward(&solution.q);
+        assert!((reached.position - target.position).norm() < 1e-5);
     }
 }

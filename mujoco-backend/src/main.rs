@@ -380,7 +380,7 @@ fn describe_contacts(metrics: &MovementMetrics) -> String {
 
 fn describe_teach(r: &TeachRecord) -> String {
     format!(
-        "taught {:<18} demonstration ends {:.1} mm from the goal, {} -> {} demonstrations",
+        "taught {:<18} demonstration ends {:.2} mm from the goal, {} -> {} demonstrations",
         r.goal,
         r.metrics.final_position_error * 1e3,
         describe_contacts(&r.metrics),
@@ -396,7 +396,7 @@ fn describe_attempt(r: &AttemptRecord) -> String {
     );
     match &r.execution {
         Some(e) => format!(
-            "{head}: confident, EXECUTED: final error {:.1} mm / {:.1} deg, {:.1} cm mean ({:.1} cm max) from the teacher's path, IK residual {:.1} mm, {}",
+            "{head}: confident, EXECUTED: final error {:.2} mm / {:.2} deg, {:.1} cm mean ({:.1} cm max) from the teacher's path, IK residual {:.1} mm, {}",
             e.metrics.final_position_error * 1e3,
             e.metrics.final_orientation_error.to_degrees(),
             e.metrics.path_deviation.mean * 1e2,
@@ -563,7 +563,7 @@ fn run_goals(args: GoalsArgs) -> Result<()> {
                 say(
                     &bar,
                     format!(
-                        "{:<18} ({:.3}, {:.3}, {:.3})  final error {:.1} mm, {:.1} deg; {:.1} mm mean from intended; {}",
+                        "{:<18} ({:.3}, {:.3}, {:.3})  final error {:.2} mm, {:.2} deg; {:.1} mm mean from intended; {}",
                         goal.name,
                         p.x,
                         p.y,
