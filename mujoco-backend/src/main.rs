@@ -665,3 +665,39 @@ fn run_bench(args: BenchArgs) -> Result<()> {
     session.finish()?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn goal_lists_split_at_commas_outside_brackets() {
+        assert_eq!(
+            split_goal_list("ratchet,[0.5,0.2,0.3], pliers,"),
+            vec!["ratchet", "[0.5,0.2,0.3]", " pliers"]
+        );
+        assert!(split_goal_list("").is_empty());
+    }
+
+    #[test]
+    fn coordinate_goals_parse_and_bad_ones_are_refused() {
+        let start = Pose::new(Vector3::zeros(), nalgebra::UnitQuaternion::identity());
+        let g = resolve_goal("[0.5, 0.2, 0.3]", &[], &start).unwrap();
+        assert_eq!(g.pose.position, Vector3::new(0.5, 0.2, 0.3));
+        assert!(resolve_goal("[0.5,0.2]", &[], &start).is_err());
+        assert!(resolve_goal("[a,b,c]", &[], &start).is_err());
+        let err = resolve_goal("nothing", &[], &start).unwrap_err();
+        assert!(err.to_string().contains("no goal `nothing`"));
+    }
+
+    #[test]
+    fn parameters_and_sizes_parse() {
+        assert_eq!(
+            parse_param("u_trig = 0.1").unwrap(),
+            ("u_trig".into(), "0.1".into())
+        );
+        assert!(parse_param("u_trig").is_err());
+        assert_eq!(parse_size("640x480").unwrap(), (640, 480));
+        assert!(parse_size("640").is_err());
+    }
+}

@@ -383,6 +383,15 @@ impl Session {
         3.0 * duration + 5.0
     }
 
+    /// The learner's view of `goal` without moving: the goal is set and one step is made
+    /// with the arm held (`execute` low), so `uncertainty`, `confident`, `candidate_u` and
+    /// `next_request` are those of the current library.
+    pub fn evaluate(&mut self, goal: &Goal) -> Result<LearnerOutputs, SessionError> {
+        let hold = self.sim.joint_positions();
+        self.learner.set_goal(&goal.pose)?;
+        self.control_step(Some(&hold))
+    }
+
     /// Sets a tunable FMU parameter between movements.
     pub fn set_parameter(&mut self, name: &str, value: &Value) -> Result<(), SessionError> {
         Ok(self.learner.set_parameter(name, value)?)

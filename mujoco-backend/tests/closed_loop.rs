@@ -77,7 +77,10 @@ fn a_far_goal_is_requested_and_executed_once_it_has_been_demonstrated() {
         .unwrap();
     s.return_to_start().unwrap();
     let far = goal_at("far", &start, 0.30, -0.45, 0.45);
+    let before = s.evaluate(&far).unwrap();
+    assert!(!before.confident && !before.executing && before.n_demos == 1);
     let attempt = s.attempt(&far).unwrap();
+    assert!((attempt.uncertainty - before.uncertainty).abs() < 1e-9);
     assert!(
         !attempt.confident && attempt.requested_demo,
         "u = {}",
