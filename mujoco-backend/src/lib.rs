@@ -2,6 +2,23 @@
 //! learner) in closed loop with a MuJoCo 7-DoF arm and a simulated human teacher, as in
 //! Sec. 4 of Maeda et al., "Active Incremental Learning of Robot Movement Primitives"
 //! (CoRL 2017).
+//!
+//! A run, as the experiments use it:
+//! ```text
+//! let mut s = Session::new(&scene::scene_path("assembly"), fmu, SessionConfig::default())?;
+//! let goal = scene::goal(s.goals(), "ratchet").unwrap().clone();
+//! let taught = s.teach(&goal)?;          // the teacher demonstrates through the servos
+//! s.return_to_start()?;                  // every movement starts from the start posture
+//! let tried = s.attempt(&other_goal)?;   // u vs u_trig; executed and measured, or requested
+//! s.learner().set_candidates(&contexts)?; s.evaluate(&goal)?; // candidate_u, next_request
+//! ```
+//!
+//! Modules, one job each: [`sim`] (MuJoCo model and state, servos, contacts), [`scene`]
+//! (goal sites and obstacles of a scene), [`ik`] (site IK on MuJoCo's Jacobian),
+//! [`teacher`] (the simulated human), [`fmu`] (FMI import, typed access by name),
+//! [`learner`] (the FMU's ports), [`session`] (the co-simulation loop), [`metrics`]
+//! (final error, contacts, distance from the intended path), [`rehearsal`] (demonstrations
+//! without the FMU), [`render`] (offscreen pictures), [`path`] and [`pose`] (data).
 
 pub mod fmu;
 pub mod ik;

@@ -60,7 +60,10 @@ struct ScriptArgs {
     /// The packaged learner.
     #[arg(long, default_value = DEFAULT_FMU)]
     fmu: PathBuf,
-    /// Goals the teacher demonstrates first, comma-separated (default: the scene's script).
+    /// Goals the teacher demonstrates first, comma-separated (default: the scene's script:
+    /// table teaches the five train_* blocks and tries the test_* blocks; assembly teaches
+    /// lower_plate, ratchet, screwdriver, hex_keys, upper_plate and tries the rest; free
+    /// teaches [0.45,0.25,0.25] and tries a nearby and a far goal).
     /// A coordinate goal is written `[x,y,z]`, e.g. `--teach 'ratchet,[0.5,0.2,0.3]'`.
     #[arg(long)]
     teach: Option<String>,
@@ -380,8 +383,9 @@ fn describe_contacts(metrics: &MovementMetrics) -> String {
 
 fn describe_teach(r: &TeachRecord) -> String {
     format!(
-        "taught {:<18} demonstration ends {:.2} mm from the goal, {} -> {} demonstrations",
+        "taught {:<18} demonstration tracked within {:.1} mm, ends {:.2} mm from the goal, {} -> {} demonstrations",
         r.goal,
+        r.tracking_error_max * 1e3,
         r.metrics.final_position_error * 1e3,
         describe_contacts(&r.metrics),
         r.n_demos

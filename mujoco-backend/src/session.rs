@@ -83,6 +83,9 @@ pub struct TeachRecord {
     #[serde(skip)]
     pub demonstration: Demonstration,
     pub metrics: MovementMetrics,
+    /// Largest distance (m) between the hand and the teacher's hand path while the servos
+    /// followed it (each sample against the pose commanded one control period earlier).
+    pub tracking_error_max: f64,
     /// Demonstrations in the FMU's library afterwards.
     pub n_demos: i32,
 }
@@ -301,11 +304,19 @@ impl Session {
         let outputs = self.control_step(Some(&last))?;
         let metrics =
             MovementMetrics::measure(&self.sim, &goal.pose, &measured, &intended, &self.contacts);
+        // measured[k + 1] is the hand after the step that commanded demonstration sample k.
+        let tracking_error_max = demonstration
+            .hand
+            .positions()
+            .zip(measured.positions().skip(1))
+            .map(|(commanded, reached)| (commanded - reached).norm())
+            .fold(0.0, f64::max);
         Ok(TeachRecord {
             goal: goal.name.clone(),
             measured,
             demonstration,
             metrics,
+            tracking_error_max,
             n_demos: outputs.n_demos,
         })
     }
@@ -342,7 +353,6 @@ impl Session {
         let limit = self.limit_of_execution();
         let began = self.time;
         let mut outputs = first;
-        self.sim.set_servo_targets(&first.q_ref);
         while outputs.executing {
             if self.time - began > limit {
                 return Err(SessionError::ExecutionTimeout(self.time - began));

@@ -42,6 +42,12 @@ fn one_demonstration_taught_through_mujoco_lets_the_fmu_reach_a_nearby_goal_with
         .unwrap();
     assert_eq!(taught.n_demos, 1);
     assert!(taught.metrics.contacts.is_empty());
+    // The servos follow a smooth 4 s demonstration within a few millimetres.
+    assert!(
+        taught.tracking_error_max < 5e-3,
+        "{}",
+        taught.tracking_error_max
+    );
     s.return_to_start().unwrap();
 
     let nearby = goal_at("nearby", &start, 0.47, 0.22, 0.27);
