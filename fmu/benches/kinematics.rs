@@ -5,12 +5,12 @@
 //! mean solve time over that set (restarts included), an upper bound on the median for
 //! this right-skewed distribution. `ik/tracking` is how the FMU uses IK: a 4 s
 //! minimum-jerk hand movement sampled every 2 ms, each target seeded with the solution
-//! of the previous one.
+//! of the previous one, with `IkSettings::tracking`.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gpdmp::kinematics::{Arm, IkSolver};
+use gpdmp::kinematics::{Arm, IkSettings, IkSolver};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -62,7 +62,9 @@ fn kinematics(c: &mut Criterion) {
     let solver = IkSolver::default();
     let postures = random_postures(&arm, 1000);
     let targets: Vec<Isometry3<f64>> = postures.iter().map(|q| arm.forward(q)).collect();
-    let tracking = tracking_problems(&arm, &solver);
+    // 2 rad/s over a 2 ms step, as the FMU would set it.
+    let tracker = IkSolver::new(IkSettings::tracking(0.004));
+    let tracking = tracking_problems(&arm, &tracker);
 
     let mut k = 0;
     c.bench_function("fk/forward", |b| {
@@ -87,7 +89,7 @@ fn kinematics(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % tracking.len();
             let (target, seed) = &tracking[k];
-            solver.solve(&arm, black_box(target), seed, &HOME)
+            tracker.solve(&arm, black_box(target), seed, &HOME)
         })
     });
 }

@@ -131,6 +131,47 @@ fn small_target_steps_give_small_joint_steps() {
 }
 
 #[test]
+fn tracking_past_the_workspace_boundary_stays_continuous() {
+    let arm = arm();
+    let change = 0.004;
+    let solver = IkSolver::new(IkSettings::tracking(change));
+    let start = arm.forward(&HOME);
+    // A 4 s reach sampled every 2 ms whose second half lies beyond the reach of the
+    // stretched arm: the exact solutions near the boundary are far apart.
+    let shift = Vector3::new(0.05, 0.45, -0.2);
+    let turn = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.2);
+    let steps = 2000;
+    let mut previous = HOME.to_vec();
+    let mut unconverged = 0;
+    for k in 1..=steps {
+        let t = k as f64 / steps as f64;
+        let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let target = Isometry3::from_parts(
+            Translation3::from(start.translation.vector + shift * s),
+            UnitQuaternion::identity().slerp(&turn, s) * start.rotation,
+        );
+        let solution = solver.solve(&arm, &target, &previous, &HOME);
+        assert!(
+            max_step(&solution.q, &previous) <= change + 1e-12,
+            "step {k}"
+        );
+        assert!(within_limits(&arm, &solution.q));
+        assert_eq!(solution.restarts, 0);
+        let (position_error, _) = errors(&arm, &solution.q, &target);
+        assert!((position_error - solution.position_error).abs() < 1e-12);
+        if !solution.converged {
+            unconverged += 1;
+        }
+        previous = solution.q;
+    }
+    // The end of the path is out of reach, so the shortfall must show.
+    assert!(unconverged > 100, "only {unconverged} steps unconverged");
+    let end = arm.forward(&previous);
+    let goal = start.translation.vector + shift;
+    assert!((end.translation.vector - goal).norm() > 0.01);
+}
+
+#[test]
 fn the_posture_drifts_to_rest_in_the_null_space() {
     let arm = arm();
     let target = arm.forward(&HOME);

@@ -22,6 +22,7 @@ pub struct Arm {
     tip_link: String,
     names: Vec<String>,
     limits: Vec<(f64, f64)>,
+    velocity_limits: Vec<f64>,
     /// Joint i's frame in joint i-1's rotated frame (joint 0: in the root frame).
     origins: Vec<Isometry3<f64>>,
     /// Joint i's axis in its own frame.
@@ -41,6 +42,7 @@ impl Arm {
             tip_link: tip_link.to_owned(),
             names: Vec::new(),
             limits: Vec::new(),
+            velocity_limits: Vec::new(),
             origins: Vec::new(),
             axes: Vec::new(),
             tip: Isometry3::identity(),
@@ -49,11 +51,12 @@ impl Arm {
         let mut pending = Isometry3::identity();
         for joint in chain.joints {
             pending *= joint.origin;
-            if let Some((axis, lower, upper)) = joint.revolute {
+            if let Some(revolute) = joint.revolute {
                 arm.names.push(joint.name);
-                arm.limits.push((lower, upper));
+                arm.limits.push(revolute.range);
+                arm.velocity_limits.push(revolute.velocity);
                 arm.origins.push(pending);
-                arm.axes.push(axis);
+                arm.axes.push(revolute.axis);
                 pending = Isometry3::identity();
             }
         }
@@ -90,6 +93,12 @@ impl Arm {
     /// The joints' position limits (lower, upper), rad.
     pub fn limits(&self) -> &[(f64, f64)] {
         &self.limits
+    }
+
+    /// The joints' speed limits from the URDF, rad/s (for
+    /// [`IkSettings::tracking`](super::IkSettings::tracking)'s joint change per step).
+    pub fn velocity_limits(&self) -> &[f64] {
+        &self.velocity_limits
     }
 
     /// The link the chain starts from (its frame is the root frame).

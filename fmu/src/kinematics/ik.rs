@@ -52,11 +52,17 @@ pub struct IkSettings {
     pub stall_window: usize,
     /// Largest joint step of one iteration, rad.
     pub max_step: f64,
+    /// Largest change of any joint from the seed over a whole solve, rad (the iterates
+    /// stay in that box, like in the limits). Near singularities and the workspace
+    /// boundary an exact solution may lie far from the seed; when tracking, set this to
+    /// the joint speed allowed times the control step, so the output stays continuous
+    /// and the shortfall shows in the errors instead.
+    pub max_joint_change: f64,
     /// Further attempts, from fixed seeds, when the given seed does not converge: the
-    /// rest posture first, then points of a Halton sequence over the joint ranges. A
-    /// restart's result is used only if it converges; it may lie in another branch of
-    /// the redundancy (a jump from the seed): where continuity matters more than
-    /// success, set 0.
+    /// rest posture first, then points of a Halton sequence over the joint ranges (each
+    /// moved into the `max_joint_change` box). A restart's result is used only if it
+    /// converges; without a finite `max_joint_change` it may lie in another branch of
+    /// the redundancy, a jump from the seed.
     pub restarts: usize,
 }
 
@@ -73,7 +79,25 @@ impl Default for IkSettings {
             secondary_iterations: 1,
             stall_window: 20,
             max_step: 0.5,
+            max_joint_change: f64::INFINITY,
             restarts: 8,
+        }
+    }
+}
+
+impl IkSettings {
+    /// Settings for following a moving target, one solve per control step seeded with
+    /// the previous solution: no joint moves more than `max_joint_change` (rad) per
+    /// solve, no restarts (they could only land inside that box anyway), and a short
+    /// iteration budget (a seeded solve converges in a few iterations; one that does
+    /// not is at the workspace boundary and is better left to the next step).
+    pub fn tracking(max_joint_change: f64) -> IkSettings {
+        IkSettings {
+            max_iterations: 20,
+            stall_window: 10,
+            max_joint_change,
+            restarts: 0,
+            ..IkSettings::default()
         }
     }
 }
@@ -81,8 +105,9 @@ impl Default for IkSettings {
 /// The result of [`IkSolver::solve`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkSolution {
-    /// Joint positions, rad, always within the limits: the converged solution, or
-    /// where the attempt from the given seed ended.
+    /// Joint positions, rad, always within the limits (and within `max_joint_change`
+    /// of the seed): the converged solution, or where the attempt from the given seed
+    /// ended.
     pub q: Vec<f64>,
     /// Distance of the tip from the target position at `q`, m.
     pub position_error: f64,
@@ -107,8 +132,13 @@ struct Problem<'a> {
     arm: &'a Arm,
     target: &'a Isometry3<f64>,
     n: usize,
+    /// The joint limits.
     lower: JointVector,
     upper: JointVector,
+    /// The box every iterate stays in: the limits, narrowed to `max_joint_change`
+    /// around the seed.
+    box_lower: JointVector,
+    box_upper: JointVector,
     rest: JointVector,
 }
 
@@ -167,6 +197,8 @@ impl IkSolver {
             n,
             lower: JointVector::zeros(),
             upper: JointVector::zeros(),
+            box_lower: JointVector::zeros(),
+            box_upper: JointVector::zeros(),
             rest: JointVector::zeros(),
         };
         let mut start = JointVector::zeros();
@@ -184,6 +216,9 @@ impl IkSolver {
             } else {
                 problem.rest[i]
             };
+            let change = self.settings.max_joint_change;
+            problem.box_lower[i] = (start[i] - change).max(lo);
+            problem.box_upper[i] = (start[i] + change).min(hi);
         }
 
         let finite = target.translation.vector.iter().all(|v| v.is_finite())
@@ -212,7 +247,7 @@ impl IkSolver {
                 1 => problem.rest,
                 k => problem.halton_posture(k - 1),
             };
-            let restarted = self.descend(&problem, start);
+            let restarted = self.descend(&problem, problem.clamp(start));
             iterations += restarted.iterations;
             if self.converged(restarted.position_error, restarted.orientation_error) {
                 result = restarted;
@@ -313,10 +348,10 @@ impl IkSolver {
             let mut crossing = false;
             for i in 0..problem.n {
                 let next = q[i] + free[i];
-                let bound = if next > problem.upper[i] {
-                    problem.upper[i]
-                } else if next < problem.lower[i] {
-                    problem.lower[i]
+                let bound = if next > problem.box_upper[i] {
+                    problem.box_upper[i]
+                } else if next < problem.box_lower[i] {
+                    problem.box_lower[i]
                 } else {
                     continue;
                 };
@@ -357,7 +392,7 @@ impl IkSolver {
 
 impl Problem<'_> {
     fn clamp(&self, q: JointVector) -> JointVector {
-        JointVector::from_fn(|i, _| q[i].clamp(self.lower[i], self.upper[i]))
+        JointVector::from_fn(|i, _| q[i].clamp(self.box_lower[i], self.box_upper[i]))
     }
 
     /// The k-th point (k ≥ 1) of a Halton sequence mapped onto the joint ranges: fixed

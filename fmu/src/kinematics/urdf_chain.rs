@@ -14,8 +14,19 @@ pub(super) struct ChainJoint {
     pub name: String,
     /// The joint's origin: the child link frame in the parent link frame at q = 0.
     pub origin: Isometry3<f64>,
-    /// `Some((axis, lower, upper))` for a revolute joint, `None` for a fixed one.
-    pub revolute: Option<(Unit<Vector3<f64>>, f64, f64)>,
+    /// The axis and limits of a revolute joint, `None` for a fixed one.
+    pub revolute: Option<Revolute>,
+}
+
+/// What a revolute joint adds to the chain.
+#[derive(Debug, Clone)]
+pub(super) struct Revolute {
+    /// Rotation axis in the child link frame.
+    pub axis: Unit<Vector3<f64>>,
+    /// Position limits (lower, upper), rad.
+    pub range: (f64, f64),
+    /// Speed limit, rad/s (infinite when a URDF 1.2 file leaves it out).
+    pub velocity: f64,
 }
 
 /// The path from a URDF's root link to a tip link.
@@ -108,7 +119,11 @@ fn chain_joint(joint: &urdf_rs::Joint) -> Result<ChainJoint, KinematicsError> {
                     upper,
                 });
             }
-            Some((axis, lower, upper))
+            Some(Revolute {
+                axis,
+                range: (lower, upper),
+                velocity: joint.limit.velocity,
+            })
         }
         ref other => {
             return Err(KinematicsError::UnsupportedJoint {
