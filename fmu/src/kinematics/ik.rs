@@ -11,9 +11,11 @@
 //! previous solution as seed pulls the posture towards rest a little at every step. A
 //! joint whose step would cross a limit is moved onto the limit and locked for the rest
 //! of the step (the other joints take over its share of the error), so iterates never
-//! leave the limits. An attempt that stalls (typically against a limit) gives way to
-//! restarts from fixed seeds. Everything lives in fixed-size stack matrices: no
-//! allocation per iteration.
+//! leave the limits; the same mechanism keeps every joint within `max_joint_change` of
+//! the seed, which bounds the joint speed when tracking near singularities and the
+//! workspace boundary (see [`IkSettings::tracking`]). An attempt that stalls (typically
+//! against a limit) gives way to restarts from fixed seeds. Everything lives in
+//! fixed-size stack matrices: no allocation per iteration.
 
 use nalgebra::{Isometry3, Matrix6, SVector, Vector6};
 
