@@ -399,9 +399,13 @@ impl DmpRollout {
         }
         // Whole grid intervals up to t, each by the same exact transition; a grid
         // point closer than 1e-9 intervals counts as reached (caller clocks that sum
-        // their steps land next to, not on, the grid).
+        // their steps land next to, not on, the grid). The state stays at the last
+        // grid point (t = duration): after it the forcing is zero and one exact
+        // transition of any length reaches any later t.
         let tolerance = 1e-9 * self.step;
-        while ((self.grid_index + 1) as f64) * self.step <= t + tolerance {
+        let last = self.forcing.len() - 1;
+        while self.grid_index < last && ((self.grid_index + 1) as f64) * self.step <= t + tolerance
+        {
             let (e, z) = self.propagate(
                 &self.grid_transition,
                 self.grid_index,
@@ -612,6 +616,9 @@ mod tests {
         assert!(!rollout.finished());
         let late = rollout.advance_to(5.0);
         assert!((late - goal).norm() < 1e-6);
+        // Far beyond the end: one exact transition, not millions of grid steps.
+        let much_later = rollout.advance_to(1e9);
+        assert!((much_later - goal).norm() < 1e-9);
         assert_eq!(rollout.progress(), 1.0);
     }
 
