@@ -182,6 +182,20 @@ mod tests {
     }
 
     #[test]
+    fn expected_totals_of_an_empty_library_are_finite_reductions() {
+        let cands = candidates();
+        let gp = TrajectoryGp::new(20, fixed()).unwrap();
+        let now: f64 = gp.uncertainties(&cands).iter().sum();
+        for (c, total) in expected_totals(&gp, &cands).iter().enumerate() {
+            let mut after = gp.clone();
+            after.add(&demo_to(cands[c], 20)).unwrap();
+            let brute: f64 = after.uncertainties(&cands).iter().sum();
+            assert!(total.is_finite() && *total < now);
+            assert!((total - brute).abs() < 1e-12);
+        }
+    }
+
+    #[test]
     fn greatest_expected_reduction_picks_the_brute_force_best() {
         let cands = candidates();
         let mut gp = TrajectoryGp::new(20, fixed()).unwrap();
