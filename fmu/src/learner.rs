@@ -286,8 +286,9 @@ impl Learner {
         if self.parameters.library_path.is_empty() || !path.exists() {
             return Ok(None);
         }
-        let library = Library::load(path)
-            .map_err(|e| Failure::error(format!("cannot load the library {}: {e}", path.display())))?;
+        let library = Library::load(path).map_err(|e| {
+            Failure::error(format!("cannot load the library {}: {e}", path.display()))
+        })?;
         if library.n_samples() != self.parameters.n_samples {
             return Err(Failure::error(format!(
                 "the library {} holds demonstrations of {} samples but n_samples is {}",
@@ -306,10 +307,14 @@ impl Learner {
         let gp = match library {
             None => TrajectoryGp::new(self.parameters.n_samples, settings),
             Some(library) if *library.gp_settings() == settings => {
-                return library.to_gp().map_err(|e| Failure::error(format!("cannot rebuild the GPs: {e}")));
+                return library
+                    .to_gp()
+                    .map_err(|e| Failure::error(format!("cannot rebuild the GPs: {e}")));
             }
             Some(library) => {
-                notes.event("the library was built with other GP settings: re-fitting under the FMU's");
+                notes.event(
+                    "the library was built with other GP settings: re-fitting under the FMU's",
+                );
                 if library.demonstrations().is_empty() {
                     TrajectoryGp::new(self.parameters.n_samples, settings)
                 } else {
@@ -409,13 +414,14 @@ impl Learner {
             notes.warn(format!("demonstration rejected, nothing added: {e}"));
             return;
         }
-        if !self.parameters.library_path.is_empty() {
-            if let Err(e) = Library::from_gp(&gp).save(Path::new(&self.parameters.library_path)) {
-                notes.warn(format!(
-                    "demonstration added in memory, but saving the library {} failed: {e}",
-                    self.parameters.library_path
-                ));
-            }
+        let path = Path::new(&self.parameters.library_path);
+        if !self.parameters.library_path.is_empty()
+            && let Err(e) = Library::from_gp(&gp).save(path)
+        {
+            notes.warn(format!(
+                "demonstration added in memory, but saving the library {} failed: {e}",
+                path.display()
+            ));
         }
         session.gp = gp;
         let context = demo.context();
@@ -501,7 +507,11 @@ impl Learner {
         let prediction = gp.predict(&[goal]).remove(0);
         CartesianDmp::fit(&prediction.mean, *settings)
             .and_then(|dmp| dmp.rollout(Vector3::from(plan.start), goal, plan.duration))
-            .map_err(|e| Failure::discard(format!("cannot generate the movement from the GP mean: {e}")))
+            .map_err(|e| {
+                Failure::discard(format!(
+                    "cannot generate the movement from the GP mean: {e}"
+                ))
+            })
     }
 
     /// Advances the running movement to `elapsed` and solves its IK.
