@@ -177,6 +177,8 @@ pub struct Learner {
     last_teach: bool,
     /// The goal, candidates or library changed since the outputs were computed.
     stale: bool,
+    /// The candidates, library or policy changed since `next_request` was chosen.
+    request_stale: bool,
 }
 
 /// Everything [`Model::to_bytes`] writes. The GPs are rebuilt from the library with
@@ -189,6 +191,7 @@ struct Snapshot {
     last_execute: bool,
     last_teach: bool,
     stale: bool,
+    request_stale: bool,
     recording: Option<Recording>,
     /// `None` before initialisation.
     session: Option<SessionSnapshot>,
@@ -358,16 +361,21 @@ impl Learner {
         self.outputs.candidate_u = u[1..].to_vec();
         self.outputs.candidate_u.resize(MAX_CANDIDATES, 0.0);
         self.outputs.all_confident = u[1..].iter().all(|u| *u < u_trig);
-        let policy =
-            RequestPolicy::try_from(self.parameters.policy).unwrap_or(RequestPolicy::MostUncertain);
-        let request = next_request(
-            policy,
-            &session.gp,
-            &contexts[1..],
-            u_trig,
-            &mut session.rng,
-        );
-        self.outputs.next_request = request.map_or(0, |k| k as i32 + 1);
+        // The goal does not enter the policy's choice: a random policy draws again only
+        // when what it chooses from changed.
+        if self.request_stale {
+            let policy = RequestPolicy::try_from(self.parameters.policy)
+                .unwrap_or(RequestPolicy::MostUncertain);
+            let request = next_request(
+                policy,
+                &session.gp,
+                &contexts[1..],
+                u_trig,
+                &mut session.rng,
+            );
+            self.outputs.next_request = request.map_or(0, |k| k as i32 + 1);
+            self.request_stale = false;
+        }
         self.stale = false;
     }
 
@@ -428,6 +436,7 @@ impl Learner {
         self.outputs.n_demos = session.gp.n_demos() as i32;
         self.outputs.request_demo = false;
         self.stale = true;
+        self.request_stale = true;
         notes.event(format!(
             "demonstration {} added: {} samples recorded, context ({:.3}, {:.3}, {:.3}) m",
             self.outputs.n_demos,
@@ -587,6 +596,7 @@ impl Model for Learner {
             last_execute: false,
             last_teach: false,
             stale: true,
+            request_stale: true,
         })
     }
 
@@ -761,6 +771,7 @@ impl Model for Learner {
             _ => return Err(Failure::error("not a settable Real")),
         }
         self.stale = true;
+        self.request_stale |= matches!(id, Var::Candidate(..) | Var::UTrig);
         Ok(())
     }
 
@@ -783,6 +794,7 @@ impl Model for Learner {
             _ => return Err(Failure::error("not a settable Integer")),
         }
         self.stale = true;
+        self.request_stale = true;
         Ok(())
     }
 
@@ -818,6 +830,7 @@ impl Model for Learner {
             last_execute: self.last_execute,
             last_teach: self.last_teach,
             stale: self.stale,
+            request_stale: self.request_stale,
             recording: self.recording.clone(),
             session,
             movement: self.movement.as_ref().map(|m| m.plan.clone()),
@@ -841,6 +854,7 @@ impl Model for Learner {
             last_execute: snapshot.last_execute,
             last_teach: snapshot.last_teach,
             stale: snapshot.stale,
+            request_stale: snapshot.request_stale,
         };
         if let Some(saved) = snapshot.session {
             let gp = Library::from_bytes(&saved.library)

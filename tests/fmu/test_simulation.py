@@ -1,6 +1,7 @@
 """A scripted co-simulation through fmpy.simulate_fmu: request, teach, generalise."""
 
 import numpy as np
+import pytest
 from fmpy import simulate_fmu
 
 from conftest import Q_HOME, Q_REACH, smooth
@@ -38,7 +39,8 @@ def scenario(goal, goal_quat):
     return signals
 
 
-def test_request_teach_then_generalise_to_a_nearby_goal(fmu_path, arm):
+@pytest.mark.parametrize("optimize", [True, False], ids=["fitted-hyperparameters", "fixed-hyperparameters"])
+def test_request_teach_then_generalise_to_a_nearby_goal(fmu_path, arm, optimize):
     reach_end, reach_quat = arm.forward(Q_REACH)
     goal = reach_end + np.array([0.02, -0.015, 0.01])
     outputs = ["request_demo", "n_demos", "confident", "executing", "phase", "uncertainty", "ik_residual"]
@@ -49,7 +51,7 @@ def test_request_teach_then_generalise_to_a_nearby_goal(fmu_path, arm):
         stop_time=STOP,
         step_size=H,
         output_interval=H,
-        start_values={"duration": DURATION},
+        start_values={"duration": DURATION, "gp.optimize": optimize},
         input=scenario(goal, reach_quat),
         output=outputs,
     )

@@ -981,3 +981,69 @@ pub unsafe extern "C" fn fmi2DoStep(
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi2::instance::Phase;
+
+    fn instantiate(guid: &str, fmu_type: fmi2Type) -> fmi2Component {
+        let resources = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
+        let location = std::ffi::CString::new(format!("file://{}/", resources.display())).unwrap();
+        let guid = std::ffi::CString::new(guid).unwrap();
+        let callbacks = fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: ptr::null_mut(),
+        };
+        // SAFETY: valid strings and callbacks for the duration of the call.
+        unsafe {
+            fmi2Instantiate(
+                c"test".as_ptr(),
+                fmu_type,
+                guid.as_ptr(),
+                location.as_ptr(),
+                &callbacks,
+                0,
+                0,
+            )
+        }
+    }
+
+    #[test]
+    fn a_panic_inside_a_call_is_caught_and_poisons_the_instance() {
+        let c = instantiate(&Learner::guid(), fmi2CoSimulation);
+        assert!(!c.is_null());
+        // SAFETY: `c` is a live instance from fmi2Instantiate.
+        unsafe {
+            let status = with_instance("test", c, |_| panic!("boom"));
+            assert_eq!(status, fmi2Fatal);
+            assert_eq!((*c.cast::<Exported>()).phase(), Phase::Error);
+            assert_eq!(
+                fmi2EnterInitializationMode(c),
+                fmi2Error,
+                "only reset or free remain"
+            );
+            assert_eq!(fmi2Reset(c), fmi2OK);
+            assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+            fmi2FreeInstance(c);
+        }
+    }
+
+    #[test]
+    fn instantiate_refuses_a_wrong_guid_or_model_exchange() {
+        assert!(instantiate("{not-the-guid}", fmi2CoSimulation).is_null());
+        assert!(instantiate(&Learner::guid(), fmi2ModelExchange).is_null());
+    }
+
+    #[test]
+    fn null_instance_is_an_error_not_a_crash() {
+        // SAFETY: null is explicitly allowed and refused.
+        unsafe {
+            assert_eq!(fmi2DoStep(ptr::null_mut(), 0.0, 0.01, 1), fmi2Error);
+            fmi2FreeInstance(ptr::null_mut());
+        }
+    }
+}
