@@ -244,16 +244,6 @@ fn unit_quaternion([w, x, y, z]: [f64; 4]) -> UnitQuaternion<f64> {
 }
 
 impl Learner {
-    /// The parameters as currently set.
-    pub fn parameters(&self) -> &Parameters {
-        &self.parameters
-    }
-
-    /// The outputs of the last step.
-    pub fn outputs(&self) -> &Outputs {
-        &self.outputs
-    }
-
     fn urdf_path(&self) -> Result<PathBuf, Failure> {
         if !self.parameters.robot_description.is_empty() {
             return Ok(PathBuf::from(&self.parameters.robot_description));
@@ -328,10 +318,7 @@ impl Learner {
         gp.map_err(|e| Failure::error(format!("cannot build the GPs: {e}")))
     }
 
-    fn hand(arm: &Arm, q: &[f64; N_JOINTS]) -> Isometry3<f64> {
-        arm.forward(q)
-    }
-
+    /// `q_ref` and the Cartesian reference `x_ref` it was solved for.
     fn set_reference(&mut self, q: [f64; N_JOINTS], pose: &Isometry3<f64>) {
         self.outputs.q_ref = q;
         self.outputs.x_ref_position = pose.translation.vector.into();
@@ -554,10 +541,9 @@ impl Learner {
             .as_slice()
             .try_into()
             .unwrap_or(self.outputs.q_ref);
-        let pose = session.arm.forward(&q);
         self.outputs.ik_residual = solution.position_error;
         self.outputs.phase = tau;
-        self.set_reference(q, &pose);
+        self.set_reference(q, &target);
         if finished {
             self.movement = None;
             self.outputs.executing = false;
@@ -612,7 +598,7 @@ impl Model for Learner {
         let library = self.load_library()?;
         let gp = self.gp_of(library.as_ref(), notes)?;
         let ik = IkSolver::new(IkSettings::default());
-        let hand = Self::hand(&arm, &self.inputs.q_meas);
+        let hand = arm.forward(&self.inputs.q_meas);
         if let Some(library) = &library {
             notes.event(format!(
                 "library {} loaded: {} demonstrations",
@@ -638,7 +624,7 @@ impl Model for Learner {
         let Some(session) = self.session.as_ref() else {
             return Err(Failure::error("the learner is not initialised"));
         };
-        let hand = Self::hand(&session.arm, &self.inputs.q_meas);
+        let hand = session.arm.forward(&self.inputs.q_meas);
         if self.stale {
             self.refresh();
         }

@@ -44,7 +44,7 @@ def test_request_teach_then_generalise_to_a_nearby_goal(fmu_path, arm, optimize)
     reach_end, reach_quat = arm.forward(Q_REACH)
     goal = reach_end + np.array([0.02, -0.015, 0.01])
     outputs = ["request_demo", "n_demos", "confident", "executing", "phase", "uncertainty", "ik_residual"]
-    outputs += [f"q_ref[{i}]" for i in range(1, 8)]
+    outputs += [f"q_ref[{i}]" for i in range(1, 8)] + [f"x_ref.{a}" for a in "xyz"]
     result = simulate_fmu(
         fmu_path,
         fmi_type="CoSimulation",
@@ -70,6 +70,8 @@ def test_request_teach_then_generalise_to_a_nearby_goal(fmu_path, arm, optimize)
     q_final = np.array([result[f"q_ref[{i}]"][-1] for i in range(1, 8)])
     position, _ = arm.forward(q_final)
     assert np.linalg.norm(position - goal) < 1e-3, (position, goal)
+    x_ref = np.array([result[f"x_ref.{a}"][-1] for a in "xyz"])
+    assert np.linalg.norm(x_ref - goal) < 1e-3, "the DMP ends at the goal attractor"
     # q_ref moves continuously: no joint jumps more than 0.05 rad per 10 ms step.
     q_ref = np.array([result[f"q_ref[{i}]"] for i in range(1, 8)]).T
     steps = np.abs(np.diff(q_ref[t > EXECUTE_AT], axis=0)).max()

@@ -12,8 +12,8 @@ use super::model::{
 };
 
 /// The states of the FMI 2.0 Co-Simulation state machine that this synchronous
-/// slave can be in (it never enters `stepInProgress`; `fatal` is never reached
-/// because no failure corrupts the instance).
+/// slave can be in. It never enters `stepInProgress`; a caught panic answers
+/// `fmi2Fatal` but leaves the instance in `Error`, from which `fmi2Reset` recovers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
     Instantiated,
@@ -104,10 +104,6 @@ impl<M: Model> Instance<M> {
 
     pub fn phase(&self) -> Phase {
         self.phase
-    }
-
-    pub fn model(&self) -> &M {
-        &self.model
     }
 
     pub fn logger_mut(&mut self) -> &mut Logger {

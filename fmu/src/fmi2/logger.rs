@@ -35,10 +35,6 @@ impl Logger {
         }
     }
 
-    pub fn instance_name(&self) -> &str {
-        self.instance_name.to_str().unwrap_or("")
-    }
-
     /// `fmi2SetDebugLogging`: an empty category list enables all categories.
     /// Returns the names that are not declared.
     pub fn configure(&mut self, logging_on: bool, categories: &[&str]) -> Vec<String> {
