@@ -4,13 +4,12 @@ it can."""
 
 import math
 import os
-from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from conftest import Q_HOME, Q_REACH, copy_fmu_dir, teach
+from gpdmp_fmu import Q_HOME, Q_REACH, copy_fmu_dir, teach
 
 ERROR, DISCARD = 3, 2
 

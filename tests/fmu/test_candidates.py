@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from conftest import Q_HOME, Q_REACH, copy_fmu_dir, teach
+from gpdmp_fmu import Q_HOME, Q_REACH, copy_fmu_dir, teach
 
 
 def taught_with_candidates(make_slave, arm, policy):

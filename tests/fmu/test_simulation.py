@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from conftest import Q_HOME, Q_REACH, smooth
+from gpdmp_fmu import Q_HOME, Q_REACH, smooth
 
 H = 0.01
 TEACH = (0.5, 2.5)

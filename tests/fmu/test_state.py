@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from conftest import Q_HOME, Q_REACH, teach
+from gpdmp_fmu import Q_HOME, Q_REACH, teach
 
 OUTPUTS = ["uncertainty", "phase", "ik_residual"] + [f"q_ref[{i}]" for i in range(1, 8)]
 
