@@ -868,3 +868,139 @@ impl Model for Learner {
         Ok(learner)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const Q_HOME: [f64; N_JOINTS] = [0.0, 0.5, 0.0, -1.2, 0.0, 0.9, 0.0];
+    const Q_REACH: [f64; N_JOINTS] = [0.6, 0.9, 0.2, -0.8, 0.1, 0.7, 0.3];
+    const H: f64 = 0.01;
+
+    fn initialised() -> (Learner, f64) {
+        let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
+        let mut learner = Learner::instantiate(Some(&resources)).unwrap();
+        for (j, q) in Q_HOME.iter().enumerate() {
+            learner.set_real(Var::QMeas(j), *q).unwrap();
+        }
+        learner.exit_initialization(&mut Notes::default()).unwrap();
+        (learner, 0.0)
+    }
+
+    fn step(learner: &mut Learner, time: &mut f64) -> Notes {
+        let mut notes = Notes::default();
+        learner.do_step(*time, H, &mut notes).unwrap();
+        *time += H;
+        notes
+    }
+
+    fn teach(learner: &mut Learner, time: &mut f64, to: &[f64; N_JOINTS]) -> Notes {
+        learner.set_boolean(Var::Teach, true).unwrap();
+        for k in 0..=100 {
+            let s = k as f64 / 100.0;
+            for j in 0..N_JOINTS {
+                learner
+                    .set_real(Var::QMeas(j), Q_HOME[j] + (to[j] - Q_HOME[j]) * s)
+                    .unwrap();
+            }
+            step(learner, time);
+        }
+        learner.set_boolean(Var::Teach, false).unwrap();
+        step(learner, time)
+    }
+
+    #[test]
+    fn falling_teach_edge_adds_the_recorded_hand_trajectory() {
+        let (mut learner, mut time) = initialised();
+        let notes = teach(&mut learner, &mut time, &Q_REACH);
+        assert_eq!(learner.get_integer(Var::NDemos), 1);
+        assert!(
+            notes
+                .events
+                .iter()
+                .any(|e| e.contains("demonstration 1 added")),
+            "{notes:?}"
+        );
+        let session = learner.session.as_ref().unwrap();
+        let context = session.gp.demonstrations()[0].context();
+        let reached = session.arm.forward(&Q_REACH).translation.vector;
+        assert!(
+            (context - reached).norm() < 1e-12,
+            "the context is the FK of the last q_meas"
+        );
+    }
+
+    #[test]
+    fn a_recording_that_does_not_move_is_rejected_with_a_warning() {
+        let (mut learner, mut time) = initialised();
+        let notes = teach(&mut learner, &mut time, &Q_HOME);
+        assert_eq!(learner.get_integer(Var::NDemos), 0);
+        assert!(
+            notes.warnings.iter().any(|w| w.contains("rejected")),
+            "{notes:?}"
+        );
+    }
+
+    #[test]
+    fn execute_without_confidence_requests_and_holds_the_arm() {
+        let (mut learner, mut time) = initialised();
+        let held = learner.outputs.q_ref;
+        learner.set_boolean(Var::Execute, true).unwrap();
+        step(&mut learner, &mut time);
+        assert!(learner.get_boolean(Var::RequestDemo));
+        assert!(!learner.get_boolean(Var::Executing));
+        assert_eq!(learner.outputs.q_ref, held);
+        teach(&mut learner, &mut time, &Q_REACH);
+        assert!(
+            !learner.get_boolean(Var::RequestDemo),
+            "a new demonstration answers the request"
+        );
+    }
+
+    #[test]
+    fn execute_while_teaching_is_ignored_with_a_warning() {
+        let (mut learner, mut time) = initialised();
+        learner.set_boolean(Var::Teach, true).unwrap();
+        step(&mut learner, &mut time);
+        learner.set_boolean(Var::Execute, true).unwrap();
+        let notes = step(&mut learner, &mut time);
+        assert!(
+            notes
+                .warnings
+                .iter()
+                .any(|w| w.contains("ignored while teach")),
+            "{notes:?}"
+        );
+        assert!(!learner.get_boolean(Var::RequestDemo) && !learner.get_boolean(Var::Executing));
+    }
+
+    #[test]
+    fn invalid_values_are_refused_and_not_stored() {
+        let (mut learner, _) = initialised();
+        assert!(learner.set_real(Var::GoalPosition(0), f64::NAN).is_err());
+        assert!(learner.set_real(Var::GoalPosition(1), 11.0).is_err());
+        assert!(learner.set_real(Var::QMeas(2), f64::INFINITY).is_err());
+        assert!(learner.set_real(Var::Duration, 0.0).is_err());
+        assert!(learner.set_integer(Var::Policy, 0).is_err());
+        assert!(learner.set_integer(Var::CandidatesN, -1).is_err());
+        assert_eq!(
+            learner.get_real(Var::GoalPosition(0)),
+            Inputs::default().goal_position[0]
+        );
+        assert_eq!(
+            learner.get_real(Var::Duration),
+            Parameters::default().duration
+        );
+    }
+
+    #[test]
+    fn serialized_state_restores_the_library_and_the_outputs() {
+        let (mut learner, mut time) = initialised();
+        teach(&mut learner, &mut time, &Q_REACH);
+        let bytes = learner.to_bytes().unwrap();
+        let restored = learner.restore(&bytes).unwrap();
+        assert_eq!(restored.outputs, learner.outputs);
+        assert_eq!(restored.session.as_ref().unwrap().gp.n_demos(), 1);
+        assert!(learner.restore(b"{\"not\": \"a state\"}").is_err());
+    }
+}
