@@ -39,9 +39,12 @@ pub const TIP_LINK: &str = "tool";
 /// Goals and candidates farther than this from the arm's base (metres, per
 /// coordinate) are input errors, not reaching targets.
 pub const MAX_COORDINATE: f64 = 10.0;
-/// A goal pose whose inverse kinematics leaves a larger position error (metres) is
-/// out of reach.
-pub const REACH_TOLERANCE: f64 = 1e-3;
+/// Joint speed bound of the tracking IK (rad/s): the slowest joint velocity limit of
+/// the shipped arm (`models/arm/lwr.urdf`), so `q_ref` never asks for more.
+pub const MAX_JOINT_SPEED: f64 = 1.9;
+/// After the DMP's duration, the IK gets this long (s) to settle on the goal pose
+/// (when the joint speed bound made it lag) before the movement ends regardless.
+pub const SETTLE_TIME: f64 = 1.0;
 
 /// The parameters of DESIGN.md §3, with the start values of modelDescription.xml.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -125,7 +128,8 @@ pub struct Outputs {
 #[derive(Clone)]
 struct Session {
     arm: Arc<Arm>,
-    ik: IkSolver,
+    /// Decides whether a goal pose is reachable at all: with restarts from fixed seeds.
+    reach_ik: IkSolver,
     gp: TrajectoryGp,
     rng: ChaCha8Rng,
 }
@@ -460,11 +464,12 @@ impl Learner {
         };
         let rest = self.inputs.q_meas;
         let target = Isometry3::from_parts(Translation3::from(goal), goal_orientation);
-        let reach = session.ik.solve(&session.arm, &target, &rest, &rest);
-        if reach.position_error.is_nan() || reach.position_error > REACH_TOLERANCE {
+        let reach = session.reach_ik.solve(&session.arm, &target, &rest, &rest);
+        if !reach.converged {
             return Err(Failure::discard(format!(
-                "goal ({:.3}, {:.3}, {:.3}) m with the given orientation is out of reach (IK position error {:.4} m); arm held",
-                goal.x, goal.y, goal.z, reach.position_error
+                "goal ({:.3}, {:.3}, {:.3}) m with the given orientation is out of reach \
+                 (IK error {:.4} m, {:.4} rad); arm held",
+                goal.x, goal.y, goal.z, reach.position_error, reach.orientation_error
             )));
         }
         let plan = MovementPlan {
@@ -510,8 +515,10 @@ impl Learner {
             })
     }
 
-    /// Advances the running movement to `elapsed` and solves its IK.
-    fn advance_movement(&mut self, elapsed: f64, notes: &mut Notes) {
+    /// Advances the running movement to `elapsed` and solves its IK, seeded with the
+    /// previous `q_ref` and no joint faster than [`MAX_JOINT_SPEED`] over the step, so
+    /// `q_ref` is continuous.
+    fn advance_movement(&mut self, elapsed: f64, step: f64, notes: &mut Notes) {
         let (Some(movement), Some(session)) = (self.movement.as_mut(), self.session.as_mut())
         else {
             return;
@@ -525,9 +532,8 @@ impl Learner {
         let orientation = unit_quaternion(plan.start_orientation)
             .slerp(&unit_quaternion(plan.goal_orientation), s);
         let target = Isometry3::from_parts(Translation3::from(position), orientation);
-        let solution = session
-            .ik
-            .solve(&session.arm, &target, &self.outputs.q_ref, &plan.rest);
+        let tracking = IkSolver::new(IkSettings::tracking(MAX_JOINT_SPEED * step));
+        let solution = tracking.solve(&session.arm, &target, &self.outputs.q_ref, &plan.rest);
         if !solution.converged && !movement.ik_warned {
             movement.ik_warned = true;
             notes.warn(format!(
@@ -535,7 +541,8 @@ impl Learner {
                 solution.position_error, solution.orientation_error
             ));
         }
-        let finished = tau >= 1.0 && movement.rollout.finished();
+        let settled = solution.converged || elapsed >= plan.duration + SETTLE_TIME;
+        let finished = tau >= 1.0 && movement.rollout.finished() && settled;
         let q: [f64; N_JOINTS] = solution
             .q
             .as_slice()
@@ -597,7 +604,7 @@ impl Model for Learner {
         let arm = self.load_arm()?;
         let library = self.load_library()?;
         let gp = self.gp_of(library.as_ref(), notes)?;
-        let ik = IkSolver::new(IkSettings::default());
+        let reach_ik = IkSolver::new(IkSettings::default());
         let hand = arm.forward(&self.inputs.q_meas);
         if let Some(library) = &library {
             notes.event(format!(
@@ -609,7 +616,7 @@ impl Model for Learner {
         self.outputs.n_demos = gp.n_demos() as i32;
         self.session = Some(Session {
             arm: Arc::new(arm),
-            ik,
+            reach_ik,
             gp,
             rng: ChaCha8Rng::seed_from_u64(self.parameters.seed as u64),
         });
@@ -655,7 +662,7 @@ impl Model for Learner {
             self.set_reference(self.inputs.q_meas, &hand);
         } else if let Some(movement) = &self.movement {
             let elapsed = movement.plan.elapsed + step;
-            self.advance_movement(elapsed, notes);
+            self.advance_movement(elapsed, step, notes);
         }
         result
     }
@@ -860,7 +867,7 @@ impl Model for Learner {
             rng.set_word_pos(saved.rng_word_pos);
             learner.session = Some(Session {
                 arm: Arc::new(arm),
-                ik: IkSolver::new(IkSettings::default()),
+                reach_ik: IkSolver::new(IkSettings::default()),
                 gp,
                 rng,
             });
