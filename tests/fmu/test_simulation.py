@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from gpdmp_fmu import Q_HOME, Q_REACH, smooth
+from gpdmp_fmu import Q_HOME, Q_REACH, smooth, teach
 
 H = 0.01
 TEACH = (0.5, 2.5)
@@ -76,3 +76,32 @@ def test_request_teach_then_generalise_to_a_nearby_goal(fmu_path, arm, optimize)
     q_ref = np.array([result[f"q_ref[{i}]"] for i in range(1, 8)]).T
     steps = np.abs(np.diff(q_ref[t > EXECUTE_AT], axis=0)).max()
     assert steps < 0.05, steps
+
+
+def test_fast_movement_respects_the_joint_speed_bound_and_settles_on_the_goal(make_slave, arm):
+    """A 0.3 s reach asks for more than the arm's slowest joint speed (1.9 rad/s):
+    q_ref lags, never jumps, and the movement ends only on the goal."""
+    slave = make_slave().instantiate().initialize(duration=0.3)
+    slave.set_q(Q_HOME)
+    slave.step()
+    teach(slave, Q_HOME, Q_REACH)
+    slave.set_q(Q_HOME)
+    goal, quat = arm.forward(Q_REACH)
+    slave.set(goal__x=goal[0], goal__y=goal[1], goal__z=goal[2])
+    slave.set(goal__qw=quat[0], goal__qx=quat[1], goal__qy=quat[2], goal__qz=quat[3])
+    slave.step()
+    slave.set(execute=True)
+    trace, steps = [slave.q_ref()], 0
+    while True:
+        slave.step()
+        steps += 1
+        trace.append(slave.q_ref())
+        if not slave.get("executing") or steps > 200:
+            break
+    # trace[0] is the pose held after teaching; this open loop moved q_meas home
+    # without the arm following q_ref, so the start from q_meas is not a jump.
+    jumps = np.abs(np.diff(np.array(trace[1:]), axis=0)).max()
+    assert jumps <= 1.9 * 0.01 + 1e-9, jumps
+    assert steps > 30, "the speed bound makes it take longer than 0.3 s"
+    position, _ = arm.forward(trace[-1])
+    assert np.linalg.norm(position - goal) < 1e-3
