@@ -39,9 +39,12 @@ pub const TIP_LINK: &str = "tool";
 /// Goals and candidates farther than this from the arm's base (metres, per
 /// coordinate) are input errors, not reaching targets.
 pub const MAX_COORDINATE: f64 = 10.0;
-/// A goal pose whose inverse kinematics leaves a larger position error (metres) is
-/// out of reach.
-pub const REACH_TOLERANCE: f64 = 1e-3;
+/// Joint speed bound of the tracking IK (rad/s): the slowest joint velocity limit of
+/// the shipped arm (`models/arm/lwr.urdf`), so `q_ref` never asks for more.
+pub const MAX_JOINT_SPEED: f64 = 1.9;
+/// After the DMP's duration, the IK gets this long (s) to settle on the goal pose
+/// (when the joint speed bound made it lag) before the movement ends regardless.
+pub const SETTLE_TIME: f64 = 1.0;
 
 /// The parameters of DESIGN.md §3, with the start values of modelDescription.xml.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -125,7 +128,8 @@ pub struct Outputs {
 #[derive(Clone)]
 struct Session {
     arm: Arc<Arm>,
-    ik: IkSolver,
+    /// Decides whether a goal pose is reachable at all: with restarts from fixed seeds.
+    reach_ik: IkSolver,
     gp: TrajectoryGp,
     rng: ChaCha8Rng,
 }
@@ -177,6 +181,8 @@ pub struct Learner {
     last_teach: bool,
     /// The goal, candidates or library changed since the outputs were computed.
     stale: bool,
+    /// The candidates, library or policy changed since `next_request` was chosen.
+    request_stale: bool,
 }
 
 /// Everything [`Model::to_bytes`] writes. The GPs are rebuilt from the library with
@@ -189,6 +195,7 @@ struct Snapshot {
     last_execute: bool,
     last_teach: bool,
     stale: bool,
+    request_stale: bool,
     recording: Option<Recording>,
     /// `None` before initialisation.
     session: Option<SessionSnapshot>,
@@ -241,16 +248,6 @@ fn unit_quaternion([w, x, y, z]: [f64; 4]) -> UnitQuaternion<f64> {
 }
 
 impl Learner {
-    /// The parameters as currently set.
-    pub fn parameters(&self) -> &Parameters {
-        &self.parameters
-    }
-
-    /// The outputs of the last step.
-    pub fn outputs(&self) -> &Outputs {
-        &self.outputs
-    }
-
     fn urdf_path(&self) -> Result<PathBuf, Failure> {
         if !self.parameters.robot_description.is_empty() {
             return Ok(PathBuf::from(&self.parameters.robot_description));
@@ -286,8 +283,9 @@ impl Learner {
         if self.parameters.library_path.is_empty() || !path.exists() {
             return Ok(None);
         }
-        let library = Library::load(path)
-            .map_err(|e| Failure::error(format!("cannot load the library {}: {e}", path.display())))?;
+        let library = Library::load(path).map_err(|e| {
+            Failure::error(format!("cannot load the library {}: {e}", path.display()))
+        })?;
         if library.n_samples() != self.parameters.n_samples {
             return Err(Failure::error(format!(
                 "the library {} holds demonstrations of {} samples but n_samples is {}",
@@ -306,10 +304,14 @@ impl Learner {
         let gp = match library {
             None => TrajectoryGp::new(self.parameters.n_samples, settings),
             Some(library) if *library.gp_settings() == settings => {
-                return library.to_gp().map_err(|e| Failure::error(format!("cannot rebuild the GPs: {e}")));
+                return library
+                    .to_gp()
+                    .map_err(|e| Failure::error(format!("cannot rebuild the GPs: {e}")));
             }
             Some(library) => {
-                notes.event("the library was built with other GP settings: re-fitting under the FMU's");
+                notes.event(
+                    "the library was built with other GP settings: re-fitting under the FMU's",
+                );
                 if library.demonstrations().is_empty() {
                     TrajectoryGp::new(self.parameters.n_samples, settings)
                 } else {
@@ -320,10 +322,7 @@ impl Learner {
         gp.map_err(|e| Failure::error(format!("cannot build the GPs: {e}")))
     }
 
-    fn hand(arm: &Arm, q: &[f64; N_JOINTS]) -> Isometry3<f64> {
-        arm.forward(q)
-    }
-
+    /// `q_ref` and the Cartesian reference `x_ref` it was solved for.
     fn set_reference(&mut self, q: [f64; N_JOINTS], pose: &Isometry3<f64>) {
         self.outputs.q_ref = q;
         self.outputs.x_ref_position = pose.translation.vector.into();
@@ -353,16 +352,21 @@ impl Learner {
         self.outputs.candidate_u = u[1..].to_vec();
         self.outputs.candidate_u.resize(MAX_CANDIDATES, 0.0);
         self.outputs.all_confident = u[1..].iter().all(|u| *u < u_trig);
-        let policy =
-            RequestPolicy::try_from(self.parameters.policy).unwrap_or(RequestPolicy::MostUncertain);
-        let request = next_request(
-            policy,
-            &session.gp,
-            &contexts[1..],
-            u_trig,
-            &mut session.rng,
-        );
-        self.outputs.next_request = request.map_or(0, |k| k as i32 + 1);
+        // The goal does not enter the policy's choice: a random policy draws again only
+        // when what it chooses from changed.
+        if self.request_stale {
+            let policy = RequestPolicy::try_from(self.parameters.policy)
+                .unwrap_or(RequestPolicy::MostUncertain);
+            let request = next_request(
+                policy,
+                &session.gp,
+                &contexts[1..],
+                u_trig,
+                &mut session.rng,
+            );
+            self.outputs.next_request = request.map_or(0, |k| k as i32 + 1);
+            self.request_stale = false;
+        }
         self.stale = false;
     }
 
@@ -409,19 +413,21 @@ impl Learner {
             notes.warn(format!("demonstration rejected, nothing added: {e}"));
             return;
         }
-        if !self.parameters.library_path.is_empty() {
-            if let Err(e) = Library::from_gp(&gp).save(Path::new(&self.parameters.library_path)) {
-                notes.warn(format!(
-                    "demonstration added in memory, but saving the library {} failed: {e}",
-                    self.parameters.library_path
-                ));
-            }
+        let path = Path::new(&self.parameters.library_path);
+        if !self.parameters.library_path.is_empty()
+            && let Err(e) = Library::from_gp(&gp).save(path)
+        {
+            notes.warn(format!(
+                "demonstration added in memory, but saving the library {} failed: {e}",
+                path.display()
+            ));
         }
         session.gp = gp;
         let context = demo.context();
         self.outputs.n_demos = session.gp.n_demos() as i32;
         self.outputs.request_demo = false;
         self.stale = true;
+        self.request_stale = true;
         notes.event(format!(
             "demonstration {} added: {} samples recorded, context ({:.3}, {:.3}, {:.3}) m",
             self.outputs.n_demos,
@@ -458,11 +464,12 @@ impl Learner {
         };
         let rest = self.inputs.q_meas;
         let target = Isometry3::from_parts(Translation3::from(goal), goal_orientation);
-        let reach = session.ik.solve(&session.arm, &target, &rest, &rest);
-        if reach.position_error.is_nan() || reach.position_error > REACH_TOLERANCE {
+        let reach = session.reach_ik.solve(&session.arm, &target, &rest, &rest);
+        if !reach.converged {
             return Err(Failure::discard(format!(
-                "goal ({:.3}, {:.3}, {:.3}) m with the given orientation is out of reach (IK position error {:.4} m); arm held",
-                goal.x, goal.y, goal.z, reach.position_error
+                "goal ({:.3}, {:.3}, {:.3}) m with the given orientation is out of reach \
+                 (IK error {:.4} m, {:.4} rad); arm held",
+                goal.x, goal.y, goal.z, reach.position_error, reach.orientation_error
             )));
         }
         let plan = MovementPlan {
@@ -501,11 +508,17 @@ impl Learner {
         let prediction = gp.predict(&[goal]).remove(0);
         CartesianDmp::fit(&prediction.mean, *settings)
             .and_then(|dmp| dmp.rollout(Vector3::from(plan.start), goal, plan.duration))
-            .map_err(|e| Failure::discard(format!("cannot generate the movement from the GP mean: {e}")))
+            .map_err(|e| {
+                Failure::discard(format!(
+                    "cannot generate the movement from the GP mean: {e}"
+                ))
+            })
     }
 
-    /// Advances the running movement to `elapsed` and solves its IK.
-    fn advance_movement(&mut self, elapsed: f64, notes: &mut Notes) {
+    /// Advances the running movement to `elapsed` and solves its IK, seeded with the
+    /// previous `q_ref` and no joint faster than [`MAX_JOINT_SPEED`] over the step, so
+    /// `q_ref` is continuous.
+    fn advance_movement(&mut self, elapsed: f64, step: f64, notes: &mut Notes) {
         let (Some(movement), Some(session)) = (self.movement.as_mut(), self.session.as_mut())
         else {
             return;
@@ -519,9 +532,8 @@ impl Learner {
         let orientation = unit_quaternion(plan.start_orientation)
             .slerp(&unit_quaternion(plan.goal_orientation), s);
         let target = Isometry3::from_parts(Translation3::from(position), orientation);
-        let solution = session
-            .ik
-            .solve(&session.arm, &target, &self.outputs.q_ref, &plan.rest);
+        let tracking = IkSolver::new(IkSettings::tracking(MAX_JOINT_SPEED * step));
+        let solution = tracking.solve(&session.arm, &target, &self.outputs.q_ref, &plan.rest);
         if !solution.converged && !movement.ik_warned {
             movement.ik_warned = true;
             notes.warn(format!(
@@ -529,16 +541,16 @@ impl Learner {
                 solution.position_error, solution.orientation_error
             ));
         }
-        let finished = tau >= 1.0 && movement.rollout.finished();
+        let settled = solution.converged || elapsed >= plan.duration + SETTLE_TIME;
+        let finished = tau >= 1.0 && movement.rollout.finished() && settled;
         let q: [f64; N_JOINTS] = solution
             .q
             .as_slice()
             .try_into()
             .unwrap_or(self.outputs.q_ref);
-        let pose = session.arm.forward(&q);
         self.outputs.ik_residual = solution.position_error;
         self.outputs.phase = tau;
-        self.set_reference(q, &pose);
+        self.set_reference(q, &target);
         if finished {
             self.movement = None;
             self.outputs.executing = false;
@@ -577,6 +589,7 @@ impl Model for Learner {
             last_execute: false,
             last_teach: false,
             stale: true,
+            request_stale: true,
         })
     }
 
@@ -591,8 +604,8 @@ impl Model for Learner {
         let arm = self.load_arm()?;
         let library = self.load_library()?;
         let gp = self.gp_of(library.as_ref(), notes)?;
-        let ik = IkSolver::new(IkSettings::default());
-        let hand = Self::hand(&arm, &self.inputs.q_meas);
+        let reach_ik = IkSolver::new(IkSettings::default());
+        let hand = arm.forward(&self.inputs.q_meas);
         if let Some(library) = &library {
             notes.event(format!(
                 "library {} loaded: {} demonstrations",
@@ -603,7 +616,7 @@ impl Model for Learner {
         self.outputs.n_demos = gp.n_demos() as i32;
         self.session = Some(Session {
             arm: Arc::new(arm),
-            ik,
+            reach_ik,
             gp,
             rng: ChaCha8Rng::seed_from_u64(self.parameters.seed as u64),
         });
@@ -618,7 +631,7 @@ impl Model for Learner {
         let Some(session) = self.session.as_ref() else {
             return Err(Failure::error("the learner is not initialised"));
         };
-        let hand = Self::hand(&session.arm, &self.inputs.q_meas);
+        let hand = session.arm.forward(&self.inputs.q_meas);
         if self.stale {
             self.refresh();
         }
@@ -649,7 +662,7 @@ impl Model for Learner {
             self.set_reference(self.inputs.q_meas, &hand);
         } else if let Some(movement) = &self.movement {
             let elapsed = movement.plan.elapsed + step;
-            self.advance_movement(elapsed, notes);
+            self.advance_movement(elapsed, step, notes);
         }
         result
     }
@@ -751,6 +764,7 @@ impl Model for Learner {
             _ => return Err(Failure::error("not a settable Real")),
         }
         self.stale = true;
+        self.request_stale |= matches!(id, Var::Candidate(..) | Var::UTrig);
         Ok(())
     }
 
@@ -773,6 +787,7 @@ impl Model for Learner {
             _ => return Err(Failure::error("not a settable Integer")),
         }
         self.stale = true;
+        self.request_stale = true;
         Ok(())
     }
 
@@ -808,6 +823,7 @@ impl Model for Learner {
             last_execute: self.last_execute,
             last_teach: self.last_teach,
             stale: self.stale,
+            request_stale: self.request_stale,
             recording: self.recording.clone(),
             session,
             movement: self.movement.as_ref().map(|m| m.plan.clone()),
@@ -831,6 +847,7 @@ impl Model for Learner {
             last_execute: snapshot.last_execute,
             last_teach: snapshot.last_teach,
             stale: snapshot.stale,
+            request_stale: snapshot.request_stale,
         };
         if let Some(saved) = snapshot.session {
             let gp = Library::from_bytes(&saved.library)
@@ -850,11 +867,147 @@ impl Model for Learner {
             rng.set_word_pos(saved.rng_word_pos);
             learner.session = Some(Session {
                 arm: Arc::new(arm),
-                ik: IkSolver::new(IkSettings::default()),
+                reach_ik: IkSolver::new(IkSettings::default()),
                 gp,
                 rng,
             });
         }
         Ok(learner)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const Q_HOME: [f64; N_JOINTS] = [0.0, 0.5, 0.0, -1.2, 0.0, 0.9, 0.0];
+    const Q_REACH: [f64; N_JOINTS] = [0.6, 0.9, 0.2, -0.8, 0.1, 0.7, 0.3];
+    const H: f64 = 0.01;
+
+    fn initialised() -> (Learner, f64) {
+        let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
+        let mut learner = Learner::instantiate(Some(&resources)).unwrap();
+        for (j, q) in Q_HOME.iter().enumerate() {
+            learner.set_real(Var::QMeas(j), *q).unwrap();
+        }
+        learner.exit_initialization(&mut Notes::default()).unwrap();
+        (learner, 0.0)
+    }
+
+    fn step(learner: &mut Learner, time: &mut f64) -> Notes {
+        let mut notes = Notes::default();
+        learner.do_step(*time, H, &mut notes).unwrap();
+        *time += H;
+        notes
+    }
+
+    fn teach(learner: &mut Learner, time: &mut f64, to: &[f64; N_JOINTS]) -> Notes {
+        learner.set_boolean(Var::Teach, true).unwrap();
+        for k in 0..=100 {
+            let s = k as f64 / 100.0;
+            for j in 0..N_JOINTS {
+                learner
+                    .set_real(Var::QMeas(j), Q_HOME[j] + (to[j] - Q_HOME[j]) * s)
+                    .unwrap();
+            }
+            step(learner, time);
+        }
+        learner.set_boolean(Var::Teach, false).unwrap();
+        step(learner, time)
+    }
+
+    #[test]
+    fn falling_teach_edge_adds_the_recorded_hand_trajectory() {
+        let (mut learner, mut time) = initialised();
+        let notes = teach(&mut learner, &mut time, &Q_REACH);
+        assert_eq!(learner.get_integer(Var::NDemos), 1);
+        assert!(
+            notes
+                .events
+                .iter()
+                .any(|e| e.contains("demonstration 1 added")),
+            "{notes:?}"
+        );
+        let session = learner.session.as_ref().unwrap();
+        let context = session.gp.demonstrations()[0].context();
+        let reached = session.arm.forward(&Q_REACH).translation.vector;
+        assert!(
+            (context - reached).norm() < 1e-12,
+            "the context is the FK of the last q_meas"
+        );
+    }
+
+    #[test]
+    fn a_recording_that_does_not_move_is_rejected_with_a_warning() {
+        let (mut learner, mut time) = initialised();
+        let notes = teach(&mut learner, &mut time, &Q_HOME);
+        assert_eq!(learner.get_integer(Var::NDemos), 0);
+        assert!(
+            notes.warnings.iter().any(|w| w.contains("rejected")),
+            "{notes:?}"
+        );
+    }
+
+    #[test]
+    fn execute_without_confidence_requests_and_holds_the_arm() {
+        let (mut learner, mut time) = initialised();
+        let held = learner.outputs.q_ref;
+        learner.set_boolean(Var::Execute, true).unwrap();
+        step(&mut learner, &mut time);
+        assert!(learner.get_boolean(Var::RequestDemo));
+        assert!(!learner.get_boolean(Var::Executing));
+        assert_eq!(learner.outputs.q_ref, held);
+        teach(&mut learner, &mut time, &Q_REACH);
+        assert!(
+            !learner.get_boolean(Var::RequestDemo),
+            "a new demonstration answers the request"
+        );
+    }
+
+    #[test]
+    fn execute_while_teaching_is_ignored_with_a_warning() {
+        let (mut learner, mut time) = initialised();
+        learner.set_boolean(Var::Teach, true).unwrap();
+        step(&mut learner, &mut time);
+        learner.set_boolean(Var::Execute, true).unwrap();
+        let notes = step(&mut learner, &mut time);
+        assert!(
+            notes
+                .warnings
+                .iter()
+                .any(|w| w.contains("ignored while teach")),
+            "{notes:?}"
+        );
+        assert!(!learner.get_boolean(Var::RequestDemo) && !learner.get_boolean(Var::Executing));
+    }
+
+    #[test]
+    fn invalid_values_are_refused_and_not_stored() {
+        let (mut learner, _) = initialised();
+        assert!(learner.set_real(Var::GoalPosition(0), f64::NAN).is_err());
+        assert!(learner.set_real(Var::GoalPosition(1), 11.0).is_err());
+        assert!(learner.set_real(Var::QMeas(2), f64::INFINITY).is_err());
+        assert!(learner.set_real(Var::Duration, 0.0).is_err());
+        assert!(learner.set_integer(Var::Policy, 0).is_err());
+        assert!(learner.set_integer(Var::CandidatesN, -1).is_err());
+        assert_eq!(
+            learner.get_real(Var::GoalPosition(0)),
+            Inputs::default().goal_position[0]
+        );
+        assert_eq!(
+            learner.get_real(Var::Duration),
+            Parameters::default().duration
+        );
+    }
+
+    #[test]
+    fn serialized_state_restores_the_library_and_the_outputs() {
+        let (mut learner, mut time) = initialised();
+        teach(&mut learner, &mut time, &Q_REACH);
+        let bytes = learner.to_bytes().unwrap();
+        let restored = learner.restore(&bytes).unwrap();
+        assert_eq!(restored.outputs, learner.outputs);
+        assert_eq!(restored.session.as_ref().unwrap().gp.n_demos(), 1);
+        assert!(learner.restore(b"{\"not\": \"a state\"}").is_err());
     }
 }
