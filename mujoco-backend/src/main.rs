@@ -133,7 +133,7 @@ struct BenchArgs {
     #[arg(long, default_value = DEFAULT_FMU)]
     fmu: PathBuf,
     /// Simulated seconds of closed-loop execution to time.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 300.0)]
     seconds: f64,
     /// Control (communication) period, s.
     #[arg(long, default_value_t = 0.01)]
