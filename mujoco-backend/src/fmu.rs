@@ -308,19 +308,30 @@ impl Fmu {
 }
 
 /// Prints the FMU's log messages (delivered by `fmi` through the `log` crate) to stderr:
-/// warnings and errors always, info when `GPDMP_FMU_LOG=info`.
+/// errors, warnings and discards always, plain information when `GPDMP_FMU_LOG=info`.
 struct FmuLogPrinter {
-    level: log::LevelFilter,
+    show_info: bool,
 }
 
 impl log::Log for FmuLogPrinter {
     fn enabled(&self, metadata: &log::Metadata) -> bool {
-        metadata.level() <= self.level
+        // fmi-sys logs fmi2Discard at Trace level and fmi2OK at Info level.
+        match metadata.level() {
+            log::Level::Error | log::Level::Warn | log::Level::Trace => true,
+            log::Level::Info => self.show_info,
+            log::Level::Debug => false,
+        }
     }
 
     fn log(&self, record: &log::Record) {
-        if self.enabled(record.metadata()) {
-            eprintln!("[{} {}] {}", record.target(), record.level(), record.args());
+        // Only the FMU's own messages (fmi-sys's logger callback); not the fmi crate's
+        // tracing of its internals.
+        if record.module_path() == Some("logger") && self.enabled(record.metadata()) {
+            let status = match record.level() {
+                log::Level::Trace => "discard".to_owned(),
+                level => level.to_string().to_lowercase(),
+            };
+            eprintln!("[{} {status}] {}", record.target(), record.args());
         }
     }
 
@@ -328,13 +339,10 @@ impl log::Log for FmuLogPrinter {
 }
 
 fn install_log_printer() {
-    let level = match std::env::var("GPDMP_FMU_LOG").as_deref() {
-        Ok("info") => log::LevelFilter::Info,
-        _ => log::LevelFilter::Warn,
-    };
+    let show_info = std::env::var("GPDMP_FMU_LOG").as_deref() == Ok("info");
     // A second call (another FMU instance, or a logger installed by the caller) keeps the
     // existing logger.
-    if log::set_boxed_logger(Box::new(FmuLogPrinter { level })).is_ok() {
-        log::set_max_level(level);
+    if log::set_boxed_logger(Box::new(FmuLogPrinter { show_info })).is_ok() {
+        log::set_max_level(log::LevelFilter::Trace);
     }
 }
