@@ -19,6 +19,6 @@
     <light name="key" pos="1.5 -1.5 2.5" dir="-0.5 0.5 -1" diffuse="0.6 0.6 0.6" castshadow="true"/>
     <light name="fill" pos="-1 1 2" dir="0.4 -0.4 -1" diffuse="0.3 0.3 0.3" castshadow="false"/>
     <geom name="floor" type="plane" size="3 3 0.05" material="floor" contype="1" conaffinity="2"/>
-    <camera name="overview" pos="1.800 -1.000 1.200" xyaxes="0.581 0.814 -0.000 -0.377 0.269 0.886" fovy="45"/>
+    <camera name="overview" pos="1.450 -0.950 0.950" xyaxes="0.654 0.757 -0.000 -0.309 0.267 0.913" fovy="45"/>
   </worldbody>
 </mujoco>

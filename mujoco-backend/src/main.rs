@@ -63,7 +63,7 @@ struct ScriptArgs {
     /// Goals the teacher demonstrates first, comma-separated (default: the scene's script:
     /// table teaches the five train_* blocks and tries the test_* blocks; assembly teaches
     /// lower_plate, ratchet, screwdriver, hex_keys, upper_plate and tries the rest; free
-    /// teaches [0.45,0.25,0.25] and tries a nearby and a far goal).
+    /// teaches [0.40,0.35,0.30] and tries a nearby and a far goal).
     /// A coordinate goal is written `[x,y,z]`, e.g. `--teach 'ratchet,[0.5,0.2,0.3]'`.
     #[arg(long)]
     teach: Option<String>,
@@ -194,8 +194,8 @@ fn default_script(scene: &str) -> (Vec<&'static str>, Vec<&'static str>) {
             ],
         ),
         _ => (
-            vec!["[0.45,0.25,0.25]"],
-            vec!["[0.47,0.22,0.27]", "[0.30,-0.45,0.45]"],
+            vec!["[0.40,0.35,0.30]"],
+            vec!["[0.43,0.30,0.33]", "[0.35,-0.40,0.45]"],
         ),
     }
 }
@@ -483,18 +483,22 @@ fn draw_session(
             .filter_map(|a| a.execution.as_ref())
             .map(|e| polyline(&e.executed, BLUE)),
     );
-    let names: Vec<&str> = report
+    let markers: Vec<Marker> = report
         .taught
         .iter()
-        .map(|t| t.goal.as_str())
-        .chain(report.attempts.iter().map(|a| a.goal.as_str()))
+        .filter_map(|t| t.demonstration.hand.poses.last().map(|p| p.position))
+        .chain(
+            report
+                .attempts
+                .iter()
+                .map(|a| Vector3::from(a.goal_position)),
+        )
+        .map(|position| Marker {
+            position,
+            rgba: GREEN,
+            radius: 0.012,
+        })
         .collect();
-    let markers = goal_markers(
-        session
-            .goals()
-            .iter()
-            .filter(|g| names.contains(&g.name.as_str())),
-    );
     session.sim_mut().reset();
     render_png(session.sim_mut(), None, &paths, &markers, size, out)
         .with_context(|| format!("rendering {}", out.display()))

@@ -94,6 +94,8 @@ pub struct TeachRecord {
 #[derive(Debug, Clone, Serialize)]
 pub struct AttemptRecord {
     pub goal: String,
+    /// The goal position (m).
+    pub goal_position: [f64; 3],
     pub uncertainty: f64,
     pub u_trig: f64,
     pub confident: bool,
@@ -337,6 +339,7 @@ impl Session {
         let u_trig = self.learner.fmu().get_real("u_trig")?;
         let mut record = AttemptRecord {
             goal: goal.name.clone(),
+            goal_position: goal.pose.position.into(),
             uncertainty: first.uncertainty,
             u_trig,
             confident: first.confident,
