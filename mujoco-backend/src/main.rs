@@ -408,6 +408,7 @@ fn describe_attempt(r: &AttemptRecord) -> String {
             e.max_ik_residual * 1e3,
             describe_contacts(&e.metrics)
         ),
+        None if r.out_of_reach => format!("{head}: OUT OF REACH for the arm, nothing moved"),
         None if r.requested_demo => format!("{head}: not confident, REQUESTED a demonstration"),
         None => format!("{head}: neither executed nor requested (the FMU did not react)"),
     }

@@ -100,6 +100,8 @@ pub struct AttemptRecord {
     pub u_trig: f64,
     pub confident: bool,
     pub requested_demo: bool,
+    /// The FMU found no joint posture for the goal pose (fmi2Discard) and held the arm.
+    pub out_of_reach: bool,
     pub execution: Option<ExecutionRecord>,
 }
 
@@ -126,11 +128,12 @@ pub struct Session {
     rng: ChaCha8Rng,
     goals: Vec<Goal>,
     config: SessionConfig,
-    substeps: usize,
     time: f64,
     /// Contacts since the current movement began.
     contacts: Vec<ArmContact>,
     last_outputs: Option<LearnerOutputs>,
+    /// Whether a step since the flag was cleared was discarded by the FMU.
+    discarded: bool,
 }
 
 impl Session {
@@ -157,10 +160,10 @@ impl Session {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             goals,
             config,
-            substeps,
             time: 0.0,
             contacts: Vec::new(),
             last_outputs: None,
+            discarded: false,
         })
     }
 
@@ -213,18 +216,32 @@ impl Session {
     ) -> Result<LearnerOutputs, SessionError> {
         self.learner
             .set_measured_joints(&self.sim.joint_positions())?;
-        self.learner
-            .do_step(self.time, self.config.control_period)?;
+        let h = self.config.control_period;
+        let (h, discarded) = match self.learner.do_step(self.time, h) {
+            Ok(()) => (h, false),
+            // fmi2Discard: the FMU refused the step's request (a goal out of reach) and
+            // holds the arm; it says how far its time got.
+            Err(FmuError::Call {
+                source: fmi::fmi2::Fmi2Error::Discard,
+                ..
+            }) => {
+                let reached = self.learner.fmu().last_successful_time()?;
+                ((reached - self.time).clamp(0.0, h), true)
+            }
+            Err(e) => return Err(e.into()),
+        };
+        self.discarded |= discarded;
         let outputs = self.learner.outputs()?;
         match command {
             Some(q) => self.sim.set_servo_targets(q),
             None if outputs.executing => self.sim.set_servo_targets(&outputs.q_ref),
             None => {}
         }
-        for _ in 0..self.substeps {
+        let substeps = (h / self.sim.timestep()).round() as usize;
+        for _ in 0..substeps {
             self.sim.step(&mut self.contacts);
         }
-        self.time += self.config.control_period;
+        self.time += substeps as f64 * self.sim.timestep();
         self.last_outputs = Some(outputs);
         Ok(outputs)
     }
@@ -334,9 +351,13 @@ impl Session {
         self.learner.set_goal(&goal.pose)?;
         self.learner.set_execute(true)?;
         self.contacts.clear();
+        self.discarded = false;
         let first = self.control_step(Some(&hold))?;
         self.learner.set_execute(false)?;
         let u_trig = self.learner.fmu().get_real("u_trig")?;
+        // The FMU discards the step of a goal its IK cannot reach and holds the arm: an
+        // outcome to record, not a failure of the session.
+        let out_of_reach = self.discarded;
         let mut record = AttemptRecord {
             goal: goal.name.clone(),
             goal_position: goal.pose.position.into(),
@@ -344,9 +365,12 @@ impl Session {
             u_trig,
             confident: first.confident,
             requested_demo: first.request_demo,
+            out_of_reach,
             execution: None,
         };
         if !first.executing {
+            // One step with `execute` low, so the next attempt is a rising edge again.
+            self.control_step(Some(&hold))?;
             return Ok(record);
         }
         let mut executed = HandPath::default();

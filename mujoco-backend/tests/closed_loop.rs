@@ -152,6 +152,29 @@ fn a_run_into_a_goal_behind_the_table_reports_its_contacts() {
 }
 
 #[test]
+fn a_goal_out_of_reach_is_recorded_and_the_session_goes_on() {
+    let config = SessionConfig {
+        parameters: vec![("u_trig".into(), "10".into())],
+        ..SessionConfig::default()
+    };
+    let mut s = session("free", config);
+    let start = s.hand_pose();
+    s.teach(&goal_at("taught", &start, 0.45, 0.25, 0.25))
+        .unwrap();
+    s.return_to_start().unwrap();
+    let attempt = s
+        .attempt(&goal_at("far away", &start, 2.0, 0.0, 0.3))
+        .unwrap();
+    assert!(attempt.out_of_reach && attempt.execution.is_none());
+    assert!((s.hand_pose().position - start.position).norm() < 2e-3);
+    let attempt = s
+        .attempt(&goal_at("nearby", &start, 0.47, 0.22, 0.27))
+        .unwrap();
+    assert!(!attempt.out_of_reach);
+    assert!(attempt.execution.unwrap().metrics.final_position_error < 5e-3);
+}
+
+#[test]
 fn a_missing_fmu_is_a_clear_error() {
     let err = Session::new(
         &scene::scene_path("free"),
