@@ -89,7 +89,8 @@ pub enum Value {
 pub struct Fmu {
     instance: InstanceCS,
     variables: HashMap<String, Variable>,
-    import: Fmi2Import,
+    /// Never read: owning it keeps the unpacked binary and resources on disk.
+    _import: Fmi2Import,
 }
 
 fn call<T>(name: &'static str, r: Result<T, fmi::fmi2::Fmi2Error>) -> Result<T, FmuError> {
@@ -136,12 +137,8 @@ impl Fmu {
         Ok(Self {
             instance,
             variables,
-            import,
+            _import: import,
         })
-    }
-
-    pub fn model_name(&self) -> &str {
-        &self.import.model_description().model_name
     }
 
     /// The variable `name` with the expected type.

@@ -131,7 +131,6 @@ pub struct Session {
     time: f64,
     /// Contacts since the current movement began.
     contacts: Vec<ArmContact>,
-    last_outputs: Option<LearnerOutputs>,
     /// Whether a step since the flag was cleared was discarded by the FMU.
     discarded: bool,
 }
@@ -162,7 +161,6 @@ impl Session {
             config,
             time: 0.0,
             contacts: Vec::new(),
-            last_outputs: None,
             discarded: false,
         })
     }
@@ -242,7 +240,6 @@ impl Session {
             self.sim.step(&mut self.contacts);
         }
         self.time += substeps as f64 * self.sim.timestep();
-        self.last_outputs = Some(outputs);
         Ok(outputs)
     }
 
@@ -437,11 +434,6 @@ impl Session {
     /// The hand's current pose.
     pub fn hand_pose(&self) -> Pose {
         self.sim.hand_pose()
-    }
-
-    /// The FMU's outputs after the last step.
-    pub fn last_outputs(&self) -> Option<LearnerOutputs> {
-        self.last_outputs
     }
 
     pub fn finish(mut self) -> Result<(), SessionError> {

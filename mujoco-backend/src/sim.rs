@@ -178,11 +178,6 @@ impl ArmSim {
         std::array::from_fn(|i| qpos[self.layout.qpos_adr[i]])
     }
 
-    pub fn joint_velocities(&self) -> JointVector {
-        let qvel = self.data.qvel();
-        std::array::from_fn(|i| qvel[self.layout.dof_adr[i]])
-    }
-
     /// Sets the position servos' references, clamped to the joint ranges.
     pub fn set_servo_targets(&mut self, q: &JointVector) {
         let ctrl = self.data.ctrl_mut();

@@ -174,6 +174,28 @@ fn a_goal_out_of_reach_is_recorded_and_the_session_goes_on() {
     assert!(attempt.execution.unwrap().metrics.final_position_error < 5e-3);
 }
 
+/// What the experiments rank requests by: the FMU's `candidate_u[k]` and `next_request`.
+#[test]
+fn candidates_are_ranked_by_the_fmu_after_each_demonstration() {
+    let mut s = session("assembly", SessionConfig::default());
+    let goals = s.goals().to_vec();
+    let contexts: Vec<Vector3<f64>> = goals.iter().map(|g| g.pose.position).collect();
+    s.learner().set_candidates(&contexts).unwrap();
+    let ratchet = goals.iter().position(|g| g.name == "ratchet").unwrap();
+    s.teach(&goals[ratchet]).unwrap();
+    s.return_to_start().unwrap();
+    let outputs = s.evaluate(&goals[ratchet]).unwrap();
+    let u = s.learner().candidate_uncertainties(goals.len()).unwrap();
+    assert_eq!(u.len(), 10);
+    // The demonstrated object is the least uncertain; the policy asks for the most uncertain.
+    let least = (0..u.len()).min_by(|&a, &b| u[a].total_cmp(&u[b])).unwrap();
+    let most = (0..u.len()).max_by(|&a, &b| u[a].total_cmp(&u[b])).unwrap();
+    assert_eq!(least, ratchet, "{u:?}");
+    assert_eq!(outputs.next_request as usize, most + 1, "{u:?}");
+    assert!(!outputs.all_confident);
+    assert!((outputs.uncertainty - u[ratchet]).abs() < 1e-9);
+}
+
 #[test]
 fn a_missing_fmu_is_a_clear_error() {
     let err = Session::new(
