@@ -2,6 +2,8 @@
 //!
 //! Each function converts the C arguments, then calls the safe [`Instance`] inside
 //! `catch_unwind`, so that no panic ever unwinds into the importer (DESIGN.md §5).
+//! The checks that several functions share live in one helper each; the functions
+//! whose C signatures differ only by the value type are written once, as macros.
 //! This file and `logger.rs` hold all the unsafe code of the crate.
 
 #![allow(non_snake_case)]
@@ -59,6 +61,18 @@ unsafe fn with_instance(
     }
 }
 
+/// A call this FMU always refuses with `fmi2Error` and `message`.
+///
+/// # Safety
+/// `c` is null or a live instance.
+unsafe fn refuse_always(function: &str, c: fmi2Component, message: &str) -> fmi2Status {
+    unsafe {
+        with_instance(function, c, |instance| {
+            instance.refuse(function, fmi2Error, message)
+        })
+    }
+}
+
 /// A slice from a C array; `None` if the pointer is null while `n > 0`.
 ///
 /// # Safety
@@ -85,6 +99,15 @@ unsafe fn string<'a>(s: fmi2String) -> Option<&'a str> {
     }
 }
 
+/// Every string of a C array of strings; `None` if one is NULL or not UTF-8.
+///
+/// # Safety
+/// Each pointer is null or a NUL-terminated string.
+unsafe fn strings<'a>(pointers: &[fmi2String]) -> Option<Vec<&'a str>> {
+    // SAFETY: passed on from the caller's contract.
+    pointers.iter().map(|&p| unsafe { string(p) }).collect()
+}
+
 fn null_argument(instance: &Exported, function: &str, what: &str) -> fmi2Status {
     instance.refuse(
         function,
@@ -106,7 +129,6 @@ pub unsafe extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
 pub unsafe extern "C" fn fmi2GetVersion() -> *const c_char {
     c"2.0".as_ptr()
 }
-
 /// Creates an instance; NULL (with a log line) for a wrong GUID or fmuType, an
 /// unusable resource location, or a failed model.
 ///
@@ -217,11 +239,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
             let Some(pointers) = slice(categories, nCategories) else {
                 return null_argument(instance, F, "categories");
             };
-            let Some(names) = pointers
-                .iter()
-                .map(|&p| string(p))
-                .collect::<Option<Vec<_>>>()
-            else {
+            let Some(names) = strings(pointers) else {
                 return null_argument(instance, F, "a category name");
             };
             let unknown = instance
@@ -298,18 +316,18 @@ pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
     unsafe { with_instance("fmi2Reset", c, Exported::reset) }
 }
 
-/// Reads values of one type into the C array `value`.
+/// `fmi2Get*`: checks the C arrays, reads the values of `vr` with `fetch` and copies
+/// them into `value`.
 ///
 /// # Safety
 /// `c` is a live instance; `vr` and `value` point to `nvr` elements.
 unsafe fn get_values<C>(
-    function: &'static str,
+    function: &str,
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut C,
-    value_type: ValueType,
-    read: impl Fn(&Learner, <Learner as Model>::Id) -> C,
+    fetch: impl FnOnce(&mut Exported, &[u32]) -> Result<Vec<C>, fmi2Status>,
 ) -> fmi2Status {
     unsafe {
         with_instance(function, c, |instance| {
@@ -319,7 +337,7 @@ unsafe fn get_values<C>(
             if nvr > 0 && value.is_null() {
                 return null_argument(instance, function, "value");
             }
-            match instance.get(function, value_type, vrs, read) {
+            match fetch(instance, vrs) {
                 Ok(values) => {
                     for (i, v) in values.into_iter().enumerate() {
                         // SAFETY: `value` holds `nvr` elements by contract.
@@ -333,99 +351,76 @@ unsafe fn get_values<C>(
     }
 }
 
-/// Writes values of one type from the C array `value`.
+/// `fmi2Set*`: checks the C arrays, then hands the value references and values to
+/// `store`.
 ///
 /// # Safety
 /// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-unsafe fn set_values<C: Copy>(
-    function: &'static str,
+unsafe fn set_values<C>(
+    function: &str,
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const C,
-    value_type: ValueType,
-    write: impl Fn(&mut Learner, <Learner as Model>::Id, C) -> Result<(), super::model::Failure>,
+    store: impl FnOnce(&mut Exported, &[u32], &[C]) -> fmi2Status,
 ) -> fmi2Status {
     unsafe {
         with_instance(function, c, |instance| {
             let (Some(vrs), Some(values)) = (slice(vr, nvr), slice(value, nvr)) else {
                 return null_argument(instance, function, "vr or value");
             };
-            instance.set(function, value_type, vrs, values, write)
+            store(instance, vrs, values)
         })
     }
 }
 
-/// # Safety
-/// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetReal(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    unsafe {
-        get_values(
-            "fmi2GetReal",
-            c,
-            vr,
-            nvr,
-            value,
-            ValueType::Real,
-            Learner::get_real,
-        )
-    }
+/// Exports `fmi2Get<Type>` and `fmi2Set<Type>` for a value type whose C values the
+/// model reads and writes directly: `read` converts a model value to C, `write`
+/// sets one C value (FMI 2.0 §2.1.7).
+macro_rules! export_get_set {
+    ($($get:ident, $set:ident: $c:ty, $value_type:ident, $read:expr, $write:expr;)*) => {$(
+        /// # Safety
+        /// `c` is a live instance; `vr` and `value` point to `nvr` elements.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $get(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *mut $c,
+        ) -> fmi2Status {
+            const F: &str = stringify!($get);
+            unsafe {
+                get_values(F, c, vr, nvr, value, |instance, vrs| {
+                    instance.get(F, ValueType::$value_type, vrs, $read)
+                })
+            }
+        }
+
+        /// # Safety
+        /// `c` is a live instance; `vr` and `value` point to `nvr` elements.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $set(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *const $c,
+        ) -> fmi2Status {
+            const F: &str = stringify!($set);
+            unsafe {
+                set_values(F, c, vr, nvr, value, |instance, vrs, values| {
+                    instance.set(F, ValueType::$value_type, vrs, values, $write)
+                })
+            }
+        }
+    )*};
 }
 
-/// # Safety
-/// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetInteger(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    unsafe {
-        get_values(
-            "fmi2GetInteger",
-            c,
-            vr,
-            nvr,
-            value,
-            ValueType::Integer,
-            Learner::get_integer,
-        )
-    }
-}
-
-/// # Safety
-/// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetBoolean(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    unsafe {
-        get_values(
-            "fmi2GetBoolean",
-            c,
-            vr,
-            nvr,
-            value,
-            ValueType::Boolean,
-            |model, id| {
-                if model.get_boolean(id) {
-                    fmi2True
-                } else {
-                    fmi2False
-                }
-            },
-        )
-    }
+export_get_set! {
+    fmi2GetReal, fmi2SetReal: fmi2Real, Real, Learner::get_real, Learner::set_real;
+    fmi2GetInteger, fmi2SetInteger: fmi2Integer, Integer, Learner::get_integer, Learner::set_integer;
+    fmi2GetBoolean, fmi2SetBoolean: fmi2Boolean, Boolean,
+        |model, id| if model.get_boolean(id) { fmi2True } else { fmi2False },
+        |model, id, v| model.set_boolean(id, v != fmi2False);
 }
 
 /// The strings stay valid until the next `fmi2GetString` on this instance.
@@ -439,92 +434,11 @@ pub unsafe extern "C" fn fmi2GetString(
     nvr: usize,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetString";
     unsafe {
-        with_instance(F, c, |instance| {
-            let Some(vrs) = slice(vr, nvr) else {
-                return null_argument(instance, F, "vr");
-            };
-            if nvr > 0 && value.is_null() {
-                return null_argument(instance, F, "value");
-            }
-            match instance.get_strings(vrs) {
-                Ok(strings) => {
-                    for (i, s) in strings.iter().enumerate() {
-                        // SAFETY: `value` holds `nvr` elements by contract.
-                        *value.add(i) = s.as_ptr();
-                    }
-                    fmi2OK
-                }
-                Err(status) => status,
-            }
+        get_values("fmi2GetString", c, vr, nvr, value, |instance, vrs| {
+            let strings = instance.get_strings(vrs)?;
+            Ok(strings.iter().map(|s| s.as_ptr()).collect())
         })
-    }
-}
-
-/// # Safety
-/// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetReal(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Real,
-) -> fmi2Status {
-    unsafe {
-        set_values(
-            "fmi2SetReal",
-            c,
-            vr,
-            nvr,
-            value,
-            ValueType::Real,
-            Learner::set_real,
-        )
-    }
-}
-
-/// # Safety
-/// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetInteger(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Integer,
-) -> fmi2Status {
-    unsafe {
-        set_values(
-            "fmi2SetInteger",
-            c,
-            vr,
-            nvr,
-            value,
-            ValueType::Integer,
-            Learner::set_integer,
-        )
-    }
-}
-
-/// # Safety
-/// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetBoolean(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Boolean,
-) -> fmi2Status {
-    unsafe {
-        set_values(
-            "fmi2SetBoolean",
-            c,
-            vr,
-            nvr,
-            value,
-            ValueType::Boolean,
-            |model, id, v| model.set_boolean(id, v != fmi2False),
-        )
     }
 }
 
@@ -539,22 +453,50 @@ pub unsafe extern "C" fn fmi2SetString(
 ) -> fmi2Status {
     const F: &str = "fmi2SetString";
     unsafe {
-        with_instance(F, c, |instance| {
-            let (Some(vrs), Some(pointers)) = (slice(vr, nvr), slice(value, nvr)) else {
-                return null_argument(instance, F, "vr or value");
-            };
-            let Some(strings) = pointers
-                .iter()
-                .map(|&p| string(p))
-                .collect::<Option<Vec<_>>>()
-            else {
+        set_values(F, c, vr, nvr, value, |instance, vrs, pointers| {
+            let Some(strings) = strings(pointers) else {
                 return null_argument(instance, F, "a string value");
             };
-            instance.set(F, ValueType::String, vrs, &strings, |model, id, v| {
-                model.set_string(id, v)
-            })
+            instance.set(F, ValueType::String, vrs, &strings, Learner::set_string)
         })
     }
+}
+
+/// Runs `body` on the instance and the `fmi2FMUstate` that `FMUstate` points to; a
+/// null `FMUstate` is refused.
+///
+/// # Safety
+/// `c` is a live instance; `FMUstate` is null or valid.
+unsafe fn with_state_slot(
+    function: &str,
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+    body: impl FnOnce(&mut Exported, &mut fmi2FMUstate) -> fmi2Status,
+) -> fmi2Status {
+    unsafe {
+        with_instance(function, c, |instance| match FMUstate.as_mut() {
+            Some(slot) => body(instance, slot),
+            None => null_argument(instance, function, "FMUstate"),
+        })
+    }
+}
+
+/// Stores a state into a new `fmi2FMUstate`, or over the one `slot` holds; a
+/// refusal is passed on.
+///
+/// # Safety
+/// `slot` is null or a state allocated by this FMU.
+unsafe fn store_state(slot: &mut fmi2FMUstate, state: Result<State, fmi2Status>) -> fmi2Status {
+    let state = match state {
+        Ok(state) => state,
+        Err(status) => return status,
+    };
+    // SAFETY: by the caller's contract a non-null slot holds a `State` of this FMU.
+    match unsafe { slot.cast::<State>().as_mut() } {
+        Some(existing) => *existing = state,
+        None => *slot = Box::into_raw(Box::new(state)).cast(),
+    }
+    fmi2OK
 }
 
 /// Saves the state into a new `fmi2FMUstate`, or over the one `*FMUstate` points to.
@@ -566,33 +508,10 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetFMUstate";
     unsafe {
-        with_instance(F, c, |instance| {
-            if FMUstate.is_null() {
-                return null_argument(instance, F, "FMUstate");
-            }
-            match instance.get_state() {
-                Ok(state) => {
-                    store_state(FMUstate, state);
-                    fmi2OK
-                }
-                Err(status) => status,
-            }
+        with_state_slot("fmi2GetFMUstate", c, FMUstate, |instance, slot| {
+            store_state(slot, instance.get_state())
         })
-    }
-}
-
-/// # Safety
-/// `target` is valid; `*target` is null or a state allocated by this FMU.
-unsafe fn store_state(target: *mut fmi2FMUstate, state: State) {
-    unsafe {
-        let existing = (*target).cast::<State>();
-        if existing.is_null() {
-            *target = Box::into_raw(Box::new(state)).cast();
-        } else {
-            *existing = state;
-        }
     }
 }
 
@@ -616,20 +535,36 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    const F: &str = "fmi2FreeFMUstate";
     unsafe {
-        with_instance(F, c, |instance| {
-            if FMUstate.is_null() {
-                return null_argument(instance, F, "FMUstate");
-            }
-            let state = (*FMUstate).cast::<State>();
-            if !state.is_null() {
-                // SAFETY: allocated by Box::into_raw in this file.
-                drop(Box::from_raw(state));
-                *FMUstate = ptr::null_mut();
+        with_state_slot("fmi2FreeFMUstate", c, FMUstate, |_, slot| {
+            if !slot.is_null() {
+                // SAFETY: allocated by Box::into_raw in `store_state`.
+                drop(Box::from_raw(slot.cast::<State>()));
+                *slot = ptr::null_mut();
             }
             fmi2OK
         })
+    }
+}
+
+/// The bytes of the state behind `FMUstate`, after the checks that
+/// `fmi2SerializedFMUstateSize` and `fmi2SerializeFMUstate` share: the call's
+/// state, then the pointer arguments, which `pointers` names if `FMUstate` is null
+/// or `output_null` is true.
+///
+/// # Safety
+/// `FMUstate` is null or a state from this FMU.
+unsafe fn serialize_state(
+    instance: &Exported,
+    function: &str,
+    FMUstate: fmi2FMUstate,
+    output_null: bool,
+    pointers: &str,
+) -> Result<Vec<u8>, fmi2Status> {
+    instance.check_state_call(function)?;
+    match unsafe { FMUstate.cast::<State>().as_ref() } {
+        Some(state) if !output_null => instance.serialize(function, state),
+        _ => Err(null_argument(instance, function, pointers)),
     }
 }
 
@@ -644,18 +579,12 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     const F: &str = "fmi2SerializedFMUstateSize";
     unsafe {
         with_instance(F, c, |instance| {
-            if let Err(status) = instance.check_state_call(F) {
-                return status;
-            }
-            match (FMUstate.cast::<State>().as_ref(), size.is_null()) {
-                (Some(state), false) => match instance.serialize(F, state) {
-                    Ok(bytes) => {
-                        *size = bytes.len();
-                        fmi2OK
-                    }
-                    Err(status) => status,
-                },
-                _ => null_argument(instance, F, "FMUstate or size"),
+            match serialize_state(instance, F, FMUstate, size.is_null(), "FMUstate or size") {
+                Ok(bytes) => {
+                    *size = bytes.len();
+                    fmi2OK
+                }
+                Err(status) => status,
             }
         })
     }
@@ -673,13 +602,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     const F: &str = "fmi2SerializeFMUstate";
     unsafe {
         with_instance(F, c, |instance| {
-            if let Err(status) = instance.check_state_call(F) {
-                return status;
-            }
-            let Some(state) = FMUstate.cast::<State>().as_ref() else {
-                return null_argument(instance, F, "FMUstate");
-            };
-            let bytes = match instance.serialize(F, state) {
+            let bytes = match serialize_state(instance, F, FMUstate, false, "FMUstate") {
                 Ok(bytes) => bytes,
                 Err(status) => return status,
             };
@@ -715,13 +638,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
             ) else {
                 return null_argument(instance, F, "serializedState or FMUstate");
             };
-            match instance.deserialize(bytes) {
-                Ok(state) => {
-                    store_state(FMUstate, state);
-                    fmi2OK
-                }
-                Err(status) => status,
-            }
+            store_state(&mut *FMUstate, instance.deserialize(bytes))
         })
     }
 }
@@ -740,15 +657,12 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     _dvKnown: *const fmi2Real,
     _dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetDirectionalDerivative";
     unsafe {
-        with_instance(F, c, |instance| {
-            instance.refuse(
-                F,
-                fmi2Error,
-                "not supported (providesDirectionalDerivative is false)",
-            )
-        })
+        refuse_always(
+            "fmi2GetDirectionalDerivative",
+            c,
+            "not supported (providesDirectionalDerivative is false)",
+        )
     }
 }
 
@@ -764,15 +678,12 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     _order: *const fmi2Integer,
     _value: *const fmi2Real,
 ) -> fmi2Status {
-    const F: &str = "fmi2SetRealInputDerivatives";
     unsafe {
-        with_instance(F, c, |instance| {
-            instance.refuse(
-                F,
-                fmi2Error,
-                "not supported (canInterpolateInputs is false)",
-            )
-        })
+        refuse_always(
+            "fmi2SetRealInputDerivatives",
+            c,
+            "not supported (canInterpolateInputs is false)",
+        )
     }
 }
 
@@ -788,15 +699,12 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     _order: *const fmi2Integer,
     _value: *mut fmi2Real,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetRealOutputDerivatives";
     unsafe {
-        with_instance(F, c, |instance| {
-            instance.refuse(
-                F,
-                fmi2Error,
-                "not supported (maxOutputDerivativeOrder is 0)",
-            )
-        })
+        refuse_always(
+            "fmi2GetRealOutputDerivatives",
+            c,
+            "not supported (maxOutputDerivativeOrder is 0)",
+        )
     }
 }
 
@@ -806,164 +714,88 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
 /// `c` is a live instance.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-    const F: &str = "fmi2CancelStep";
     unsafe {
-        with_instance(F, c, |instance| {
-            instance.refuse(
-                F,
-                fmi2Error,
-                "illegal call sequence: no asynchronous step is in progress",
-            )
+        refuse_always(
+            "fmi2CancelStep",
+            c,
+            "illegal call sequence: no asynchronous step is in progress",
+        )
+    }
+}
+
+/// `fmi2Get*Status` (FMI 2.0 §2.1.4 and §4.2.3): after the state and null checks,
+/// `answer` gives the value of the status kind, or the message of an `fmi2Discard`.
+///
+/// # Safety
+/// `c` is a live instance; `value` valid.
+unsafe fn get_status<T>(
+    function: &str,
+    c: fmi2Component,
+    value: *mut T,
+    answer: impl FnOnce(&Exported) -> Result<T, String>,
+) -> fmi2Status {
+    unsafe {
+        with_instance(function, c, |instance| {
+            if let Err(status) = instance.check_status_query(function) {
+                return status;
+            }
+            if value.is_null() {
+                return null_argument(instance, function, "value");
+            }
+            match answer(instance) {
+                Ok(status_value) => {
+                    *value = status_value;
+                    fmi2OK
+                }
+                Err(message) => instance.refuse(function, fmi2Discard, &message),
+            }
         })
     }
 }
 
-/// `fmi2DoStepStatus` only exists while an asynchronous step is pending: never here.
-///
-/// # Safety
-/// `c` is a live instance; `value` valid.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Status,
-) -> fmi2Status {
-    const F: &str = "fmi2GetStatus";
-    unsafe {
-        with_instance(F, c, |instance| {
-            if let Err(status) = instance.check_status_query(F) {
-                return status;
-            }
-            if value.is_null() {
-                return null_argument(instance, F, "value");
-            }
-            instance.refuse(
-                F,
-                fmi2Discard,
-                &format!("status kind {s} is not available: steps are never pending"),
-            )
-        })
-    }
+/// Why a status kind of a pending asynchronous step has no value here.
+fn never_pending(kind: fmi2StatusKind) -> String {
+    format!("status kind {kind} is not available: steps are never pending")
 }
 
-/// `fmi2LastSuccessfulTime`: the time reached by the last step.
-///
-/// # Safety
-/// `c` is a live instance; `value` valid.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetRealStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    const F: &str = "fmi2GetRealStatus";
-    unsafe {
-        with_instance(F, c, |instance| {
-            if let Err(status) = instance.check_status_query(F) {
-                return status;
-            }
-            if value.is_null() {
-                return null_argument(instance, F, "value");
-            }
-            if s != fmi2LastSuccessfulTime {
-                return instance.refuse(
-                    F,
-                    fmi2Discard,
-                    &format!("status kind {s} is not a Real status"),
-                );
-            }
-            *value = instance.time();
-            fmi2OK
-        })
-    }
+/// Exports `fmi2Get<Type>Status`, with `answer` run on the instance and the status
+/// kind `s`.
+macro_rules! export_get_status {
+    ($($(#[$doc:meta])* $name:ident: $c:ty, |$instance:pat_param, $s:ident| $answer:expr;)*) => {$(
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// `c` is a live instance; `value` valid.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(
+            c: fmi2Component,
+            $s: fmi2StatusKind,
+            value: *mut $c,
+        ) -> fmi2Status {
+            unsafe { get_status(stringify!($name), c, value, |$instance| $answer) }
+        }
+    )*};
 }
 
-/// No Integer status kind exists in FMI 2.0.
-///
-/// # Safety
-/// `c` is a live instance; `value` valid.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    const F: &str = "fmi2GetIntegerStatus";
-    unsafe {
-        with_instance(F, c, |instance| {
-            if let Err(status) = instance.check_status_query(F) {
-                return status;
-            }
-            if value.is_null() {
-                return null_argument(instance, F, "value");
-            }
-            instance.refuse(
-                F,
-                fmi2Discard,
-                &format!("status kind {s} is not an Integer status"),
-            )
-        })
-    }
-}
-
-/// `fmi2Terminated`: this slave never asks the master to stop.
-///
-/// # Safety
-/// `c` is a live instance; `value` valid.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    const F: &str = "fmi2GetBooleanStatus";
-    unsafe {
-        with_instance(F, c, |instance| {
-            if let Err(status) = instance.check_status_query(F) {
-                return status;
-            }
-            if value.is_null() {
-                return null_argument(instance, F, "value");
-            }
-            if s != fmi2Terminated {
-                return instance.refuse(
-                    F,
-                    fmi2Discard,
-                    &format!("status kind {s} is not a Boolean status"),
-                );
-            }
-            *value = fmi2False;
-            fmi2OK
-        })
-    }
-}
-
-/// `fmi2PendingStatus` only exists while an asynchronous step is pending: never here.
-///
-/// # Safety
-/// `c` is a live instance; `value` valid.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetStringStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2String,
-) -> fmi2Status {
-    const F: &str = "fmi2GetStringStatus";
-    unsafe {
-        with_instance(F, c, |instance| {
-            if let Err(status) = instance.check_status_query(F) {
-                return status;
-            }
-            if value.is_null() {
-                return null_argument(instance, F, "value");
-            }
-            instance.refuse(
-                F,
-                fmi2Discard,
-                &format!("status kind {s} is not available: steps are never pending"),
-            )
-        })
-    }
+export_get_status! {
+    /// `fmi2DoStepStatus` only exists while an asynchronous step is pending: never here.
+    fmi2GetStatus: fmi2Status, |_, s| Err(never_pending(s));
+    /// `fmi2LastSuccessfulTime`: the time reached by the last step.
+    fmi2GetRealStatus: fmi2Real, |instance, s| if s == fmi2LastSuccessfulTime {
+        Ok(instance.time())
+    } else {
+        Err(format!("status kind {s} is not a Real status"))
+    };
+    /// No Integer status kind exists in FMI 2.0.
+    fmi2GetIntegerStatus: fmi2Integer, |_, s| Err(format!("status kind {s} is not an Integer status"));
+    /// `fmi2Terminated`: this slave never asks the master to stop.
+    fmi2GetBooleanStatus: fmi2Boolean, |_, s| if s == fmi2Terminated {
+        Ok(fmi2False)
+    } else {
+        Err(format!("status kind {s} is not a Boolean status"))
+    };
+    /// `fmi2PendingStatus` only exists while an asynchronous step is pending: never here.
+    fmi2GetStringStatus: fmi2String, |_, s| Err(never_pending(s));
 }
 
 /// # Safety

@@ -26,22 +26,21 @@ pub enum Phase {
 }
 
 impl Phase {
+    const ALL: [Phase; 7] = [
+        Phase::Instantiated,
+        Phase::InitializationMode,
+        Phase::StepComplete,
+        Phase::StepFailed,
+        Phase::StepCanceled,
+        Phase::Terminated,
+        Phase::Error,
+    ];
+
     fn code(self) -> u8 {
         self as u8
     }
     fn from_code(code: u8) -> Option<Self> {
-        use Phase::*;
-        [
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            StepFailed,
-            StepCanceled,
-            Terminated,
-            Error,
-        ]
-        .into_iter()
-        .find(|p| p.code() == code)
+        Self::ALL.into_iter().find(|p| p.code() == code)
     }
 }
 
@@ -67,15 +66,8 @@ const GET_PHASES: &[Phase] = &[
     Phase::Terminated,
     Phase::Error,
 ];
-const STATE_PHASES: &[Phase] = &[
-    Phase::Instantiated,
-    Phase::InitializationMode,
-    Phase::StepComplete,
-    Phase::StepFailed,
-    Phase::StepCanceled,
-    Phase::Terminated,
-    Phase::Error,
-];
+/// Where `fmi2Reset` and the FMU state calls are allowed: everywhere.
+const STATE_PHASES: &[Phase] = &Phase::ALL;
 
 /// An FMU instance: the model, the importer's logger and the FMI state machine.
 pub struct Instance<M: Model> {

@@ -81,25 +81,18 @@ mod tests {
 
     #[test]
     fn rejects_what_is_not_a_local_file_uri() {
-        assert!(matches!(
-            resource_path("/tmp/x"),
-            Err(ResourceLocationError::NotFileUri(_))
-        ));
-        assert!(matches!(
-            resource_path("http://x/y"),
-            Err(ResourceLocationError::NotFileUri(_))
-        ));
-        assert!(matches!(
-            resource_path("file://server/x"),
-            Err(ResourceLocationError::RemoteHost(_))
-        ));
-        assert!(matches!(
-            resource_path("file:x/y"),
-            Err(ResourceLocationError::NotAbsolute(_))
-        ));
-        assert!(matches!(
-            resource_path("file:///x%FF"),
-            Err(ResourceLocationError::BadEncoding(_))
-        ));
+        use ResourceLocationError::*;
+        /// The variant each URI must be refused with, built from the URI.
+        type Expected = fn(String) -> ResourceLocationError;
+        let cases: [(&str, Expected); 5] = [
+            ("/tmp/x", NotFileUri),
+            ("http://x/y", NotFileUri),
+            ("file://server/x", RemoteHost),
+            ("file:x/y", NotAbsolute),
+            ("file:///x%FF", BadEncoding),
+        ];
+        for (uri, error) in cases {
+            assert_eq!(resource_path(uri), Err(error(uri.to_owned())), "{uri}");
+        }
     }
 }
