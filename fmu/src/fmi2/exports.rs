@@ -871,6 +871,87 @@ mod tests {
     }
 
     #[test]
+    fn status_queries_answer_after_a_step_and_only_their_own_kinds() {
+        let c = instantiate(&Learner::guid(), fmi2CoSimulation);
+        assert!(!c.is_null());
+        let (mut real, mut boolean, mut integer) = (-1.0, 7, 7);
+        let (mut status, mut string) = (fmi2Fatal, ptr::null());
+        // SAFETY: `c` is a live instance; every value pointer is valid or null.
+        unsafe {
+            let time = fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &mut real);
+            assert_eq!(time, fmi2Error, "no step yet");
+            assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.5, 0, 0.0), fmi2OK);
+            assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+            assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+            assert_eq!(fmi2DoStep(c, 0.5, 0.25, 1), fmi2OK);
+            assert_eq!(
+                fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &mut real),
+                fmi2OK
+            );
+            assert_eq!(real, 0.75);
+            assert_eq!(
+                fmi2GetBooleanStatus(c, fmi2Terminated, &mut boolean),
+                fmi2OK
+            );
+            assert_eq!(boolean, fmi2False);
+            for kind in [fmi2DoStepStatus, fmi2PendingStatus, fmi2Terminated] {
+                assert_eq!(fmi2GetRealStatus(c, kind, &mut real), fmi2Discard);
+            }
+            assert_eq!(
+                fmi2GetBooleanStatus(c, fmi2DoStepStatus, &mut boolean),
+                fmi2Discard
+            );
+            assert_eq!(
+                fmi2GetIntegerStatus(c, fmi2DoStepStatus, &mut integer),
+                fmi2Discard
+            );
+            assert_eq!(fmi2GetStatus(c, fmi2DoStepStatus, &mut status), fmi2Discard);
+            assert_eq!(
+                fmi2GetStringStatus(c, fmi2PendingStatus, &mut string),
+                fmi2Discard
+            );
+            assert_eq!((integer, status, string), (7, fmi2Fatal, ptr::null()));
+            let null_value = fmi2GetRealStatus(c, fmi2LastSuccessfulTime, ptr::null_mut());
+            assert_eq!(null_value, fmi2Error);
+            fmi2FreeInstance(c);
+        }
+    }
+
+    #[test]
+    fn null_arrays_and_unsupported_calls_are_refused() {
+        let c = instantiate(&Learner::guid(), fmi2CoSimulation);
+        assert!(!c.is_null());
+        let vr = [0];
+        let mut real = 0.0;
+        // SAFETY: `c` is a live instance; the arrays are valid or null as each call says.
+        unsafe {
+            assert_eq!(fmi2GetReal(c, ptr::null(), 1, &mut real), fmi2Error);
+            assert_eq!(fmi2GetReal(c, vr.as_ptr(), 1, ptr::null_mut()), fmi2Error);
+            assert_eq!(
+                fmi2GetReal(c, ptr::null(), 0, ptr::null_mut()),
+                fmi2Error,
+                "no get before initialization mode"
+            );
+            assert_eq!(fmi2SetReal(c, vr.as_ptr(), 1, ptr::null()), fmi2Error);
+            assert_eq!(fmi2SetReal(c, ptr::null(), 0, ptr::null()), fmi2OK);
+            let no_string = [ptr::null()];
+            assert_eq!(
+                fmi2SetString(c, vr.as_ptr(), 1, no_string.as_ptr()),
+                fmi2Error
+            );
+            assert_eq!(fmi2SetDebugLogging(c, 1, 1, no_string.as_ptr()), fmi2Error);
+            assert_eq!(fmi2GetFMUstate(c, ptr::null_mut()), fmi2Error);
+            let mut state: fmi2FMUstate = ptr::null_mut();
+            assert_eq!(fmi2FreeFMUstate(c, &mut state), fmi2OK, "freeing no state");
+            assert_eq!(fmi2CancelStep(c), fmi2Error);
+            let derivatives =
+                fmi2SetRealInputDerivatives(c, ptr::null(), 0, ptr::null(), ptr::null());
+            assert_eq!(derivatives, fmi2Error);
+            fmi2FreeInstance(c);
+        }
+    }
+
+    #[test]
     fn null_instance_is_an_error_not_a_crash() {
         // SAFETY: null is explicitly allowed and refused.
         unsafe {
