@@ -1,0 +1,290 @@
+//! Is the uncertainty honest? Compares the learner's u (Eq. 5) of each generalised
+//! trajectory with its true error against the teacher's noise-free intended path.
+//!
+//! The true error is measured the way Eq. 5 measures uncertainty: per time step the
+//! sum of the absolute errors of the three axes, averaged over the N steps. For a
+//! Gaussian prediction with the stated σ, E|e| = σ·√(2/π) per axis, so a calibrated
+//! model has error / u ≈ 0.80 on average ([`CALIBRATED_RATIO`]).
+
+use serde::{Deserialize, Serialize};
+
+use super::data::{CalibrationPair, Point3};
+
+/// E[error] / u for errors drawn from the predicted Gaussians: √(2/π).
+pub const CALIBRATED_RATIO: f64 = 0.797_884_560_802_865_4;
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum CalibrationError {
+    #[error("no calibration pairs")]
+    Empty,
+    #[error("pair {index} has a non-finite or negative value (u {uncertainty}, error {error})")]
+    BadPair {
+        index: usize,
+        uncertainty: f64,
+        error: f64,
+    },
+    #[error("u_trig must be positive and finite, got {0}")]
+    BadThreshold(f64),
+    #[error("at least one bin is needed")]
+    NoBins,
+    #[error("trajectories differ in length: predicted {predicted}, intended {intended}")]
+    LengthMismatch { predicted: usize, intended: usize },
+    #[error("a path needs at least two points to be resampled, got {0}")]
+    PathTooShort(usize),
+}
+
+/// The true error of a predicted trajectory against the intended one, both sampled
+/// at the same normalised times: (1/N) Σ_n (|Δx_n| + |Δy_n| + |Δz_n|), in metres.
+pub fn trajectory_error(
+    predicted: &[Point3],
+    intended: &[Point3],
+) -> Result<f64, CalibrationError> {
+    if predicted.len() != intended.len() || predicted.is_empty() {
+        return Err(CalibrationError::LengthMismatch {
+            predicted: predicted.len(),
+            intended: intended.len(),
+        });
+    }
+    let total: f64 = predicted
+        .iter()
+        .zip(intended)
+        .map(|(p, q)| (0..3).map(|axis| (p[axis] - q[axis]).abs()).sum::<f64>())
+        .sum();
+    Ok(total / predicted.len() as f64)
+}
+
+/// Resamples a path to `n` points uniformly in normalised time (linear
+/// interpolation between samples), as the learner does with demonstrations.
+pub fn resample(path: &[Point3], n: usize) -> Result<Vec<Point3>, CalibrationError> {
+    if path.len() < 2 || n < 2 {
+        return Err(CalibrationError::PathTooShort(path.len().min(n)));
+    }
+    let last = (path.len() - 1) as f64;
+    Ok((0..n)
+        .map(|i| {
+            let s = i as f64 / (n - 1) as f64 * last;
+            let k = (s.floor() as usize).min(path.len() - 2);
+            let w = s - k as f64;
+            std::array::from_fn(|axis| path[k][axis] * (1.0 - w) + path[k + 1][axis] * w)
+        })
+        .collect())
+}
+
+/// One bin of u in the calibration table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationBin {
+    pub u_low: f64,
+    pub u_high: f64,
+    pub count: usize,
+    pub mean_uncertainty: f64,
+    pub mean_error: f64,
+    pub max_error: f64,
+    /// Fraction of the bin's trajectories whose true error exceeds `u_trig`.
+    pub fraction_beyond_threshold: f64,
+}
+
+/// The calibration of a set of (u, true error) pairs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationSummary {
+    pub count: usize,
+    pub confident: usize,
+    /// Confident trajectories whose true error exceeds `u_trig`.
+    pub confident_beyond_threshold: usize,
+    /// `confident_beyond_threshold / confident`; `None` without confident ones.
+    pub confident_beyond_fraction: Option<f64>,
+    pub ratio_median: f64,
+    pub ratio_p90: f64,
+    pub bins: Vec<CalibrationBin>,
+}
+
+/// Summarises `pairs` against `u_trig`, with `n_bins` equal-width bins of u over
+/// [0, max u]; empty bins are left out of the table.
+pub fn summarise(
+    pairs: &[CalibrationPair],
+    u_trig: f64,
+    n_bins: usize,
+) -> Result<CalibrationSummary, CalibrationError> {
+    if pairs.is_empty() {
+        return Err(CalibrationError::Empty);
+    }
+    if !(u_trig.is_finite() && u_trig > 0.0) {
+        return Err(CalibrationError::BadThreshold(u_trig));
+    }
+    if n_bins == 0 {
+        return Err(CalibrationError::NoBins);
+    }
+    for (index, pair) in pairs.iter().enumerate() {
+        let good = |v: f64| v.is_finite() && v >= 0.0;
+        // u = 0 would make the ratio undefined; the GP's prior variance keeps u > 0.
+        if !(good(pair.uncertainty) && pair.uncertainty > 0.0 && good(pair.true_error)) {
+            return Err(CalibrationError::BadPair {
+                index,
+                uncertainty: pair.uncertainty,
+                error: pair.true_error,
+            });
+        }
+    }
+    let confident: Vec<&CalibrationPair> = pairs.iter().filter(|p| p.confident).collect();
+    let confident_beyond_threshold = confident.iter().filter(|p| p.true_error > u_trig).count();
+    let mut ratios: Vec<f64> = pairs.iter().map(|p| p.true_error / p.uncertainty).collect();
+    ratios.sort_by(f64::total_cmp);
+
+    let u_max = pairs.iter().map(|p| p.uncertainty).fold(0.0, f64::max);
+    let width = u_max / n_bins as f64;
+    let bins = (0..n_bins)
+        .filter_map(|bin| {
+            let (low, high) = (bin as f64 * width, (bin + 1) as f64 * width);
+            let members: Vec<&CalibrationPair> = pairs
+                .iter()
+                .filter(|p| {
+                    let index = ((p.uncertainty / width) as usize).min(n_bins - 1);
+                    index == bin
+                })
+                .collect();
+            if members.is_empty() {
+                return None;
+            }
+            let count = members.len();
+            let mean = |f: fn(&CalibrationPair) -> f64| {
+                members.iter().map(|p| f(p)).sum::<f64>() / count as f64
+            };
+            Some(CalibrationBin {
+                u_low: low,
+                u_high: high,
+                count,
+                mean_uncertainty: mean(|p| p.uncertainty),
+                mean_error: mean(|p| p.true_error),
+                max_error: members.iter().map(|p| p.true_error).fold(0.0, f64::max),
+                fraction_beyond_threshold: members.iter().filter(|p| p.true_error > u_trig).count()
+                    as f64
+                    / count as f64,
+            })
+        })
+        .collect();
+
+    Ok(CalibrationSummary {
+        count: pairs.len(),
+        confident: confident.len(),
+        confident_beyond_threshold,
+        confident_beyond_fraction: (!confident.is_empty())
+            .then(|| confident_beyond_threshold as f64 / confident.len() as f64),
+        ratio_median: quantile(&ratios, 0.5),
+        ratio_p90: quantile(&ratios, 0.9),
+        bins,
+    })
+}
+
+/// The q-quantile of sorted, non-empty `values`, interpolating linearly between
+/// order statistics (the common "type 7" definition).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let position = q * (sorted.len() - 1) as f64;
+    let below = position.floor() as usize;
+    let above = position.ceil() as usize;
+    let w = position - below as f64;
+    sorted[below] * (1.0 - w) + sorted[above] * w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair(u: f64, error: f64, u_trig: f64) -> CalibrationPair {
+        CalibrationPair {
+            experiment: "test".into(),
+            model: "paper".into(),
+            uncertainty: u,
+            true_error: error,
+            confident: u < u_trig,
+        }
+    }
+
+    #[test]
+    fn counts_confident_trajectories_beyond_the_threshold() {
+        let u_trig = 0.09;
+        let pairs = [
+            pair(0.05, 0.02, u_trig),
+            pair(0.06, 0.10, u_trig), // confident but off by more than u_trig
+            pair(0.08, 0.12, u_trig), // confident but off by more than u_trig
+            pair(0.07, 0.05, u_trig),
+            pair(0.20, 0.30, u_trig), // not confident: does not count
+        ];
+        let summary = summarise(&pairs, u_trig, 4).unwrap();
+        assert_eq!(summary.count, 5);
+        assert_eq!(summary.confident, 4);
+        assert_eq!(summary.confident_beyond_threshold, 2);
+        assert_eq!(summary.confident_beyond_fraction, Some(0.5));
+    }
+
+    #[test]
+    fn ratio_quantiles_interpolate() {
+        // Ratios 1, 2, 3, 4, 5: median 3, 90th percentile 4.6.
+        let pairs: Vec<_> = (1..=5)
+            .map(|k| pair(0.1, 0.1 * f64::from(k), 0.09))
+            .collect();
+        let summary = summarise(&pairs, 0.09, 1).unwrap();
+        assert!((summary.ratio_median - 3.0).abs() < 1e-12);
+        assert!((summary.ratio_p90 - 4.6).abs() < 1e-12);
+        assert_eq!(summary.confident_beyond_fraction, None);
+    }
+
+    #[test]
+    fn bins_partition_the_pairs() {
+        let u_trig = 0.09;
+        let pairs = [
+            pair(0.01, 0.01, u_trig),
+            pair(0.02, 0.03, u_trig),
+            pair(0.09, 0.05, u_trig),
+            pair(0.10, 0.20, u_trig),
+        ];
+        let summary = summarise(&pairs, u_trig, 2).unwrap();
+        assert_eq!(summary.bins.len(), 2);
+        let (low, high) = (&summary.bins[0], &summary.bins[1]);
+        assert_eq!((low.count, high.count), (2, 2));
+        assert!((low.u_high - 0.05).abs() < 1e-12);
+        assert!((low.mean_error - 0.02).abs() < 1e-12);
+        assert!((high.max_error - 0.20).abs() < 1e-12);
+        assert_eq!(high.fraction_beyond_threshold, 0.5);
+    }
+
+    #[test]
+    fn bad_input_is_rejected() {
+        assert_eq!(summarise(&[], 0.09, 3), Err(CalibrationError::Empty));
+        let pairs = [pair(0.05, f64::NAN, 0.09)];
+        assert!(matches!(
+            summarise(&pairs, 0.09, 3),
+            Err(CalibrationError::BadPair { index: 0, .. })
+        ));
+        let pairs = [pair(0.05, 0.01, 0.09)];
+        assert_eq!(
+            summarise(&pairs, 0.0, 3),
+            Err(CalibrationError::BadThreshold(0.0))
+        );
+        assert_eq!(summarise(&pairs, 0.09, 0), Err(CalibrationError::NoBins));
+    }
+
+    #[test]
+    fn trajectory_error_sums_axes_and_averages_steps() {
+        let predicted = [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]];
+        let intended = [[0.1, -0.2, 0.0], [1.0, 1.0, 1.3]];
+        let error = trajectory_error(&predicted, &intended).unwrap();
+        assert!((error - (0.3 + 0.3) / 2.0).abs() < 1e-12);
+        assert!(trajectory_error(&predicted, &intended[..1]).is_err());
+    }
+
+    #[test]
+    fn resampling_keeps_end_points_and_interpolates() {
+        let path = [[0.0, 0.0, 0.0], [1.0, 2.0, 0.0], [2.0, 2.0, 4.0]];
+        let resampled = resample(&path, 5).unwrap();
+        assert_eq!(resampled.len(), 5);
+        assert_eq!(resampled[0], path[0]);
+        assert_eq!(resampled[2], path[1]);
+        assert_eq!(resampled[4], path[2]);
+        assert_eq!(resampled[1], [0.5, 1.0, 0.0]);
+        assert!(resample(&path[..1], 5).is_err());
+    }
+
+    #[test]
+    fn calibrated_ratio_matches_gaussian_mean_absolute_value() {
+        assert!((CALIBRATED_RATIO - (2.0 / std::f64::consts::PI).sqrt()).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,544 @@
+//! What the experiments produce, as plain serialisable records.
+//!
+//! Everything a figure or a table of the report is drawn from lives here, so that
+//! `data.json` (the whole [`ReportData`]) and the flat CSV files written by
+//! [`write_data_files`] let anyone redraw any figure without rerunning MuJoCo.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// A Cartesian point in the robot's base frame, metres.
+pub type Point3 = [f64; 3];
+
+/// A place the hand must reach: an object of a scene (the GP's context, Sec. 3.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Target {
+    pub name: String,
+    pub position: Point3,
+}
+
+/// An axis-aligned box obstacle of a scene (a table top, a pole), for drawing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BoxObstacle {
+    pub name: String,
+    pub center: Point3,
+    pub half_size: Point3,
+}
+
+/// The learner's prediction for one context: the GP mean (Eq. 3) and the 1-σ
+/// (square root of Eq. 4) per time step and axis, and its uncertainty u (Eq. 5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Prediction {
+    pub mean: Vec<Point3>,
+    pub std: Vec<Point3>,
+    pub uncertainty: f64,
+}
+
+/// Which demonstration the learner asks for next (DESIGN.md §2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Policy {
+    /// The paper's criterion (Sec. 4.1): the most uncertain candidate.
+    MostUncertain,
+    /// The paper's baseline (Fig. 6b): a uniformly random candidate.
+    UniformRandom,
+    /// Ours: the candidate whose demonstration lowers the total uncertainty most.
+    ExpectedReduction,
+}
+
+impl Policy {
+    pub const ALL: [Policy; 3] = [
+        Policy::MostUncertain,
+        Policy::UniformRandom,
+        Policy::ExpectedReduction,
+    ];
+
+    /// The value of the FMU's `policy` parameter (DESIGN.md §3).
+    pub fn fmu_code(self) -> i32 {
+        match self {
+            Policy::MostUncertain => 1,
+            Policy::UniformRandom => 2,
+            Policy::ExpectedReduction => 3,
+        }
+    }
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Policy::MostUncertain => "most uncertain",
+            Policy::UniformRandom => "uniform random",
+            Policy::ExpectedReduction => "greatest expected reduction",
+        }
+    }
+
+    /// A short name for file names and CSV cells.
+    pub fn slug(self) -> &'static str {
+        match self {
+            Policy::MostUncertain => "most_uncertain",
+            Policy::UniformRandom => "uniform_random",
+            Policy::ExpectedReduction => "expected_reduction",
+        }
+    }
+}
+
+/// A contact between the arm and an obstacle during an execution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Contact {
+    pub arm_body: String,
+    pub obstacle: String,
+    pub time_s: f64,
+    pub normal_force_n: f64,
+}
+
+/// One movement the FMU executed in MuJoCo, as measured by the host.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Execution {
+    pub target: String,
+    pub goal: Point3,
+    /// The hand's path in MuJoCo.
+    pub executed: Vec<Point3>,
+    /// The teacher's noise-free intended path to the same goal.
+    pub intended: Vec<Point3>,
+    pub final_error_m: f64,
+    /// Largest distance of the executed path from the intended one.
+    pub path_deviation_m: f64,
+    pub contacts: Vec<Contact>,
+}
+
+/// One demonstration of an assembly run and what the learner predicted after it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RequestStep {
+    /// Index into [`AssemblyResult::targets`] of the object demonstrated at this step.
+    pub requested: usize,
+    /// u of every target after this demonstration was added.
+    pub uncertainty: Vec<f64>,
+    /// Predictions for every target after this demonstration; kept only for the
+    /// steps that Fig. 4 draws (empty otherwise, to keep `data.json` small).
+    pub predictions: Vec<Prediction>,
+}
+
+/// One run of the assembly experiment (Sec. 4.1): from an empty library until all
+/// targets are below `u_trig` or the request budget is spent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AssemblyRun {
+    pub policy: Policy,
+    pub run: usize,
+    /// The index of the object demonstrated first.
+    pub first: usize,
+    pub steps: Vec<RequestStep>,
+    pub all_confident: bool,
+    /// The demonstrations the teacher gave, as the FMU recorded them (hand paths).
+    pub demonstrations: Vec<Vec<Point3>>,
+    pub executions: Vec<Execution>,
+}
+
+impl AssemblyRun {
+    pub fn requests(&self) -> usize {
+        self.steps.len()
+    }
+
+    /// Requests (after the first, random one) that went to a target already below
+    /// `u_trig` before it was demonstrated: a policy should never make one.
+    pub fn requests_to_confident_targets(&self, u_trig: f64) -> usize {
+        self.steps
+            .windows(2)
+            .filter(|pair| pair[0].uncertainty[pair[1].requested] < u_trig)
+            .count()
+    }
+
+    /// u of every target after `request` demonstrations (1-based); a run that had
+    /// already finished keeps its final values, since its library no longer changes.
+    pub fn uncertainty_after(&self, request: usize) -> Option<&[f64]> {
+        if request == 0 {
+            return None;
+        }
+        self.steps
+            .get(request.min(self.steps.len()) - 1)
+            .map(|step| step.uncertainty.as_slice())
+    }
+}
+
+/// E1, the assembly scenario (Sec. 4.1, Figs. 3-6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AssemblyResult {
+    pub targets: Vec<Target>,
+    pub u_trig: f64,
+    /// The request budget after which a run stops even if not all confident.
+    pub max_requests: usize,
+    pub runs: Vec<AssemblyRun>,
+}
+
+impl AssemblyResult {
+    pub fn runs_of(&self, policy: Policy) -> impl Iterator<Item = &AssemblyRun> {
+        self.runs.iter().filter(move |run| run.policy == policy)
+    }
+}
+
+/// E2, contextual primitives around a table and a pole (Sec. 4.2, Fig. 7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContextualResult {
+    pub u_trig: f64,
+    pub obstacles: Vec<BoxObstacle>,
+    pub training: Vec<Target>,
+    pub demonstrations: Vec<Vec<Point3>>,
+    pub tests: Vec<Target>,
+    /// One prediction per test target.
+    pub predictions: Vec<Prediction>,
+    /// Index into `tests` of the block the scene places far from the training data.
+    pub far_test: Option<usize>,
+    pub executions: Vec<Execution>,
+}
+
+/// One new goal of the coverage experiment and what the robot did for it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CoverageGoal {
+    pub goal: Point3,
+    pub uncertainty: f64,
+    /// True when u ≥ `u_trig` and a demonstration was requested (Algorithm 1, line 8).
+    pub requested: bool,
+    /// The generalised trajectory if confident, the added demonstration otherwise.
+    pub path: Vec<Point3>,
+}
+
+/// E3, increasing coverage on demand (Sec. 4.3, Fig. 8).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CoverageResult {
+    pub u_trig: f64,
+    pub initial: Vec<Vec<Point3>>,
+    pub goals: Vec<CoverageGoal>,
+    pub executions: Vec<Execution>,
+}
+
+impl CoverageResult {
+    pub fn generalised(&self) -> impl Iterator<Item = &CoverageGoal> {
+        self.goals.iter().filter(|goal| !goal.requested)
+    }
+
+    pub fn added(&self) -> impl Iterator<Item = &CoverageGoal> {
+        self.goals.iter().filter(|goal| goal.requested)
+    }
+}
+
+/// Convex-hull volumes of the coverage experiment's three trajectory sets (Fig. 8).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CoverageVolumes {
+    pub initial_m3: f64,
+    pub generalised_m3: f64,
+    pub added_m3: f64,
+}
+
+/// A generalised trajectory's uncertainty beside its true error against the
+/// teacher's noise-free intended path (see [`super::calibration::trajectory_error`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationPair {
+    pub experiment: String,
+    /// The model variant (e.g. the paper's recipe, or the improved one).
+    pub model: String,
+    pub uncertainty: f64,
+    pub true_error: f64,
+    pub confident: bool,
+}
+
+/// Request counts of the assembly experiment for one setting.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SensitivityRow {
+    pub model: String,
+    pub u_trig: f64,
+    pub policy: Policy,
+    /// Number of requests of each run.
+    pub requests: Vec<usize>,
+    pub runs_all_confident: usize,
+}
+
+/// A named setting of the invocation, for the report's settings table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Setting {
+    pub name: String,
+    pub value: String,
+}
+
+/// A MuJoCo render of a scene, stored in the report folder.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Render {
+    pub caption: String,
+    /// Path relative to the report folder.
+    pub file: PathBuf,
+}
+
+/// Everything one `gpdmp report` invocation measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReportData {
+    pub command: String,
+    pub seed: u64,
+    pub u_trig: f64,
+    pub settings: Vec<Setting>,
+    pub elapsed_s: f64,
+    pub assembly: Option<AssemblyResult>,
+    pub contextual: Option<ContextualResult>,
+    pub coverage: Option<CoverageResult>,
+    pub calibration: Vec<CalibrationPair>,
+    pub sensitivity: Vec<SensitivityRow>,
+    pub renders: Vec<Render>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum DataError {
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot write JSON to {path}: {source}")]
+    Json {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+    #[error("cannot write CSV to {path}: {source}")]
+    Csv { path: PathBuf, source: csv::Error },
+}
+
+#[derive(Serialize)]
+struct UncertaintyRow<'a> {
+    policy: &'static str,
+    run: usize,
+    request: usize,
+    requested: &'a str,
+    target: &'a str,
+    uncertainty_m: f64,
+    confident: bool,
+}
+
+#[derive(Serialize)]
+struct RunRow {
+    policy: &'static str,
+    run: usize,
+    first: String,
+    requests: usize,
+    all_confident: bool,
+    requests_to_confident_targets: usize,
+    order: String,
+}
+
+#[derive(Serialize)]
+struct ExecutionRow<'a> {
+    experiment: &'a str,
+    run: String,
+    target: &'a str,
+    goal_x: f64,
+    goal_y: f64,
+    goal_z: f64,
+    final_error_m: f64,
+    path_deviation_m: f64,
+    contacts: usize,
+    max_normal_force_n: f64,
+    contact_bodies: String,
+}
+
+#[derive(Serialize)]
+struct PredictionRow<'a> {
+    target: &'a str,
+    uncertainty_m: f64,
+    confident: bool,
+}
+
+#[derive(Serialize)]
+struct CoverageRow {
+    goal: usize,
+    x: f64,
+    y: f64,
+    z: f64,
+    uncertainty_m: f64,
+    decision: &'static str,
+}
+
+#[derive(Serialize)]
+struct SensitivityCsvRow<'a> {
+    model: &'a str,
+    u_trig_m: f64,
+    policy: &'static str,
+    runs: usize,
+    runs_all_confident: usize,
+    requests: String,
+}
+
+/// Writes `data.json` (everything) and the flat CSV files into `dir`; returns the
+/// paths written, relative to `dir`.
+pub fn write_data_files(dir: &Path, data: &ReportData) -> Result<Vec<PathBuf>, DataError> {
+    let mut written = Vec::new();
+    let json_path = dir.join("data.json");
+    let file = File::create(&json_path).map_err(|source| DataError::Io {
+        path: json_path.clone(),
+        source,
+    })?;
+    serde_json::to_writer(BufWriter::new(file), data).map_err(|source| DataError::Json {
+        path: json_path,
+        source,
+    })?;
+    written.push(PathBuf::from("data.json"));
+
+    let mut executions = Vec::new();
+    if let Some(assembly) = &data.assembly {
+        let name = |index: usize| assembly.targets[index].name.as_str();
+        let mut rows = Vec::new();
+        for run in &assembly.runs {
+            for (step_index, step) in run.steps.iter().enumerate() {
+                for (target, &u) in step.uncertainty.iter().enumerate() {
+                    rows.push(UncertaintyRow {
+                        policy: run.policy.slug(),
+                        run: run.run,
+                        request: step_index + 1,
+                        requested: name(step.requested),
+                        target: name(target),
+                        uncertainty_m: u,
+                        confident: u < assembly.u_trig,
+                    });
+                }
+            }
+        }
+        written.push(write_csv(dir, "e1_uncertainty.csv", &rows)?);
+        let runs: Vec<RunRow> = assembly
+            .runs
+            .iter()
+            .map(|run| RunRow {
+                policy: run.policy.slug(),
+                run: run.run,
+                first: name(run.first).to_owned(),
+                requests: run.requests(),
+                all_confident: run.all_confident,
+                requests_to_confident_targets: run.requests_to_confident_targets(assembly.u_trig),
+                order: run
+                    .steps
+                    .iter()
+                    .map(|step| name(step.requested))
+                    .collect::<Vec<_>>()
+                    .join(";"),
+            })
+            .collect();
+        written.push(write_csv(dir, "e1_runs.csv", &runs)?);
+        for run in &assembly.runs {
+            let label = format!("{} #{}", run.policy.slug(), run.run);
+            executions.extend(
+                run.executions
+                    .iter()
+                    .map(|e| execution_row("E1", &label, e)),
+            );
+        }
+    }
+    if let Some(contextual) = &data.contextual {
+        let rows: Vec<PredictionRow> = contextual
+            .tests
+            .iter()
+            .zip(&contextual.predictions)
+            .map(|(target, prediction)| PredictionRow {
+                target: &target.name,
+                uncertainty_m: prediction.uncertainty,
+                confident: prediction.uncertainty < contextual.u_trig,
+            })
+            .collect();
+        written.push(write_csv(dir, "e2_tests.csv", &rows)?);
+        executions.extend(
+            contextual
+                .executions
+                .iter()
+                .map(|e| execution_row("E2", "", e)),
+        );
+    }
+    if let Some(coverage) = &data.coverage {
+        let rows: Vec<CoverageRow> = coverage
+            .goals
+            .iter()
+            .enumerate()
+            .map(|(index, goal)| CoverageRow {
+                goal: index + 1,
+                x: goal.goal[0],
+                y: goal.goal[1],
+                z: goal.goal[2],
+                uncertainty_m: goal.uncertainty,
+                decision: if goal.requested {
+                    "requested"
+                } else {
+                    "executed"
+                },
+            })
+            .collect();
+        written.push(write_csv(dir, "e3_goals.csv", &rows)?);
+        executions.extend(
+            coverage
+                .executions
+                .iter()
+                .map(|e| execution_row("E3", "", e)),
+        );
+    }
+    if !executions.is_empty() {
+        written.push(write_csv(dir, "executions.csv", &executions)?);
+    }
+    if !data.calibration.is_empty() {
+        written.push(write_csv(dir, "calibration.csv", &data.calibration)?);
+    }
+    if !data.sensitivity.is_empty() {
+        let rows: Vec<SensitivityCsvRow> = data
+            .sensitivity
+            .iter()
+            .map(|row| SensitivityCsvRow {
+                model: &row.model,
+                u_trig_m: row.u_trig,
+                policy: row.policy.slug(),
+                runs: row.requests.len(),
+                runs_all_confident: row.runs_all_confident,
+                requests: row
+                    .requests
+                    .iter()
+                    .map(usize::to_string)
+                    .collect::<Vec<_>>()
+                    .join(";"),
+            })
+            .collect();
+        written.push(write_csv(dir, "sensitivity.csv", &rows)?);
+    }
+    Ok(written)
+}
+
+fn execution_row<'a>(experiment: &'a str, run: &str, execution: &'a Execution) -> ExecutionRow<'a> {
+    let mut bodies: Vec<&str> = execution
+        .contacts
+        .iter()
+        .map(|c| c.obstacle.as_str())
+        .collect();
+    bodies.sort_unstable();
+    bodies.dedup();
+    ExecutionRow {
+        experiment,
+        run: run.to_owned(),
+        target: &execution.target,
+        goal_x: execution.goal[0],
+        goal_y: execution.goal[1],
+        goal_z: execution.goal[2],
+        final_error_m: execution.final_error_m,
+        path_deviation_m: execution.path_deviation_m,
+        contacts: execution.contacts.len(),
+        max_normal_force_n: execution
+            .contacts
+            .iter()
+            .map(|c| c.normal_force_n)
+            .fold(0.0, f64::max),
+        contact_bodies: bodies.join(";"),
+    }
+}
+
+fn write_csv<T: Serialize>(dir: &Path, name: &str, rows: &[T]) -> Result<PathBuf, DataError> {
+    let path = dir.join(name);
+    let csv_error = |source| DataError::Csv {
+        path: path.clone(),
+        source,
+    };
+    let mut writer = csv::Writer::from_path(&path).map_err(csv_error)?;
+    for row in rows {
+        writer.serialize(row).map_err(csv_error)?;
+    }
+    writer.flush().map_err(|source| DataError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    Ok(PathBuf::from(name))
+}
