@@ -1,0 +1,476 @@
+//! The protocols of the paper's three experiments (Sec. 4), written against
+//! [`ClosedLoop`]: what a learner coupled with a robot and a teacher must offer. The
+//! MuJoCo + FMU session implements it for the real runs; tests can drive the
+//! protocols with any other implementation.
+
+use crate::report::calibration::{self, CalibrationError};
+use crate::report::data::{
+    AssemblyResult, AssemblyRun, BoxObstacle, CalibrationPair, ContextualResult, CoverageGoal,
+    CoverageResult, Execution, Point3, Policy, Prediction, RequestStep, SensitivityRow, Target,
+};
+
+/// The learner's ranking of its candidate contexts (DESIGN.md §3 outputs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ranking {
+    /// `candidate_u[k]`: u of every candidate (Eq. 5).
+    pub uncertainty: Vec<f64>,
+    /// `next_request`, 0-based; `None` when the policy asks for nothing.
+    pub next_request: Option<usize>,
+    /// `all_confident`.
+    pub all_confident: bool,
+}
+
+/// What the learner did when asked to reach a target (Algorithm 1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Attempt {
+    pub uncertainty: f64,
+    pub confident: bool,
+    /// The learner's Cartesian reference (the DMP rollout, Eq. 6) if it executed.
+    pub generalised: Option<Vec<Point3>>,
+    /// The executed movement as measured, if it executed.
+    pub execution: Option<Execution>,
+}
+
+/// A learner coupled with a robot and a teacher, starting from an empty library.
+pub trait ClosedLoop {
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// Sets the candidate contexts that [`ClosedLoop::ranking`] ranks.
+    fn set_candidates(&mut self, candidates: &[Target]) -> Result<(), Self::Error>;
+    fn ranking(&mut self) -> Result<Ranking, Self::Error>;
+    /// The teacher demonstrates `target` through the robot; returns the hand path the
+    /// learner recorded.
+    fn teach(&mut self, target: &Target) -> Result<Vec<Point3>, Self::Error>;
+    /// Raises `execute` for `target`: the learner either executes or requests a
+    /// demonstration (which is not given here).
+    fn attempt(&mut self, target: &Target) -> Result<Attempt, Self::Error>;
+    /// The learner's predicted trajectory distributions (Eq. 2-5) for `targets`.
+    fn predict(&mut self, targets: &[Target]) -> Result<Vec<Prediction>, Self::Error>;
+    /// The teacher's noise-free intended path to `target` from the start posture.
+    fn intended(&mut self, target: &Target) -> Result<Vec<Point3>, Self::Error>;
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    #[error("closed loop failed during {during}: {source}")]
+    Loop {
+        during: String,
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    #[error(
+        "{policy:?} run {run}: the learner requested nothing after {step} demonstrations although not all candidates are confident"
+    )]
+    NoRequest {
+        policy: Policy,
+        run: usize,
+        step: usize,
+    },
+    #[error("the learner asked for candidate {index}, but there are only {count}")]
+    BadRequest { index: usize, count: usize },
+    #[error("the learner returned {got} values for {expected} candidates")]
+    WrongCount { expected: usize, got: usize },
+    #[error("true error: {0}")]
+    Calibration(#[from] CalibrationError),
+    #[error("{0} needs at least one target")]
+    NoTargets(&'static str),
+}
+
+fn step_error<E: std::error::Error + Send + Sync + 'static>(
+    during: impl Into<String>,
+) -> impl FnOnce(E) -> ExperimentError {
+    let during = during.into();
+    move |source| ExperimentError::Loop {
+        during,
+        source: Box::new(source),
+    }
+}
+
+/// A model variant: a name and the FMU parameters that make it (DESIGN.md §3).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelVariant {
+    pub name: String,
+    pub parameters: Vec<(String, String)>,
+}
+
+/// E1 settings (Sec. 4.1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AssemblySettings {
+    pub u_trig: f64,
+    pub policies: Vec<Policy>,
+    /// Runs per policy; run r starts from object r mod n, as in the paper's Fig. 6.
+    pub runs: usize,
+    /// A run stops after this many requests even if not all are confident.
+    pub max_requests: usize,
+    /// The first this-many runs of each policy keep their predictions for Fig. 4.
+    pub runs_with_predictions: usize,
+    /// The first this-many runs of each policy execute every object in the end.
+    pub runs_executed: usize,
+}
+
+/// Which experiment step a loop is created for (so that each gets a fresh library).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopRequest<'a> {
+    pub policy: Policy,
+    pub seed: u64,
+    pub u_trig: f64,
+    pub model: &'a ModelVariant,
+}
+
+/// True error of each prediction whose target was not demonstrated yet, beside its u.
+#[allow(clippy::too_many_arguments)]
+fn calibration_pairs<L: ClosedLoop>(
+    closed_loop: &mut L,
+    experiment: &str,
+    model: &str,
+    targets: &[Target],
+    predictions: &[Prediction],
+    demonstrated: &[bool],
+    u_trig: f64,
+    intended_cache: &mut Vec<Option<Vec<Point3>>>,
+) -> Result<Vec<CalibrationPair>, ExperimentError> {
+    let mut pairs = Vec::new();
+    intended_cache.resize(targets.len(), None);
+    for (index, (target, prediction)) in targets.iter().zip(predictions).enumerate() {
+        if demonstrated[index] {
+            continue;
+        }
+        if intended_cache[index].is_none() {
+            let path = closed_loop
+                .intended(target)
+                .map_err(step_error(format!("the intended path to {}", target.name)))?;
+            intended_cache[index] = Some(calibration::resample(&path, prediction.mean.len())?);
+        }
+        let truth = intended_cache[index].as_deref().unwrap_or_default();
+        pairs.push(CalibrationPair {
+            experiment: experiment.to_owned(),
+            model: model.to_owned(),
+            uncertainty: prediction.uncertainty,
+            true_error: calibration::trajectory_error(&prediction.mean, truth)?,
+            confident: prediction.uncertainty < u_trig,
+        });
+    }
+    Ok(pairs)
+}
+
+fn ranking_of<L: ClosedLoop>(
+    closed_loop: &mut L,
+    count: usize,
+) -> Result<Ranking, ExperimentError> {
+    let ranking = closed_loop.ranking().map_err(step_error("ranking"))?;
+    if ranking.uncertainty.len() != count {
+        return Err(ExperimentError::WrongCount {
+            expected: count,
+            got: ranking.uncertainty.len(),
+        });
+    }
+    if let Some(index) = ranking.next_request.filter(|&i| i >= count) {
+        return Err(ExperimentError::BadRequest { index, count });
+    }
+    Ok(ranking)
+}
+
+/// One E1 run: the first object, then the learner's `next_request` until
+/// `all_confident` or the budget is spent; calibration pairs of every step.
+#[allow(clippy::too_many_arguments)]
+pub fn assembly_run<L: ClosedLoop>(
+    closed_loop: &mut L,
+    targets: &[Target],
+    settings: &AssemblySettings,
+    policy: Policy,
+    run: usize,
+    model: &str,
+    keep_predictions: bool,
+    execute: bool,
+) -> Result<(AssemblyRun, Vec<CalibrationPair>), ExperimentError> {
+    if targets.is_empty() {
+        return Err(ExperimentError::NoTargets("the assembly experiment"));
+    }
+    closed_loop
+        .set_candidates(targets)
+        .map_err(step_error("setting the candidates"))?;
+    let first = run % targets.len();
+    let mut request = first;
+    let mut steps: Vec<RequestStep> = Vec::new();
+    let mut demonstrations = Vec::new();
+    let mut demonstrated = vec![false; targets.len()];
+    let mut pairs = Vec::new();
+    let mut intended_cache = Vec::new();
+    let all_confident = loop {
+        let demo = closed_loop
+            .teach(&targets[request])
+            .map_err(step_error(format!("teaching {}", targets[request].name)))?;
+        demonstrations.push(demo);
+        demonstrated[request] = true;
+        let ranking = ranking_of(closed_loop, targets.len())?;
+        let predictions = closed_loop
+            .predict(targets)
+            .map_err(step_error("predicting"))?;
+        if predictions.len() != targets.len() {
+            return Err(ExperimentError::WrongCount {
+                expected: targets.len(),
+                got: predictions.len(),
+            });
+        }
+        pairs.extend(calibration_pairs(
+            closed_loop,
+            "E1",
+            model,
+            targets,
+            &predictions,
+            &demonstrated,
+            settings.u_trig,
+            &mut intended_cache,
+        )?);
+        let finished = ranking.all_confident || steps.len() + 1 >= settings.max_requests;
+        // Fig. 4 shows the predictions after one, two and the final number of demonstrations.
+        let snapshot = keep_predictions && (steps.len() < 2 || finished);
+        steps.push(RequestStep {
+            requested: request,
+            uncertainty: ranking.uncertainty.clone(),
+            predictions: if snapshot { predictions } else { Vec::new() },
+        });
+        if finished {
+            break ranking.all_confident;
+        }
+        request = ranking.next_request.ok_or(ExperimentError::NoRequest {
+            policy,
+            run,
+            step: steps.len(),
+        })?;
+    };
+    let mut executions = Vec::new();
+    if execute {
+        for target in targets {
+            let attempt = closed_loop
+                .attempt(target)
+                .map_err(step_error(format!("executing {}", target.name)))?;
+            executions.extend(attempt.execution);
+        }
+    }
+    Ok((
+        AssemblyRun {
+            policy,
+            run,
+            first,
+            steps,
+            all_confident,
+            demonstrations,
+            executions,
+        },
+        pairs,
+    ))
+}
+
+/// E1 (Sec. 4.1): every policy, `settings.runs` runs each, a fresh loop per run from
+/// `new_loop`; `progress` is called after each run.
+pub fn run_assembly<L: ClosedLoop>(
+    new_loop: &mut dyn FnMut(LoopRequest) -> Result<L, ExperimentError>,
+    targets: &[Target],
+    settings: &AssemblySettings,
+    model: &ModelVariant,
+    seed: u64,
+    progress: &mut dyn FnMut(&AssemblyRun),
+) -> Result<(AssemblyResult, Vec<CalibrationPair>), ExperimentError> {
+    let mut runs = Vec::new();
+    let mut pairs = Vec::new();
+    for &policy in &settings.policies {
+        for run in 0..settings.runs {
+            let mut closed_loop = new_loop(LoopRequest {
+                policy,
+                seed: seed.wrapping_add(run as u64),
+                u_trig: settings.u_trig,
+                model,
+            })?;
+            let (result, run_pairs) = assembly_run(
+                &mut closed_loop,
+                targets,
+                settings,
+                policy,
+                run,
+                &model.name,
+                run < settings.runs_with_predictions,
+                run < settings.runs_executed,
+            )?;
+            progress(&result);
+            runs.push(result);
+            // Only the paper's policy feeds the calibration: the others ask for the same
+            // kind of predictions and would count the same situations again.
+            if policy == Policy::MostUncertain {
+                pairs.extend(run_pairs);
+            }
+        }
+    }
+    Ok((
+        AssemblyResult {
+            targets: targets.to_vec(),
+            u_trig: settings.u_trig,
+            max_requests: settings.max_requests,
+            runs,
+        },
+        pairs,
+    ))
+}
+
+/// Request counts of the most-uncertain policy for each model variant and `u_trig`.
+pub fn run_sensitivity<L: ClosedLoop>(
+    new_loop: &mut dyn FnMut(LoopRequest) -> Result<L, ExperimentError>,
+    targets: &[Target],
+    base: &AssemblySettings,
+    models: &[ModelVariant],
+    thresholds: &[f64],
+    seed: u64,
+    progress: &mut dyn FnMut(&AssemblyRun),
+) -> Result<Vec<SensitivityRow>, ExperimentError> {
+    let mut rows = Vec::new();
+    for model in models {
+        for &u_trig in thresholds {
+            let settings = AssemblySettings {
+                u_trig,
+                policies: vec![Policy::MostUncertain],
+                runs_with_predictions: 0,
+                runs_executed: 0,
+                ..base.clone()
+            };
+            let (result, _) = run_assembly(new_loop, targets, &settings, model, seed, progress)?;
+            rows.push(SensitivityRow {
+                model: model.name.clone(),
+                u_trig,
+                policy: Policy::MostUncertain,
+                requests: result.runs.iter().map(AssemblyRun::requests).collect(),
+                runs_all_confident: result.runs.iter().filter(|r| r.all_confident).count(),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// E2 (Sec. 4.2): demonstrations for the training blocks, then an attempt at every
+/// test block (executed when confident, never taught).
+pub fn run_contextual<L: ClosedLoop>(
+    closed_loop: &mut L,
+    training: &[Target],
+    tests: &[Target],
+    far_test: Option<usize>,
+    obstacles: Vec<BoxObstacle>,
+    u_trig: f64,
+    model: &str,
+) -> Result<(ContextualResult, Vec<CalibrationPair>), ExperimentError> {
+    if training.is_empty() || tests.is_empty() {
+        return Err(ExperimentError::NoTargets("the contextual experiment"));
+    }
+    let mut demonstrations = Vec::new();
+    for target in training {
+        demonstrations.push(
+            closed_loop
+                .teach(target)
+                .map_err(step_error(format!("teaching {}", target.name)))?,
+        );
+    }
+    let predictions = closed_loop
+        .predict(tests)
+        .map_err(step_error("predicting"))?;
+    if predictions.len() != tests.len() {
+        return Err(ExperimentError::WrongCount {
+            expected: tests.len(),
+            got: predictions.len(),
+        });
+    }
+    let pairs = calibration_pairs(
+        closed_loop,
+        "E2",
+        model,
+        tests,
+        &predictions,
+        &vec![false; tests.len()],
+        u_trig,
+        &mut Vec::new(),
+    )?;
+    let mut executions = Vec::new();
+    for target in tests {
+        let attempt = closed_loop
+            .attempt(target)
+            .map_err(step_error(format!("attempting {}", target.name)))?;
+        executions.extend(attempt.execution);
+    }
+    Ok((
+        ContextualResult {
+            u_trig,
+            obstacles,
+            training: training.to_vec(),
+            demonstrations,
+            tests: tests.to_vec(),
+            predictions,
+            far_test,
+            executions,
+        },
+        pairs,
+    ))
+}
+
+/// E3 (Sec. 4.3): initial demonstrations, then for each new goal either the learner
+/// executes (confident) or the teacher demonstrates it (Algorithm 1, line 8).
+pub fn run_coverage<L: ClosedLoop>(
+    closed_loop: &mut L,
+    initial: &[Target],
+    goals: &[Target],
+    u_trig: f64,
+    model: &str,
+) -> Result<(CoverageResult, Vec<CalibrationPair>), ExperimentError> {
+    if initial.is_empty() || goals.is_empty() {
+        return Err(ExperimentError::NoTargets("the coverage experiment"));
+    }
+    let mut initial_paths = Vec::new();
+    for target in initial {
+        initial_paths.push(
+            closed_loop
+                .teach(target)
+                .map_err(step_error(format!("teaching {}", target.name)))?,
+        );
+    }
+    let mut records = Vec::new();
+    let mut executions = Vec::new();
+    let mut pairs = Vec::new();
+    for goal in goals {
+        let predictions = closed_loop
+            .predict(std::slice::from_ref(goal))
+            .map_err(step_error(format!("predicting {}", goal.name)))?;
+        pairs.extend(calibration_pairs(
+            closed_loop,
+            "E3",
+            model,
+            std::slice::from_ref(goal),
+            &predictions,
+            &[false],
+            u_trig,
+            &mut Vec::new(),
+        )?);
+        let attempt = closed_loop
+            .attempt(goal)
+            .map_err(step_error(format!("attempting {}", goal.name)))?;
+        let (requested, path) = match (attempt.confident, attempt.generalised) {
+            (true, Some(path)) => (false, path),
+            _ => {
+                let demo = closed_loop
+                    .teach(goal)
+                    .map_err(step_error(format!("teaching {}", goal.name)))?;
+                (true, demo)
+            }
+        };
+        executions.extend(attempt.execution);
+        records.push(CoverageGoal {
+            goal: goal.position,
+            uncertainty: attempt.uncertainty,
+            requested,
+            path,
+        });
+    }
+    Ok((
+        CoverageResult {
+            u_trig,
+            initial: initial_paths,
+            goals: records,
+            executions,
+        },
+        pairs,
+    ))
+}

@@ -1,0 +1,196 @@
+//! The experiment protocols driven by the synthetic learner: the bookkeeping of E1-E3
+//! and of the calibration, independent of MuJoCo.
+
+mod report_support;
+
+use gpdmp_host::experiments::protocol::{
+    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, run_assembly, run_contextual,
+    run_coverage, run_sensitivity,
+};
+use gpdmp_host::report::data::{Policy, Target};
+use report_support::{SyntheticLoop, U_TRIG, assembly_targets};
+
+fn settings(runs: usize) -> AssemblySettings {
+    AssemblySettings {
+        u_trig: U_TRIG,
+        policies: Policy::ALL.to_vec(),
+        runs,
+        max_requests: 10,
+        runs_with_predictions: 1,
+        runs_executed: 1,
+    }
+}
+
+fn model() -> ModelVariant {
+    ModelVariant {
+        name: "synthetic".into(),
+        parameters: Vec::new(),
+    }
+}
+
+fn new_loop(request: LoopRequest) -> Result<SyntheticLoop, ExperimentError> {
+    Ok(SyntheticLoop::new(
+        request.policy,
+        request.u_trig,
+        request.seed,
+    ))
+}
+
+#[test]
+fn assembly_runs_follow_the_learners_requests_until_all_confident() {
+    let targets = assembly_targets();
+    let mut finished = 0;
+    let (result, pairs) = run_assembly(
+        &mut new_loop,
+        &targets,
+        &settings(4),
+        &model(),
+        5,
+        &mut |_| finished += 1,
+    )
+    .unwrap();
+    assert_eq!(finished, 12);
+    assert_eq!(result.runs.len(), 12);
+    for run in result.runs_of(Policy::MostUncertain) {
+        assert!(run.all_confident, "run {} did not finish", run.run);
+        assert!(run.requests() <= 10);
+        assert_eq!(run.first, run.run % targets.len());
+        assert_eq!(run.steps[0].requested, run.first);
+        assert_eq!(run.requests_to_confident_targets(U_TRIG), 0);
+        assert_eq!(run.demonstrations.len(), run.requests());
+        let last = run.steps.last().unwrap();
+        assert!(last.uncertainty.iter().all(|&u| u < U_TRIG));
+    }
+    // Predictions are kept for the first run only: after 1, 2 and the final request.
+    for run in &result.runs {
+        let kept: Vec<usize> = run
+            .steps
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| !s.predictions.is_empty())
+            .map(|(k, _)| k)
+            .collect();
+        if run.run == 0 {
+            assert_eq!(kept, vec![0, 1, run.requests() - 1]);
+            assert_eq!(run.executions.len(), targets.len());
+        } else {
+            assert!(kept.is_empty());
+            assert!(run.executions.is_empty());
+        }
+    }
+    // Calibration pairs come from the most-uncertain runs, never from taught targets.
+    let expected: usize = result
+        .runs_of(Policy::MostUncertain)
+        .map(|run| {
+            (1..=run.requests())
+                .map(|k| {
+                    let mut taught: Vec<usize> =
+                        run.steps[..k].iter().map(|s| s.requested).collect();
+                    taught.sort_unstable();
+                    taught.dedup();
+                    targets.len() - taught.len()
+                })
+                .sum::<usize>()
+        })
+        .sum();
+    assert_eq!(pairs.len(), expected);
+    assert!(
+        pairs
+            .iter()
+            .all(|p| p.true_error.is_finite() && p.uncertainty > 0.0)
+    );
+}
+
+#[test]
+fn a_budget_stops_a_run_that_is_not_confident() {
+    let targets = assembly_targets();
+    let mut tight = settings(1);
+    tight.max_requests = 2;
+    tight.policies = vec![Policy::UniformRandom];
+    let (result, _) =
+        run_assembly(&mut new_loop, &targets, &tight, &model(), 1, &mut |_| {}).unwrap();
+    let run = &result.runs[0];
+    assert_eq!(run.requests(), 2);
+    assert!(!run.all_confident);
+}
+
+#[test]
+fn sensitivity_counts_requests_per_threshold() {
+    let targets = assembly_targets();
+    let rows = run_sensitivity(
+        &mut new_loop,
+        &targets,
+        &settings(3),
+        &[model()],
+        &[0.06, 0.15],
+        2,
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(rows.len(), 2);
+    let mean = |i: usize| rows[i].requests.iter().sum::<usize>() as f64 / 3.0;
+    assert!(mean(0) > mean(1), "a lower threshold needs more requests");
+}
+
+fn target(name: &str, position: [f64; 3]) -> Target {
+    Target {
+        name: name.into(),
+        position,
+    }
+}
+
+#[test]
+fn contextual_flags_the_far_block_and_executes_the_confident_ones() {
+    let mut closed_loop = SyntheticLoop::new(Policy::MostUncertain, U_TRIG, 3);
+    let training = [
+        target("t1", [0.55, -0.2, 0.12]),
+        target("t2", [0.7, 0.0, 0.12]),
+        target("t3", [0.55, 0.2, 0.12]),
+    ];
+    let tests = [
+        target("near", [0.6, 0.0, 0.12]),
+        target("far", [0.3, -0.6, 0.5]),
+    ];
+    let (result, pairs) = run_contextual(
+        &mut closed_loop,
+        &training,
+        &tests,
+        Some(1),
+        Vec::new(),
+        U_TRIG,
+        "m",
+    )
+    .unwrap();
+    assert_eq!(result.demonstrations.len(), 3);
+    assert!(result.predictions[0].uncertainty < U_TRIG);
+    assert!(result.predictions[1].uncertainty >= U_TRIG);
+    assert_eq!(result.executions.len(), 1);
+    assert_eq!(result.executions[0].target, "near");
+    assert_eq!(pairs.len(), 2);
+}
+
+#[test]
+fn coverage_executes_confident_goals_and_teaches_the_others() {
+    let mut closed_loop = SyntheticLoop::new(Policy::MostUncertain, U_TRIG, 4);
+    let initial: Vec<Target> = (0..3)
+        .map(|k| target(&format!("i{k}"), [0.5 + 0.05 * k as f64, 0.0, 0.3]))
+        .collect();
+    let goals = [
+        target("close", [0.55, 0.0, 0.3]),
+        target("far", [0.4, 0.5, 0.1]),
+        target("far again", [0.41, 0.5, 0.1]),
+    ];
+    let (result, pairs) = run_coverage(&mut closed_loop, &initial, &goals, U_TRIG, "m").unwrap();
+    let decisions: Vec<bool> = result.goals.iter().map(|g| g.requested).collect();
+    // The second far goal is confident thanks to the demonstration of the first.
+    assert_eq!(decisions, vec![false, true, false]);
+    assert_eq!(result.executions.len(), 2);
+    assert_eq!(closed_loop.gp.demos.len(), 4);
+    assert_eq!(pairs.len(), 3);
+    assert!(
+        result
+            .goals
+            .iter()
+            .all(|g| g.path.len() == report_support::N)
+    );
+}
