@@ -117,17 +117,20 @@ fn a_budget_stops_a_run_that_is_not_confident() {
 #[test]
 fn sensitivity_counts_requests_per_threshold() {
     let targets = assembly_targets();
-    let rows = run_sensitivity(
+    let (rows, pairs) = run_sensitivity(
         &mut new_loop,
         &targets,
         &settings(3),
         &[model()],
         &[0.06, 0.15],
         2,
+        0.15,
         &mut |_| {},
     )
     .unwrap();
     assert_eq!(rows.len(), 2);
+    assert!(!pairs.is_empty());
+    assert!(pairs.iter().all(|p| p.confident == (p.uncertainty < 0.15)));
     let mean = |i: usize| rows[i].requests.iter().sum::<usize>() as f64 / 3.0;
     assert!(mean(0) > mean(1), "a lower threshold needs more requests");
 }

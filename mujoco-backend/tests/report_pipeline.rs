@@ -82,13 +82,14 @@ fn synthetic_report() -> ReportData {
     )
     .unwrap();
     calibration.extend(paper_pairs);
-    let sensitivity = run_sensitivity(
+    let (sensitivity, _) = run_sensitivity(
         &mut new_loop,
         &targets,
         &settings,
         std::slice::from_ref(&improved),
         &[0.06, 0.09, 0.12],
         11,
+        U_TRIG,
         &mut |_| {},
     )
     .unwrap();

@@ -311,7 +311,9 @@ pub fn run_assembly<L: ClosedLoop>(
     ))
 }
 
-/// Request counts of the most-uncertain policy for each model variant and `u_trig`.
+/// Request counts of the most-uncertain policy for each model variant and `u_trig`,
+/// and the calibration pairs of the runs at `calibrate_at` (the report's u_trig).
+#[allow(clippy::too_many_arguments)]
 pub fn run_sensitivity<L: ClosedLoop>(
     new_loop: &mut dyn FnMut(LoopRequest) -> Result<L, ExperimentError>,
     targets: &[Target],
@@ -319,9 +321,11 @@ pub fn run_sensitivity<L: ClosedLoop>(
     models: &[ModelVariant],
     thresholds: &[f64],
     seed: u64,
+    calibrate_at: f64,
     progress: &mut dyn FnMut(&AssemblyRun),
-) -> Result<Vec<SensitivityRow>, ExperimentError> {
+) -> Result<(Vec<SensitivityRow>, Vec<CalibrationPair>), ExperimentError> {
     let mut rows = Vec::new();
+    let mut calibration = Vec::new();
     for model in models {
         for &u_trig in thresholds {
             let settings = AssemblySettings {
@@ -331,7 +335,11 @@ pub fn run_sensitivity<L: ClosedLoop>(
                 runs_executed: 0,
                 ..base.clone()
             };
-            let (result, _) = run_assembly(new_loop, targets, &settings, model, seed, progress)?;
+            let (result, pairs) =
+                run_assembly(new_loop, targets, &settings, model, seed, progress)?;
+            if u_trig == calibrate_at {
+                calibration.extend(pairs);
+            }
             rows.push(SensitivityRow {
                 model: model.name.clone(),
                 u_trig,
@@ -341,7 +349,7 @@ pub fn run_sensitivity<L: ClosedLoop>(
             });
         }
     }
-    Ok(rows)
+    Ok((rows, calibration))
 }
 
 /// E2 (Sec. 4.2): demonstrations for the training blocks, then an attempt at every
