@@ -320,19 +320,21 @@ fn assembly_reading(assembly: &AssemblyResult) -> String {
         }
         if let Some(random) = policy_counts(assembly, Policy::UniformRandom) {
             let difference = mean(&random.requests) - mean(r);
+            let verdict = if difference >= 1.0 {
+                "consistent with the paper's slower decrease for random requests"
+            } else if difference > -1.0 {
+                "within one request of each other, unlike the paper, where random requests were clearly slower"
+            } else {
+                "unlike the paper, where random requests were slower"
+            };
             sentences.push(format!(
                 "Uniform random requests needed {:.1} requests on average ({} {:.1} than most uncertain; \
-                 {}/{} runs all confident within the budget){}.",
+                 {}/{} runs all confident within the budget): {verdict}.",
                 mean(&random.requests),
                 if difference >= 0.0 { "more by" } else { "fewer by" },
                 difference.abs(),
                 random.all_confident,
                 random.requests.len(),
-                if difference > 0.0 {
-                    ", consistent with the paper's slower decrease for random requests"
-                } else {
-                    ", unlike the paper, where random requests were slower"
-                }
             ));
             if let (Some(mu), Some(ra)) = (
                 mean_uncertainty_after(assembly, Policy::MostUncertain, PAPER_REQUESTS),
