@@ -19,7 +19,7 @@ use super::data::{
 const FONT: &str = "sans-serif";
 const CONFIDENT: RGBColor = RGBColor(31, 90, 200);
 const UNCERTAIN: RGBColor = RGBColor(210, 40, 40);
-const DEMONSTRATION: RGBColor = BLACK;
+const DEMONSTRATION: RGBColor = RGBColor(60, 60, 60);
 const EXECUTED: RGBColor = RGBColor(20, 150, 60);
 const OBSTACLE: RGBColor = RGBColor(170, 170, 170);
 const LIGHT_GRID: RGBColor = RGBColor(245, 245, 245);
@@ -222,6 +222,20 @@ impl WorkspacePanel<'_> {
                 )))
                 .map_err(draw_error)?;
         }
+        // Demonstrations first, so that the predictions along them stay visible.
+        for (index, demonstration) in self.demonstrations.iter().enumerate() {
+            let series = chart
+                .draw_series(LineSeries::new(
+                    demonstration.iter().map(|p| plane.project(p)),
+                    DEMONSTRATION.stroke_width(2),
+                ))
+                .map_err(draw_error)?;
+            if index == 0 {
+                series.label("demonstration").legend(|(x, y)| {
+                    PathElement::new([(x, y), (x + 18, y)], DEMONSTRATION.stroke_width(2))
+                });
+            }
+        }
         let mut legend_confident = true;
         let mut legend_uncertain = true;
         for prediction in &self.predictions {
@@ -266,19 +280,6 @@ impl WorkspacePanel<'_> {
                     .legend(move |(x, y)| {
                         PathElement::new([(x, y), (x + 18, y)], color.stroke_width(2))
                     });
-            }
-        }
-        for (index, demonstration) in self.demonstrations.iter().enumerate() {
-            let series = chart
-                .draw_series(LineSeries::new(
-                    demonstration.iter().map(|p| plane.project(p)),
-                    DEMONSTRATION.stroke_width(3),
-                ))
-                .map_err(draw_error)?;
-            if index == 0 {
-                series.label("demonstration").legend(|(x, y)| {
-                    PathElement::new([(x, y), (x + 18, y)], DEMONSTRATION.stroke_width(3))
-                });
             }
         }
         let mut labelled: Vec<&str> = Vec::new();
