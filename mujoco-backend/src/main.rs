@@ -50,6 +50,8 @@ enum Command {
     /// Measure the closed loop's speed: simulated seconds per wall-clock second with the FMU
     /// in the loop, and MuJoCo alone for comparison.
     Bench(BenchArgs),
+    /// Run the paper's experiments and the analyses beyond it; write a report folder.
+    Report(gpdmp_host::experiments::cli::ReportArgs),
 }
 
 #[derive(Args, Clone)]
@@ -158,6 +160,7 @@ fn main() -> Result<()> {
         Command::Render(args) => run_render(args),
         Command::Goals(args) => run_goals(args),
         Command::Bench(args) => run_bench(args),
+        Command::Report(args) => gpdmp_host::experiments::cli::run(&args).map(drop),
     }
 }
 

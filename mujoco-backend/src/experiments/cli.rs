@@ -1,0 +1,527 @@
+//! `gpdmp report`: runs the paper's experiments and the analyses beyond it in MuJoCo
+//! with the FMU in the loop, and writes a new report folder.
+
+use std::path::{Path, PathBuf};
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
+use super::protocol::{
+    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, run_assembly, run_contextual,
+    run_coverage, run_sensitivity,
+};
+use crate::render::{Polyline, render_png};
+use crate::report::data::{Point3, Policy, Render, ReportData, Setting, Target};
+use crate::report::{ReportOptions, write_report};
+use crate::scene;
+use crate::session::SessionConfig;
+use crate::teacher::TeacherSettings;
+
+const DEFAULT_FMU: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../target/fmu/GpDmp.fmu");
+const DEFAULT_OUT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../reports");
+/// The table scene's goals (models/scenes/table.xml): five taught, the rest tested.
+const TABLE_TRAINING: [&str; 5] = [
+    "train_table_1",
+    "train_table_2",
+    "train_table_3",
+    "train_pole_1",
+    "train_pole_2",
+];
+const TABLE_FAR_TEST: &str = "test_far";
+/// E3's goals are drawn in this box of the free workspace (m, world frame): within the
+/// arm's comfortable reach, above the floor.
+const COVERAGE_BOX: [(f64, f64); 3] = [(0.30, 0.65), (-0.45, 0.45), (0.15, 0.65)];
+/// E3's initial demonstrations go to a small region, as in the paper's Fig. 8(a).
+const INITIAL_BOX: [(f64, f64); 3] = [(0.42, 0.55), (-0.12, 0.12), (0.30, 0.42)];
+const RENDER_SIZE: (u32, u32) = (960, 720);
+
+/// Which parts of the report to run.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Experiment {
+    /// E1, Sec. 4.1: 10 objects, three request policies.
+    Assembly,
+    /// E2, Sec. 4.2: blocks on a table and on a pole.
+    Contextual,
+    /// E3, Sec. 4.3: coverage on demand in a free workspace.
+    Coverage,
+    /// Request counts against u_trig and the hyperparameter treatment.
+    Sensitivity,
+}
+
+/// Run the paper's three experiments (Sec. 4) in MuJoCo with GpDmp.fmu in the loop,
+/// measure what the paper did not (calibration of u, executed movements, sensitivity)
+/// and write a report folder (report.md, figures as SVG and PNG, renders, raw data as
+/// JSON and CSV). Its path is printed at the end. The same seed gives the same report.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ReportArgs {
+    /// Seed of the teacher's variability, the random policy and E3's goals.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// E1 runs per policy; run r starts from object r (the paper: 10).
+    #[arg(long, default_value_t = 10)]
+    pub runs: usize,
+    /// Uncertainty threshold u_trig, m (the paper: 0.09).
+    #[arg(long, default_value_t = 0.09)]
+    pub u_trig: f64,
+    /// The parts to run, comma-separated.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "assembly,contextual,coverage,sensitivity"
+    )]
+    pub only: Vec<Experiment>,
+    /// Folder in which the report folder (named by the UTC time) is created.
+    #[arg(long, default_value = DEFAULT_OUT)]
+    pub out: PathBuf,
+    /// The packaged learner.
+    #[arg(long, default_value = DEFAULT_FMU)]
+    pub fmu: PathBuf,
+    /// E1 request budget per run.
+    #[arg(long, default_value_t = 20)]
+    pub max_requests: usize,
+    /// E1 runs per policy that execute every object in MuJoCo at the end.
+    #[arg(long, default_value_t = 1)]
+    pub executed_runs: usize,
+    /// u_trig values of the sensitivity table, m, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "0.06,0.09,0.12")]
+    pub sensitivity_u_trig: Vec<f64>,
+    /// E1 runs (most-uncertain policy) per setting of the sensitivity table.
+    #[arg(long, default_value_t = 3)]
+    pub sensitivity_runs: usize,
+    /// E3: initial demonstrations (the paper: 6).
+    #[arg(long, default_value_t = 6)]
+    pub initial: usize,
+    /// E3: new goals (the paper: 18).
+    #[arg(long, default_value_t = 18)]
+    pub goals: usize,
+    /// Duration of every demonstration and generated movement, s.
+    #[arg(long, default_value_t = 4.0)]
+    pub duration: f64,
+    /// Skip the MuJoCo renders of the scenes.
+    #[arg(long)]
+    pub no_renders: bool,
+}
+
+/// The hyperparameter treatments compared: the FMU's default (fitted, MAP) and the
+/// fixed initial hyperparameters (DESIGN.md §2, `gp.optimize`).
+fn model_variants() -> [ModelVariant; 2] {
+    [
+        ModelVariant {
+            name: "fitted hyperparameters".into(),
+            parameters: vec![("gp.optimize".into(), "true".into())],
+        },
+        ModelVariant {
+            name: "fixed hyperparameters".into(),
+            parameters: vec![("gp.optimize".into(), "false".into())],
+        },
+    ]
+}
+
+/// `YYYYmmdd-HHMMSS` in UTC for a time since the Unix epoch (civil calendar from the
+/// day count, after H. Hinnant's `civil_from_days`).
+pub fn utc_stamp(seconds: u64) -> String {
+    let days = (seconds / 86_400) as i64;
+    let time = seconds % 86_400;
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}{month:02}{day:02}-{:02}{:02}{:02}",
+        time / 3600,
+        time % 3600 / 60,
+        time % 60
+    )
+}
+
+fn box_point(rng: &mut ChaCha8Rng, region: &[(f64, f64); 3]) -> Point3 {
+    std::array::from_fn(|axis| rng.random_range(region[axis].0..region[axis].1))
+}
+
+fn bar(len: u64) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] [{bar:30}] {pos}/{len} {msg}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+struct Runner<'a> {
+    args: &'a ReportArgs,
+    work: PathBuf,
+    session: SessionConfig,
+}
+
+impl Runner<'_> {
+    fn open(&self, scene: &str, request: &LoopRequest) -> Result<MujocoLoop, ExperimentError> {
+        MujocoLoop::new(
+            &scene::scene_path(scene),
+            &self.args.fmu,
+            &self.work,
+            request,
+            &self.session,
+        )
+        .map_err(|e| ExperimentError::Loop {
+            during: format!("opening the {scene} scene"),
+            source: Box::new(e),
+        })
+    }
+}
+
+/// Renders `closed_loop`'s scene with demonstrations (red) and executions (blue).
+fn render(
+    closed_loop: &mut MujocoLoop,
+    demonstrations: &[Vec<Point3>],
+    executions: &[Vec<Point3>],
+    out: &Path,
+) -> Result<()> {
+    let polyline = |path: &Vec<Point3>, rgba: [f32; 4]| Polyline {
+        points: path.iter().map(|p| nalgebra::Vector3::from(*p)).collect(),
+        rgba,
+        radius: 0.004,
+    };
+    let paths: Vec<Polyline> = demonstrations
+        .iter()
+        .map(|p| polyline(p, [0.85, 0.15, 0.15, 1.0]))
+        .chain(
+            executions
+                .iter()
+                .map(|p| polyline(p, [0.15, 0.35, 0.85, 1.0])),
+        )
+        .collect();
+    render_png(
+        closed_loop.session_mut().sim_mut(),
+        None,
+        &paths,
+        &[],
+        RENDER_SIZE,
+        out,
+    )
+    .with_context(|| format!("rendering {}", out.display()))
+}
+
+/// Runs everything `args` asks for and writes the report; returns its folder.
+pub fn run(args: &ReportArgs) -> Result<PathBuf> {
+    if !args.fmu.exists() {
+        bail!(
+            "{} does not exist: build it first (cargo run -p gpdmp-packaging --bin package-fmu)",
+            args.fmu.display()
+        );
+    }
+    if !(args.u_trig.is_finite() && args.u_trig > 0.0) {
+        bail!("--u-trig must be positive, got {}", args.u_trig);
+    }
+    let began = Instant::now();
+    let now = SystemTime::now().duration_since(UNIX_EPOCH)?.as_secs();
+    let dir = args.out.join(utc_stamp(now));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let work = dir.join("libraries");
+    std::fs::create_dir_all(&work)?;
+    let context = Runner {
+        args,
+        work,
+        session: SessionConfig {
+            seed: args.seed,
+            teacher: TeacherSettings {
+                duration: args.duration,
+                ..TeacherSettings::default()
+            },
+            parameters: vec![("duration".into(), args.duration.to_string())],
+            ..SessionConfig::default()
+        },
+    };
+    let wants = |e: Experiment| args.only.contains(&e);
+    let [fitted, fixed] = model_variants();
+    let runs_total = if wants(Experiment::Assembly) {
+        3 * args.runs
+    } else {
+        0
+    } + if wants(Experiment::Sensitivity) {
+        2 * args.sensitivity_u_trig.len() * args.sensitivity_runs
+    } else {
+        0
+    } + usize::from(wants(Experiment::Contextual))
+        + usize::from(wants(Experiment::Coverage));
+    let progress = bar(runs_total as u64);
+    let mut data = ReportData {
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        seed: args.seed,
+        u_trig: args.u_trig,
+        settings: vec![
+            Setting {
+                name: "FMU".into(),
+                value: args.fmu.display().to_string(),
+            },
+            Setting {
+                name: "E1 runs per policy".into(),
+                value: args.runs.to_string(),
+            },
+            Setting {
+                name: "E1 request budget".into(),
+                value: args.max_requests.to_string(),
+            },
+            Setting {
+                name: "movement duration (s)".into(),
+                value: args.duration.to_string(),
+            },
+            Setting {
+                name: "control period (s)".into(),
+                value: context.session.control_period.to_string(),
+            },
+            Setting {
+                name: "hyperparameters (main runs)".into(),
+                value: fitted.name.clone(),
+            },
+        ],
+        elapsed_s: 0.0,
+        assembly: None,
+        contextual: None,
+        coverage: None,
+        calibration: Vec::new(),
+        sensitivity: Vec::new(),
+        renders: Vec::new(),
+    };
+    let mut fig5_targets = Vec::new();
+    let mut new_assembly_loop = |request: LoopRequest| context.open("assembly", &request);
+    let mut on_run = |run: &crate::report::data::AssemblyRun| {
+        progress.set_message(format!(
+            "E1 {} run {}: {} requests",
+            run.policy.label(),
+            run.run,
+            run.requests()
+        ));
+        progress.inc(1);
+    };
+
+    if wants(Experiment::Assembly) || wants(Experiment::Sensitivity) {
+        // The scene's goals are the candidates; a probe session reads them.
+        let probe = context.open(
+            "assembly",
+            &LoopRequest {
+                policy: Policy::MostUncertain,
+                seed: args.seed,
+                u_trig: args.u_trig,
+                model: &fitted,
+            },
+        )?;
+        let targets = scene_targets(probe.session());
+        drop(probe);
+        fig5_targets = targets
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| t.name.contains("screw"))
+            .map(|(i, _)| i)
+            .collect();
+        let settings = AssemblySettings {
+            u_trig: args.u_trig,
+            policies: Policy::ALL.to_vec(),
+            runs: args.runs,
+            max_requests: args.max_requests,
+            runs_with_predictions: 1,
+            runs_executed: args.executed_runs,
+        };
+        if wants(Experiment::Assembly) {
+            let (assembly, pairs) = run_assembly(
+                &mut new_assembly_loop,
+                &targets,
+                &settings,
+                &fitted,
+                args.seed,
+                &mut on_run,
+            )?;
+            data.calibration.extend(pairs);
+            if !args.no_renders
+                && let Some(run) = assembly.runs.iter().find(|r| !r.executions.is_empty())
+            {
+                let mut closed_loop = new_assembly_loop(LoopRequest {
+                    policy: run.policy,
+                    seed: args.seed,
+                    u_trig: args.u_trig,
+                    model: &fitted,
+                })?;
+                let executed: Vec<Vec<Point3>> =
+                    run.executions.iter().map(|e| e.executed.clone()).collect();
+                render(
+                    &mut closed_loop,
+                    &run.demonstrations,
+                    &executed,
+                    &dir.join("render_assembly.png"),
+                )?;
+                data.renders.push(Render {
+                        caption: format!(
+                            "Assembly scene: the demonstrations of {} run {} (red) and the executed primitives (blue)",
+                            run.policy.label(),
+                            run.run
+                        ),
+                        file: PathBuf::from("render_assembly.png"),
+                    });
+            }
+            data.assembly = Some(assembly);
+        }
+        if wants(Experiment::Sensitivity) {
+            let (rows, pairs) = run_sensitivity(
+                &mut new_assembly_loop,
+                &targets,
+                &AssemblySettings {
+                    runs: args.sensitivity_runs,
+                    ..settings
+                },
+                &[fitted.clone(), fixed.clone()],
+                &args.sensitivity_u_trig,
+                args.seed,
+                args.u_trig,
+                &mut on_run,
+            )?;
+            data.sensitivity = rows;
+            // The default variant's pairs are already in from E1 when it ran.
+            data.calibration.extend(
+                pairs
+                    .into_iter()
+                    .filter(|p| p.model != fitted.name || !wants(Experiment::Assembly)),
+            );
+        }
+    }
+
+    if wants(Experiment::Contextual) {
+        progress.set_message("E2 contextual (table scene)");
+        let mut closed_loop = context.open(
+            "table",
+            &LoopRequest {
+                policy: Policy::MostUncertain,
+                seed: args.seed,
+                u_trig: args.u_trig,
+                model: &fitted,
+            },
+        )?;
+        let goals = scene_targets(closed_loop.session());
+        let (training, tests): (Vec<Target>, Vec<Target>) = goals
+            .into_iter()
+            .partition(|t| TABLE_TRAINING.contains(&t.name.as_str()));
+        let far_test = tests.iter().position(|t| t.name == TABLE_FAR_TEST);
+        let obstacles = scene_obstacles(closed_loop.session());
+        let (contextual, pairs) = run_contextual(
+            &mut closed_loop,
+            &training,
+            &tests,
+            far_test,
+            obstacles,
+            args.u_trig,
+            &fitted.name,
+        )?;
+        data.calibration.extend(pairs);
+        if !args.no_renders {
+            let executed: Vec<Vec<Point3>> = contextual
+                .executions
+                .iter()
+                .map(|e| e.executed.clone())
+                .collect();
+            render(
+                &mut closed_loop,
+                &contextual.demonstrations,
+                &executed,
+                &dir.join("render_table.png"),
+            )?;
+            data.renders.push(Render {
+                caption: "Table scene: demonstrations (red) and executed generalisations (blue)"
+                    .into(),
+                file: PathBuf::from("render_table.png"),
+            });
+        }
+        data.contextual = Some(contextual);
+        progress.inc(1);
+    }
+
+    if wants(Experiment::Coverage) {
+        progress.set_message("E3 coverage (free workspace)");
+        let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
+        let named = |prefix: &str, k: usize, position: Point3| Target {
+            name: format!("{prefix} {}", k + 1),
+            position,
+        };
+        let initial: Vec<Target> = (0..args.initial)
+            .map(|k| named("initial", k, box_point(&mut rng, &INITIAL_BOX)))
+            .collect();
+        let goals: Vec<Target> = (0..args.goals)
+            .map(|k| named("goal", k, box_point(&mut rng, &COVERAGE_BOX)))
+            .collect();
+        let mut closed_loop = context.open(
+            "free",
+            &LoopRequest {
+                policy: Policy::MostUncertain,
+                seed: args.seed,
+                u_trig: args.u_trig,
+                model: &fitted,
+            },
+        )?;
+        let (coverage, pairs) = run_coverage(
+            &mut closed_loop,
+            &initial,
+            &goals,
+            args.u_trig,
+            &fitted.name,
+        )?;
+        data.calibration.extend(pairs);
+        if !args.no_renders {
+            let taught: Vec<Vec<Point3>> = coverage
+                .initial
+                .iter()
+                .cloned()
+                .chain(coverage.added().map(|g| g.path.clone()))
+                .collect();
+            let executed: Vec<Vec<Point3>> = coverage
+                .executions
+                .iter()
+                .map(|e| e.executed.clone())
+                .collect();
+            render(
+                &mut closed_loop,
+                &taught,
+                &executed,
+                &dir.join("render_free.png"),
+            )?;
+            data.renders.push(Render {
+                caption: "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
+                file: PathBuf::from("render_free.png"),
+            });
+        }
+        data.coverage = Some(coverage);
+        progress.inc(1);
+    }
+    progress.finish_with_message("experiments done, writing the report");
+
+    data.elapsed_s = began.elapsed().as_secs_f64();
+    let options = ReportOptions {
+        fig4_run: Some((Policy::MostUncertain, 0)),
+        fig5_targets,
+        calibration_bins: 8,
+    };
+    write_report(&dir, &data, &options).context("writing the report")?;
+    println!("report written to {}", dir.display());
+    Ok(dir)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_stamps_follow_the_civil_calendar() {
+        assert_eq!(utc_stamp(0), "19700101-000000");
+        // 2000-02-29 12:34:56 UTC, a leap day.
+        assert_eq!(utc_stamp(951_827_696), "20000229-123456");
+        // 2026-12-14 04:24:00 UTC.
+        assert_eq!(utc_stamp(1_797_222_240), "20261214-042400");
+    }
+}

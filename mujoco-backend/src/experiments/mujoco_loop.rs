@@ -1,0 +1,250 @@
+//! [`ClosedLoop`] on the real thing: a MuJoCo [`Session`] driving `GpDmp.fmu` through
+//! FMI, with the simulated teacher. Every movement starts from the arm's start
+//! posture, as in the paper's experiments where the hand starts from its home.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+
+use super::predictions::{PredictionError, library_predictions};
+use super::protocol::{Attempt, ClosedLoop, LoopRequest, Ranking};
+use crate::path::HandPath;
+use crate::pose::Pose;
+use crate::report::data::{BoxObstacle, Contact, Execution, Point3, Prediction, Target};
+use crate::scene::{self, Goal};
+use crate::session::{ExecutionRecord, Session, SessionConfig, SessionError};
+
+#[derive(Debug, thiserror::Error)]
+pub enum MujocoLoopError {
+    #[error(transparent)]
+    Session(#[from] SessionError),
+    #[error("predictions from the FMU's library: {0}")]
+    Predictions(#[from] PredictionError),
+    #[error(
+        "the FMU's candidate u ({fmu}) and the library's prediction ({library}) disagree for {target}"
+    )]
+    Disagreement {
+        target: String,
+        fmu: f64,
+        library: f64,
+    },
+}
+
+/// How far the FMU's `candidate_u` and the u recomputed from its saved library may
+/// differ before the predictions drawn in the report are not trusted (m).
+const PREDICTION_TOLERANCE_M: f64 = 1e-6;
+
+/// A fresh MuJoCo session with an empty library file of its own.
+pub struct MujocoLoop {
+    session: Session,
+    library: PathBuf,
+    candidates: Vec<Target>,
+    start_orientation: nalgebra::UnitQuaternion<f64>,
+}
+
+impl MujocoLoop {
+    /// Opens `scene` with the FMU at `fmu`; the FMU saves its library to
+    /// `<work_dir>/library-<seed>.json` (removed first if present).
+    pub fn new(
+        scene: &Path,
+        fmu: &Path,
+        work_dir: &Path,
+        request: &LoopRequest,
+        base: &SessionConfig,
+    ) -> Result<Self, MujocoLoopError> {
+        let library = work_dir.join(format!(
+            "library-{}-{}.json",
+            request.policy.slug(),
+            request.seed
+        ));
+        let _ = std::fs::remove_file(&library);
+        let mut parameters = base.parameters.clone();
+        parameters.extend([
+            ("u_trig".to_owned(), request.u_trig.to_string()),
+            ("policy".to_owned(), request.policy.fmu_code().to_string()),
+            ("seed".to_owned(), request.seed.to_string()),
+            ("library_path".to_owned(), library.display().to_string()),
+        ]);
+        parameters.extend(request.model.parameters.iter().cloned());
+        let config = SessionConfig {
+            seed: request.seed,
+            parameters,
+            ..base.clone()
+        };
+        let session = Session::new(scene, fmu, config)?;
+        let start_orientation = session.hand_pose().orientation;
+        Ok(Self {
+            session,
+            library,
+            candidates: Vec::new(),
+            start_orientation,
+        })
+    }
+
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+
+    pub fn session_mut(&mut self) -> &mut Session {
+        &mut self.session
+    }
+
+    /// The scene's goal of that name, or a goal at the target's position reached with
+    /// the hand's start orientation (free-workspace goals).
+    fn goal(&self, target: &Target) -> Goal {
+        scene::goal(self.session.goals(), &target.name)
+            .cloned()
+            .unwrap_or_else(|| Goal {
+                name: target.name.clone(),
+                pose: Pose::new(Vector3::from(target.position), self.start_orientation),
+            })
+    }
+
+    /// Holds the arm for one control step so that the FMU's outputs are current.
+    fn refresh(&mut self) -> Result<(), SessionError> {
+        let hold = self.session.sim().joint_positions();
+        self.session.control_step(Some(&hold))?;
+        Ok(())
+    }
+}
+
+/// The scene's goals as report targets.
+pub fn scene_targets(session: &Session) -> Vec<Target> {
+    session
+        .goals()
+        .iter()
+        .map(|goal| Target {
+            name: goal.name.clone(),
+            position: point(&goal.pose.position),
+        })
+        .collect()
+}
+
+/// The scene's obstacles as boxes for the figures.
+pub fn scene_obstacles(session: &Session) -> Vec<BoxObstacle> {
+    scene::obstacles(session.sim())
+        .into_iter()
+        .map(|aabb| BoxObstacle {
+            name: aabb.name,
+            center: point(&((aabb.min + aabb.max) / 2.0)),
+            half_size: point(&((aabb.max - aabb.min) / 2.0)),
+        })
+        .collect()
+}
+
+fn point(v: &Vector3<f64>) -> Point3 {
+    [v.x, v.y, v.z]
+}
+
+fn positions(path: &HandPath) -> Vec<Point3> {
+    path.poses.iter().map(|p| point(&p.position)).collect()
+}
+
+fn execution(target: &Target, record: &ExecutionRecord) -> Execution {
+    Execution {
+        target: target.name.clone(),
+        goal: target.position,
+        executed: positions(&record.executed),
+        intended: positions(&record.intended),
+        final_error_m: record.metrics.final_position_error,
+        path_deviation_m: record.metrics.path_deviation.max,
+        contacts: record
+            .metrics
+            .contacts
+            .iter()
+            .map(|c| Contact {
+                arm_body: c.arm_body.clone(),
+                obstacle: c.obstacle.clone(),
+                time_s: c.first_time,
+                normal_force_n: c.max_force,
+            })
+            .collect(),
+    }
+}
+
+impl ClosedLoop for MujocoLoop {
+    type Error = MujocoLoopError;
+
+    fn set_candidates(&mut self, candidates: &[Target]) -> Result<(), MujocoLoopError> {
+        let positions: Vec<Vector3<f64>> = candidates
+            .iter()
+            .map(|t| Vector3::from(t.position))
+            .collect();
+        self.session
+            .learner()
+            .set_candidates(&positions)
+            .map_err(SessionError::from)?;
+        self.candidates = candidates.to_vec();
+        Ok(())
+    }
+
+    fn ranking(&mut self) -> Result<Ranking, MujocoLoopError> {
+        self.refresh()?;
+        let outputs = self
+            .session
+            .last_outputs()
+            .expect("refresh made a control step");
+        let uncertainty = self
+            .session
+            .learner()
+            .candidate_uncertainties(self.candidates.len())
+            .map_err(SessionError::from)?;
+        Ok(Ranking {
+            uncertainty,
+            next_request: usize::try_from(outputs.next_request - 1).ok(),
+            all_confident: outputs.all_confident,
+        })
+    }
+
+    fn teach(&mut self, target: &Target) -> Result<Vec<Point3>, MujocoLoopError> {
+        let goal = self.goal(target);
+        let record = self.session.teach(&goal)?;
+        self.session.return_to_start()?;
+        Ok(positions(&record.measured))
+    }
+
+    fn attempt(&mut self, target: &Target) -> Result<Attempt, MujocoLoopError> {
+        let goal = self.goal(target);
+        let record = self.session.attempt(&goal)?;
+        // A request leaves the arm where it was; only a movement needs undoing.
+        if record.execution.is_some() {
+            self.session.return_to_start()?;
+        }
+        Ok(Attempt {
+            uncertainty: record.uncertainty,
+            confident: record.confident,
+            generalised: record.execution.as_ref().map(|e| positions(&e.reference)),
+            execution: record.execution.as_ref().map(|e| execution(target, e)),
+        })
+    }
+
+    /// Recomputed from the library file the FMU saved, with the FMU's own model code
+    /// (the FMI interface exposes u, not the per-step σ that Fig. 4 draws); checked
+    /// against the FMU's `candidate_u` for the candidates.
+    fn predict(&mut self, targets: &[Target]) -> Result<Vec<Prediction>, MujocoLoopError> {
+        let predictions = library_predictions(&self.library, targets)?;
+        if !self.candidates.is_empty() {
+            let ranking = self.ranking()?;
+            for (candidate, fmu_u) in self.candidates.iter().zip(&ranking.uncertainty) {
+                if let Some((_, prediction)) = targets
+                    .iter()
+                    .zip(&predictions)
+                    .find(|(t, _)| t.position == candidate.position)
+                    && (prediction.uncertainty - fmu_u).abs() > PREDICTION_TOLERANCE_M
+                {
+                    return Err(MujocoLoopError::Disagreement {
+                        target: candidate.name.clone(),
+                        fmu: *fmu_u,
+                        library: prediction.uncertainty,
+                    });
+                }
+            }
+        }
+        Ok(predictions)
+    }
+
+    fn intended(&mut self, target: &Target) -> Result<Vec<Point3>, MujocoLoopError> {
+        let goal = self.goal(target);
+        Ok(positions(&self.session.intended_path(&goal)?))
+    }
+}

@@ -1,0 +1,55 @@
+//! The learner's predicted trajectory distributions (Eq. 2-4) for the report's
+//! figures and calibration, recomputed from the library file the FMU saves after every
+//! demonstration.
+//!
+//! The FMU's interface exposes u (Eq. 5) per candidate but not the per-step mean and
+//! σ that Fig. 4 draws and that the true error needs, so the report rebuilds the GP
+//! with the FMU's own model code from the file the FMU wrote; control still goes
+//! through FMI only. [`super::mujoco_loop`] checks the recomputed u against the FMU's
+//! `candidate_u`.
+
+use std::path::{Path, PathBuf};
+
+use gpdmp::library::Library;
+use gpdmp::uncertainty::trajectory_uncertainty;
+use nalgebra::Vector3;
+
+use crate::report::data::{Prediction, Target};
+
+#[derive(Debug, thiserror::Error)]
+pub enum PredictionError {
+    #[error("cannot read the library {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("the library {path} is not valid: {message}")]
+    Library { path: PathBuf, message: String },
+}
+
+/// Predictions for `targets` from the library file at `path`.
+pub fn library_predictions(
+    path: &Path,
+    targets: &[Target],
+) -> Result<Vec<Prediction>, PredictionError> {
+    let bytes = std::fs::read(path).map_err(|source| PredictionError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    let invalid = |message: String| PredictionError::Library {
+        path: path.to_owned(),
+        message,
+    };
+    let library = Library::from_bytes(&bytes).map_err(|e| invalid(e.to_string()))?;
+    let gp = library.to_gp().map_err(|e| invalid(e.to_string()))?;
+    let contexts: Vec<Vector3<f64>> = targets.iter().map(|t| Vector3::from(t.position)).collect();
+    Ok(gp
+        .predict(&contexts)
+        .into_iter()
+        .map(|p| Prediction {
+            uncertainty: trajectory_uncertainty(&p.std),
+            mean: p.mean.iter().map(|v| [v.x, v.y, v.z]).collect(),
+            std: p.std.iter().map(|v| [v.x, v.y, v.z]).collect(),
+        })
+        .collect())
+}

@@ -1,0 +1,168 @@
+//! Reduced runs of the three experiments in MuJoCo with `GpDmp.fmu` in the loop,
+//! asserting on their outcomes. Needs `target/fmu/GpDmp.fmu` (the packaging step).
+
+use std::path::{Path, PathBuf};
+
+use gpdmp_host::experiments::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
+use gpdmp_host::experiments::protocol::{
+    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, run_assembly, run_contextual,
+    run_coverage,
+};
+use gpdmp_host::report::data::{Policy, Target};
+use gpdmp_host::scene::scene_path;
+use gpdmp_host::session::SessionConfig;
+
+const U_TRIG: f64 = 0.09;
+
+fn fmu() -> PathBuf {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu/GpDmp.fmu");
+    assert!(
+        path.exists(),
+        "{} is missing: build it with the packaging step first",
+        path.display()
+    );
+    path
+}
+
+fn model() -> ModelVariant {
+    ModelVariant {
+        name: "FMU defaults".into(),
+        parameters: Vec::new(),
+    }
+}
+
+fn open(scene: &str, work: &Path, request: &LoopRequest) -> Result<MujocoLoop, ExperimentError> {
+    MujocoLoop::new(
+        &scene_path(scene),
+        &fmu(),
+        work,
+        request,
+        &SessionConfig::default(),
+    )
+    .map_err(|e| ExperimentError::Loop {
+        during: format!("opening {scene}"),
+        source: Box::new(e),
+    })
+}
+
+fn request(model: &ModelVariant, seed: u64) -> LoopRequest<'_> {
+    LoopRequest {
+        policy: Policy::MostUncertain,
+        seed,
+        u_trig: U_TRIG,
+        model,
+    }
+}
+
+#[test]
+fn most_uncertain_reaches_all_confident_within_ten_requests() {
+    let work = tempfile::tempdir().unwrap();
+    let model = model();
+    let probe = open("assembly", work.path(), &request(&model, 1)).unwrap();
+    let targets = scene_targets(probe.session());
+    drop(probe);
+    assert_eq!(targets.len(), 10, "the assembly scene has 10 objects");
+    let settings = AssemblySettings {
+        u_trig: U_TRIG,
+        policies: vec![Policy::MostUncertain],
+        runs: 2,
+        max_requests: 10,
+        runs_with_predictions: 1,
+        runs_executed: 1,
+    };
+    let mut new_loop = |r: LoopRequest| open("assembly", work.path(), &r);
+    let (result, pairs) =
+        run_assembly(&mut new_loop, &targets, &settings, &model, 1, &mut |_| {}).unwrap();
+    for run in &result.runs {
+        assert!(
+            run.all_confident,
+            "run {} not confident after {} requests",
+            run.run,
+            run.requests()
+        );
+        assert_eq!(run.requests_to_confident_targets(U_TRIG), 0);
+        let last = run.steps.last().unwrap();
+        assert!(last.uncertainty.iter().all(|&u| u < U_TRIG));
+    }
+    // The first run executed every object: the DMP reaches the goal (Sec. 3.2).
+    let executions = &result.runs[0].executions;
+    assert_eq!(executions.len(), targets.len());
+    for e in executions {
+        assert!(
+            e.final_error_m < 0.02,
+            "{}: final error {:.3} m",
+            e.target,
+            e.final_error_m
+        );
+    }
+    assert!(!pairs.is_empty());
+}
+
+#[test]
+fn the_far_table_block_is_flagged_and_confident_ones_are_executed() {
+    let work = tempfile::tempdir().unwrap();
+    let model = model();
+    let mut closed_loop = open("table", work.path(), &request(&model, 2)).unwrap();
+    let goals = scene_targets(closed_loop.session());
+    let (training, tests): (Vec<Target>, Vec<Target>) = goals
+        .into_iter()
+        .partition(|t| t.name.starts_with("train_"));
+    assert_eq!(training.len(), 5);
+    let far = tests.iter().position(|t| t.name == "test_far");
+    let obstacles = scene_obstacles(closed_loop.session());
+    let (result, _) = run_contextual(
+        &mut closed_loop,
+        &training,
+        &tests,
+        far,
+        obstacles,
+        U_TRIG,
+        &model.name,
+    )
+    .unwrap();
+    let far = far.expect("the table scene has test_far");
+    assert!(
+        result.predictions[far].uncertainty >= U_TRIG,
+        "test_far u = {:.3}",
+        result.predictions[far].uncertainty
+    );
+    let confident = result
+        .predictions
+        .iter()
+        .filter(|p| p.uncertainty < U_TRIG)
+        .count();
+    assert_eq!(result.executions.len(), confident);
+}
+
+#[test]
+fn coverage_either_executes_or_requests_every_goal() {
+    let work = tempfile::tempdir().unwrap();
+    let model = model();
+    let mut closed_loop = open("free", work.path(), &request(&model, 3)).unwrap();
+    let target = |name: &str, position| Target {
+        name: name.into(),
+        position,
+    };
+    let initial = [
+        target("i1", [0.45, -0.05, 0.35]),
+        target("i2", [0.50, 0.05, 0.35]),
+        target("i3", [0.48, 0.00, 0.40]),
+    ];
+    let goals = [
+        target("near", [0.47, 0.0, 0.37]),
+        target("far", [0.35, 0.40, 0.20]),
+    ];
+    let (result, pairs) =
+        run_coverage(&mut closed_loop, &initial, &goals, U_TRIG, &model.name).unwrap();
+    assert!(
+        !result.goals[0].requested,
+        "a goal amid the demonstrations is confident"
+    );
+    assert!(
+        result.goals[1].requested,
+        "a goal far from them is requested"
+    );
+    assert_eq!(result.executions.len(), 1);
+    assert!(result.executions[0].final_error_m < 0.02);
+    assert_eq!(pairs.len(), 2);
+}
