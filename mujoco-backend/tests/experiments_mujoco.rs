@@ -126,12 +126,20 @@ fn the_far_table_block_is_flagged_and_confident_ones_are_executed() {
         "test_far u = {:.3}",
         result.predictions[far].uncertainty
     );
-    let confident = result
-        .predictions
+    let confident: Vec<&str> = result
+        .tests
         .iter()
-        .filter(|p| p.uncertainty < U_TRIG)
-        .count();
-    assert_eq!(result.executions.len(), confident);
+        .zip(&result.predictions)
+        .filter(|(_, p)| p.uncertainty < U_TRIG)
+        .map(|(t, _)| t.name.as_str())
+        .collect();
+    let executed: Vec<&str> = result
+        .executions
+        .iter()
+        .map(|e| e.target.as_str())
+        .collect();
+    let u: Vec<f64> = result.predictions.iter().map(|p| p.uncertainty).collect();
+    assert_eq!(executed, confident, "u of the tests: {u:?}");
 }
 
 #[test]

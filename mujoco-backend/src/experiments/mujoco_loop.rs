@@ -206,9 +206,12 @@ impl ClosedLoop for MujocoLoop {
     fn attempt(&mut self, target: &Target) -> Result<Attempt, MujocoLoopError> {
         let goal = self.goal(target);
         let record = self.session.attempt(&goal)?;
-        // A request leaves the arm where it was; only a movement needs undoing.
         if record.execution.is_some() {
             self.session.return_to_start()?;
+        } else {
+            // A request leaves the arm where it was, but the FMU must see `execute` low
+            // for one step, or the next attempt's rising edge is never seen.
+            self.refresh()?;
         }
         Ok(Attempt {
             uncertainty: record.uncertainty,
