@@ -6,9 +6,11 @@
 
 use super::data::Point3;
 
-/// Distance (m) under which chull treats a point as lying on a facet: far below the
-/// millimetre scale of a trajectory, far above f64 round-off at arm scale.
-const ON_FACET_TOLERANCE_M: f64 = 1e-9;
+/// Distances (m) under which chull treats a point as lying on a facet, tried in turn:
+/// chull's quickhull can stop on round-off with nearly coplanar points (a handful of
+/// smooth paths); a coarser tolerance, still far below a trajectory's millimetres,
+/// gets through them.
+const ON_FACET_TOLERANCES_M: [f64; 4] = [1e-9, 1e-7, 1e-5, 1e-4];
 
 #[derive(Debug, thiserror::Error)]
 pub enum HullError {
@@ -34,12 +36,29 @@ pub fn hull_volume(points: &[Point3]) -> Result<f64, HullError> {
     if points.len() < 4 {
         return Ok(0.0);
     }
-    let rows: Vec<Vec<f64>> = points.iter().map(|p| p.to_vec()).collect();
-    match chull::ConvexHull::try_new(&rows, ON_FACET_TOLERANCE_M, None) {
-        Ok(hull) => Ok(hull.volume().abs()),
-        Err(chull::ErrorKind::Degenerated) => Ok(0.0),
-        Err(other) => Err(HullError::Hull(other.to_string())),
+    // Repeated points (a hand held still) add nothing but degenerate facets.
+    let mut unique = points.to_vec();
+    unique.sort_by(|a, b| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| x.total_cmp(y))
+            .find(|o| o.is_ne())
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    unique.dedup();
+    if unique.len() < 4 {
+        return Ok(0.0);
     }
+    let rows: Vec<Vec<f64>> = unique.iter().map(|p| p.to_vec()).collect();
+    let mut last_error = String::new();
+    for tolerance in ON_FACET_TOLERANCES_M {
+        match chull::ConvexHull::try_new(&rows, tolerance, None) {
+            Ok(hull) => return Ok(hull.volume().abs()),
+            Err(chull::ErrorKind::Degenerated) => return Ok(0.0),
+            Err(other) => last_error = other.to_string(),
+        }
+    }
+    Err(HullError::Hull(last_error))
 }
 
 /// The volume (m³) of the convex hull of all points of all `paths`.

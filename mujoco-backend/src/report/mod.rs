@@ -132,11 +132,12 @@ pub fn write_report(
     data: &ReportData,
     options: &ReportOptions,
 ) -> Result<ReportFiles, ReportError> {
+    // The raw data first: it stays even if a derived number cannot be computed.
+    let mut data_files = data::write_data_files(dir, data)?;
     let derived = DerivedNumbers {
         coverage_volumes: data.coverage.as_ref().map(coverage_volumes).transpose()?,
         calibration: calibration_by_model(data, options.calibration_bins)?,
     };
-    let mut data_files = data::write_data_files(dir, data)?;
     let summary_path = dir.join("summary.json");
     let file = File::create(&summary_path).map_err(|source| ReportError::Io {
         path: summary_path.clone(),
