@@ -1,16 +1,14 @@
 //! Convex-hull volume of a 3-D point set: the paper's coverage measure (Sec. 4.3,
 //! Fig. 8: "the volume of the convex hull defined by the trajectories").
 //!
-//! Built on `chull` (quickhull, pure Rust, so no C toolchain beyond what the host
-//! already needs).
+//! Built on Qhull (the `qhull` crate), which handles floating-point round-off; the
+//! pure-Rust `chull` 0.2.4 was tried first and failed on real trajectory sets (a few
+//! smooth, nearly coplanar paths: "roundoff error: concave", or a false "degenerate").
 
 use super::data::Point3;
 
-/// Distances (m) under which chull treats a point as lying on a facet, tried in turn:
-/// chull's quickhull can stop on round-off with nearly coplanar points (a handful of
-/// smooth paths); a coarser tolerance, still far below a trajectory's millimetres,
-/// gets through them.
-const ON_FACET_TOLERANCES_M: [f64; 4] = [1e-9, 1e-7, 1e-5, 1e-4];
+/// Qhull's exit code for singular input: all points on a plane or a line.
+const QHULL_SINGULAR: i32 = 2;
 
 #[derive(Debug, thiserror::Error)]
 pub enum HullError {
@@ -49,16 +47,47 @@ pub fn hull_volume(points: &[Point3]) -> Result<f64, HullError> {
     if unique.len() < 4 {
         return Ok(0.0);
     }
-    let rows: Vec<Vec<f64>> = unique.iter().map(|p| p.to_vec()).collect();
-    let mut last_error = String::new();
-    for tolerance in ON_FACET_TOLERANCES_M {
-        match chull::ConvexHull::try_new(&rows, tolerance, None) {
-            Ok(hull) => return Ok(hull.volume().abs()),
-            Err(chull::ErrorKind::Degenerated) => return Ok(0.0),
-            Err(other) => last_error = other.to_string(),
+    let hull = qhull::Qh::builder()
+        .compute(true)
+        .triangulate(true)
+        .build_from_iter(unique.iter().copied());
+    let hull = match hull {
+        Ok(hull) => hull,
+        Err(e) if e.kind.error_code() == QHULL_SINGULAR => return Ok(0.0),
+        Err(e) => {
+            return Err(HullError::Hull(
+                e.error_message
+                    .unwrap_or_else(|| format!("qhull error {}", e.kind.error_code())),
+            ));
+        }
+    };
+    // The centroid of the input lies inside the hull: the hull is the union of the
+    // tetrahedra from it to every (triangulated) facet.
+    let mut centre = [0.0; 3];
+    for p in &unique {
+        for axis in 0..3 {
+            centre[axis] += p[axis] / unique.len() as f64;
         }
     }
-    Err(HullError::Hull(last_error))
+    let mut volume = 0.0;
+    for facet in hull.facets() {
+        let corners: Vec<&[f64]> = facet
+            .vertices()
+            .map(|set| set.iter().filter_map(|v| v.point()).collect())
+            .unwrap_or_default();
+        let [a, b, c] = corners[..] else {
+            return Err(HullError::Hull(format!(
+                "a triangulated facet has {} vertices",
+                corners.len()
+            )));
+        };
+        let edge = |p: &[f64]| [p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]];
+        let (u, v, w) = (edge(a), edge(b), edge(c));
+        let det = u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0])
+            + u[2] * (v[0] * w[1] - v[1] * w[0]);
+        volume += det.abs() / 6.0;
+    }
+    Ok(volume)
 }
 
 /// The volume (m³) of the convex hull of all points of all `paths`.
@@ -170,6 +199,32 @@ mod tests {
         assert_eq!(hull_volume(&plane).unwrap(), 0.0);
         assert_eq!(hull_volume(&plane[..3]).unwrap(), 0.0);
         assert_eq!(hull_volume(&[]).unwrap(), 0.0);
+    }
+
+    #[test]
+    fn a_thin_slab_keeps_its_volume() {
+        // Nearly coplanar sets made chull fail; the hull of a 1 mm slab is exact here.
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut points: Vec<Point3> = Vec::new();
+        for x in [0.0, 0.6] {
+            for y in [0.0, 0.4] {
+                for z in [0.0, 0.001] {
+                    points.push([x, y, z]);
+                }
+            }
+        }
+        points.extend((0..3000).map(|_| -> Point3 {
+            [
+                rng.random_range(0.0..0.6),
+                rng.random_range(0.0..0.4),
+                rng.random_range(0.0..0.001),
+            ]
+        }));
+        let volume = hull_volume(&points).unwrap();
+        assert!(
+            (volume - 0.6 * 0.4 * 0.001).abs() < 1e-12,
+            "volume {volume}"
+        );
     }
 
     #[test]
