@@ -14,12 +14,16 @@ use super::protocol::{
     AssemblySettings, ExperimentError, LoopRequest, ModelVariant, run_assembly, run_contextual,
     run_coverage, run_sensitivity,
 };
+use crate::ik::HandKinematics;
+use crate::pose::Pose;
+use crate::rehearsal::rehearse;
 use crate::render::{Polyline, render_png};
 use crate::report::data::{Point3, Policy, Render, ReportData, Setting, Target};
 use crate::report::{ReportOptions, write_report};
-use crate::scene;
+use crate::scene::{self, Goal};
 use crate::session::SessionConfig;
-use crate::teacher::TeacherSettings;
+use crate::sim::ArmSim;
+use crate::teacher::{Teacher, TeacherSettings};
 
 const DEFAULT_FMU: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../target/fmu/GpDmp.fmu");
 const DEFAULT_OUT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../reports");
@@ -146,6 +150,56 @@ pub fn utc_stamp(seconds: u64) -> String {
 
 fn box_point(rng: &mut ChaCha8Rng, region: &[(f64, f64); 3]) -> Point3 {
     std::array::from_fn(|axis| rng.random_range(region[axis].0..region[axis].1))
+}
+
+/// Final hand error (m) under which a rehearsed demonstration counts as reaching.
+const REHEARSAL_TOLERANCE_M: f64 = 0.005;
+/// Goals drawn per goal kept, at most, before the box is called unreachable.
+const DRAWS_PER_GOAL: usize = 20;
+
+/// `count` goals drawn in `region` of the free scene that the teacher can
+/// demonstrate: each is rehearsed through MuJoCo first (as a person would only point
+/// at places they can guide the arm to); unreachable draws are discarded.
+fn demonstrable_goals(
+    prefix: &str,
+    count: usize,
+    region: &[(f64, f64); 3],
+    rng: &mut ChaCha8Rng,
+    teacher_settings: TeacherSettings,
+    period: f64,
+) -> Result<Vec<Target>> {
+    let mut sim = ArmSim::load(&scene::scene_path("free")).context("loading the free scene")?;
+    let teacher = Teacher::new(scene::obstacles(&sim), teacher_settings);
+    let start = sim.layout().start_posture(sim.model());
+    let mut kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
+    sim.reset();
+    let orientation = sim.hand_pose().orientation;
+    let mut goals = Vec::new();
+    for _ in 0..count * DRAWS_PER_GOAL {
+        if goals.len() == count {
+            return Ok(goals);
+        }
+        let position = box_point(rng, region);
+        let goal = Goal {
+            name: format!("{prefix} {}", goals.len() + 1),
+            pose: Pose::new(nalgebra::Vector3::from(position), orientation),
+        };
+        let reached = rehearse(&mut sim, &teacher, &mut kinematics, &goal, period, 0.3, rng)
+            .is_ok_and(|r| r.metrics.final_position_error < REHEARSAL_TOLERANCE_M);
+        if reached {
+            goals.push(Target {
+                name: goal.name,
+                position,
+            });
+        }
+    }
+    if goals.len() == count {
+        return Ok(goals);
+    }
+    bail!(
+        "only {} of {count} {prefix} goals in {region:?} could be demonstrated",
+        goals.len()
+    )
 }
 
 fn bar(len: u64) -> ProgressBar {
@@ -446,16 +500,22 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     if wants(Experiment::Coverage) {
         progress.set_message("E3 coverage (free workspace)");
         let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
-        let named = |prefix: &str, k: usize, position: Point3| Target {
-            name: format!("{prefix} {}", k + 1),
-            position,
-        };
-        let initial: Vec<Target> = (0..args.initial)
-            .map(|k| named("initial", k, box_point(&mut rng, &INITIAL_BOX)))
-            .collect();
-        let goals: Vec<Target> = (0..args.goals)
-            .map(|k| named("goal", k, box_point(&mut rng, &COVERAGE_BOX)))
-            .collect();
+        let initial = demonstrable_goals(
+            "initial",
+            args.initial,
+            &INITIAL_BOX,
+            &mut rng,
+            context.session.teacher,
+            context.session.control_period,
+        )?;
+        let goals = demonstrable_goals(
+            "goal",
+            args.goals,
+            &COVERAGE_BOX,
+            &mut rng,
+            context.session.teacher,
+            context.session.control_period,
+        )?;
         let mut closed_loop = context.open(
             "free",
             &LoopRequest {
