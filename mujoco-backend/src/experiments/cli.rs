@@ -281,6 +281,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     let now = SystemTime::now().duration_since(UNIX_EPOCH)?.as_secs();
     let dir = args.out.join(utc_stamp(now));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let dir = dir.canonicalize().unwrap_or(dir);
     let work = dir.join("libraries");
     std::fs::create_dir_all(&work)?;
     let context = Runner {

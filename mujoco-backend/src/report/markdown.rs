@@ -662,7 +662,7 @@ fn executions_section(md: &mut String, data: &ReportData) {
             .fold(0.0, f64::max);
         let _ = writeln!(
             md,
-            "| {name} | {} | {:.1} | {:.1} | {:.1} | {touching} | {force:.1} |",
+            "| {name} | {} | {:.2} | {:.2} | {:.1} | {touching} | {force:.1} |",
             executions.len(),
             median(&errors),
             errors.iter().copied().fold(0.0, f64::max),
