@@ -26,7 +26,7 @@ const DEFAULT_FMU: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../target/fmu/Gp
 /// the learner GpDmp.fmu (Maeda et al., CoRL 2017), coupled through FMI 2.0 Co-Simulation.
 ///
 /// Scenes are `assembly`, `table` and `free` (models/scenes/*.xml) or a path to an MJCF file
-/// that includes models/arm/lwr.xml. Goals are the scene's `goal:<name>` sites, or `x,y,z`
+/// that includes models/arm/lwr.xml. Goals are the scene's `goal:<name>` sites, or `[x,y,z]`
 /// positions (m, world frame) reached with the hand's start orientation.
 #[derive(Parser)]
 #[command(name = "gpdmp", version)]
@@ -62,7 +62,10 @@ struct ScriptArgs {
     /// The packaged learner.
     #[arg(long, default_value = DEFAULT_FMU)]
     fmu: PathBuf,
-    /// Goals the teacher demonstrates first, comma-separated (default: the scene's script).
+    /// Goals the teacher demonstrates first, comma-separated (default: the scene's script:
+    /// table teaches the five train_* blocks and tries the test_* blocks; assembly teaches
+    /// lower_plate, ratchet, screwdriver, hex_keys, upper_plate and tries the rest; free
+    /// teaches [0.40,0.35,0.30] and tries a nearby and a far goal).
     /// A coordinate goal is written `[x,y,z]`, e.g. `--teach 'ratchet,[0.5,0.2,0.3]'`.
     #[arg(long)]
     teach: Option<String>,
@@ -132,7 +135,7 @@ struct BenchArgs {
     #[arg(long, default_value = DEFAULT_FMU)]
     fmu: PathBuf,
     /// Simulated seconds of closed-loop execution to time.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 300.0)]
     seconds: f64,
     /// Control (communication) period, s.
     #[arg(long, default_value_t = 0.01)]
@@ -194,8 +197,8 @@ fn default_script(scene: &str) -> (Vec<&'static str>, Vec<&'static str>) {
             ],
         ),
         _ => (
-            vec!["[0.45,0.25,0.25]"],
-            vec!["[0.47,0.22,0.27]", "[0.30,-0.45,0.45]"],
+            vec!["[0.40,0.35,0.30]"],
+            vec!["[0.43,0.30,0.33]", "[0.35,-0.40,0.45]"],
         ),
     }
 }
@@ -383,8 +386,9 @@ fn describe_contacts(metrics: &MovementMetrics) -> String {
 
 fn describe_teach(r: &TeachRecord) -> String {
     format!(
-        "taught {:<18} demonstration ends {:.1} mm from the goal, {} -> {} demonstrations",
+        "taught {:<18} demonstration tracked within {:.1} mm, ends {:.2} mm from the goal, {} -> {} demonstrations",
         r.goal,
+        r.tracking_error_max * 1e3,
         r.metrics.final_position_error * 1e3,
         describe_contacts(&r.metrics),
         r.n_demos
@@ -399,7 +403,7 @@ fn describe_attempt(r: &AttemptRecord) -> String {
     );
     match &r.execution {
         Some(e) => format!(
-            "{head}: confident, EXECUTED: final error {:.1} mm / {:.1} deg, {:.1} cm mean ({:.1} cm max) from the teacher's path, IK residual {:.1} mm, {}",
+            "{head}: confident, EXECUTED: final error {:.2} mm / {:.2} deg, {:.1} cm mean ({:.1} cm max) from the teacher's path, IK residual {:.1} mm, {}",
             e.metrics.final_position_error * 1e3,
             e.metrics.final_orientation_error.to_degrees(),
             e.metrics.path_deviation.mean * 1e2,
@@ -407,6 +411,7 @@ fn describe_attempt(r: &AttemptRecord) -> String {
             e.max_ik_residual * 1e3,
             describe_contacts(&e.metrics)
         ),
+        None if r.out_of_reach => format!("{head}: OUT OF REACH for the arm, nothing moved"),
         None if r.requested_demo => format!("{head}: not confident, REQUESTED a demonstration"),
         None => format!("{head}: neither executed nor requested (the FMU did not react)"),
     }
@@ -482,18 +487,22 @@ fn draw_session(
             .filter_map(|a| a.execution.as_ref())
             .map(|e| polyline(&e.executed, BLUE)),
     );
-    let names: Vec<&str> = report
+    let markers: Vec<Marker> = report
         .taught
         .iter()
-        .map(|t| t.goal.as_str())
-        .chain(report.attempts.iter().map(|a| a.goal.as_str()))
+        .filter_map(|t| t.demonstration.hand.poses.last().map(|p| p.position))
+        .chain(
+            report
+                .attempts
+                .iter()
+                .map(|a| Vector3::from(a.goal_position)),
+        )
+        .map(|position| Marker {
+            position,
+            rgba: GREEN,
+            radius: 0.012,
+        })
         .collect();
-    let markers = goal_markers(
-        session
-            .goals()
-            .iter()
-            .filter(|g| names.contains(&g.name.as_str())),
-    );
     session.sim_mut().reset();
     render_png(session.sim_mut(), None, &paths, &markers, size, out)
         .with_context(|| format!("rendering {}", out.display()))
@@ -566,7 +575,7 @@ fn run_goals(args: GoalsArgs) -> Result<()> {
                 say(
                     &bar,
                     format!(
-                        "{:<18} ({:.3}, {:.3}, {:.3})  final error {:.1} mm, {:.1} deg; {:.1} mm mean from intended; {}",
+                        "{:<18} ({:.3}, {:.3}, {:.3})  final error {:.2} mm, {:.2} deg; {:.1} mm mean from intended; {}",
                         goal.name,
                         p.x,
                         p.y,
@@ -637,10 +646,15 @@ fn run_bench(args: BenchArgs) -> Result<()> {
     session.teach(&taught)?;
     session.return_to_start()?;
     let bar = progress(args.seconds.ceil() as usize, "simulated s");
-    let (t0, began) = (session.time(), Instant::now());
-    let mut executed = 0;
+    let t0 = session.time();
+    let began = Instant::now();
+    // Time spent in the FMU-driven executions alone (no teacher IK for the return).
+    let (mut executing_sim, mut executing_wall, mut executed) = (0.0, 0.0, 0);
     while session.time() - t0 < args.seconds {
+        let (sim_before, wall_before) = (session.time(), Instant::now());
         let record = session.attempt(&nearby)?;
+        executing_wall += wall_before.elapsed().as_secs_f64();
+        executing_sim += session.time() - sim_before;
         executed += usize::from(record.execution.is_some());
         session.return_to_start()?;
         bar.set_position((session.time() - t0) as u64);
@@ -649,10 +663,53 @@ fn run_bench(args: BenchArgs) -> Result<()> {
     let wall = began.elapsed().as_secs_f64();
     let simulated = session.time() - t0;
     println!(
-        "closed loop with GpDmp.fmu at {:.0} Hz: {simulated:.1} simulated s in {wall:.2} wall-clock s = {:.1} simulated s per wall-clock s ({executed} executions)",
-        1.0 / session.config().control_period,
+        "closed loop with GpDmp.fmu at {:.0} Hz ({executed} executions of a learned primitive):",
+        1.0 / session.config().control_period
+    );
+    println!(
+        "  executing: {executing_sim:.1} simulated s in {executing_wall:.2} wall-clock s = {:.1} simulated s per wall-clock s",
+        executing_sim / executing_wall
+    );
+    println!(
+        "  with the returns to the start posture: {simulated:.1} simulated s in {wall:.2} wall-clock s = {:.1} simulated s per wall-clock s",
         simulated / wall
     );
     session.finish()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn goal_lists_split_at_commas_outside_brackets() {
+        assert_eq!(
+            split_goal_list("ratchet,[0.5,0.2,0.3], pliers,"),
+            vec!["ratchet", "[0.5,0.2,0.3]", " pliers"]
+        );
+        assert!(split_goal_list("").is_empty());
+    }
+
+    #[test]
+    fn coordinate_goals_parse_and_bad_ones_are_refused() {
+        let start = Pose::new(Vector3::zeros(), nalgebra::UnitQuaternion::identity());
+        let g = resolve_goal("[0.5, 0.2, 0.3]", &[], &start).unwrap();
+        assert_eq!(g.pose.position, Vector3::new(0.5, 0.2, 0.3));
+        assert!(resolve_goal("[0.5,0.2]", &[], &start).is_err());
+        assert!(resolve_goal("[a,b,c]", &[], &start).is_err());
+        let err = resolve_goal("nothing", &[], &start).unwrap_err();
+        assert!(err.to_string().contains("no goal `nothing`"));
+    }
+
+    #[test]
+    fn parameters_and_sizes_parse() {
+        assert_eq!(
+            parse_param("u_trig = 0.1").unwrap(),
+            ("u_trig".into(), "0.1".into())
+        );
+        assert!(parse_param("u_trig").is_err());
+        assert_eq!(parse_size("640x480").unwrap(), (640, 480));
+        assert!(parse_size("640").is_err());
+    }
 }
