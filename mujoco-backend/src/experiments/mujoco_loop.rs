@@ -8,6 +8,7 @@ use nalgebra::Vector3;
 
 use super::predictions::{PredictionError, library_predictions};
 use super::protocol::{Attempt, ClosedLoop, LoopRequest, Ranking};
+use crate::learner::LearnerOutputs;
 use crate::path::HandPath;
 use crate::pose::Pose;
 use crate::report::data::{BoxObstacle, Contact, Execution, Point3, Prediction, Target};
@@ -101,10 +102,9 @@ impl MujocoLoop {
     }
 
     /// Holds the arm for one control step so that the FMU's outputs are current.
-    fn refresh(&mut self) -> Result<(), SessionError> {
+    fn refresh(&mut self) -> Result<LearnerOutputs, SessionError> {
         let hold = self.session.sim().joint_positions();
-        self.session.control_step(Some(&hold))?;
-        Ok(())
+        self.session.control_step(Some(&hold))
     }
 }
 
@@ -179,11 +179,7 @@ impl ClosedLoop for MujocoLoop {
     }
 
     fn ranking(&mut self) -> Result<Ranking, MujocoLoopError> {
-        self.refresh()?;
-        let outputs = self
-            .session
-            .last_outputs()
-            .expect("refresh made a control step");
+        let outputs = self.refresh()?;
         let uncertainty = self
             .session
             .learner()
@@ -206,12 +202,9 @@ impl ClosedLoop for MujocoLoop {
     fn attempt(&mut self, target: &Target) -> Result<Attempt, MujocoLoopError> {
         let goal = self.goal(target);
         let record = self.session.attempt(&goal)?;
+        // A request leaves the arm where it was; only a movement needs undoing.
         if record.execution.is_some() {
             self.session.return_to_start()?;
-        } else {
-            // A request leaves the arm where it was, but the FMU must see `execute` low
-            // for one step, or the next attempt's rising edge is never seen.
-            self.refresh()?;
         }
         Ok(Attempt {
             uncertainty: record.uncertainty,
