@@ -102,7 +102,7 @@ fn most_uncertain_reaches_all_confident_within_ten_requests() {
 fn the_far_table_block_is_flagged_and_confident_ones_are_executed() {
     let work = tempfile::tempdir().unwrap();
     let model = model();
-    let mut closed_loop = open("table", work.path(), &request(&model, 2)).unwrap();
+    let mut closed_loop = open("table", work.path(), &request(&model, 1)).unwrap();
     let goals = scene_targets(closed_loop.session());
     let (training, tests): (Vec<Target>, Vec<Target>) = goals
         .into_iter()

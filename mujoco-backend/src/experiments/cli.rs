@@ -376,7 +376,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         fig5_targets = targets
             .iter()
             .enumerate()
-            .filter(|(_, t)| t.name.contains("screw"))
+            .filter(|(_, t)| t.name.starts_with("screw_"))
             .map(|(i, _)| i)
             .collect();
         let settings = AssemblySettings {

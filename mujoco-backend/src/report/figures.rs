@@ -459,12 +459,8 @@ impl Figure for TargetUncertaintyFigure<'_> {
         let mut chart = ChartBuilder::on(root)
             .caption(
                 format!(
-                    "Fig. 5 — uncertainty of {} over the requests ({} policy, run {})",
-                    self.shown
-                        .iter()
-                        .map(|&i| self.assembly.targets[i].name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
+                    "Fig. 5 — uncertainty of {} objects over the requests ({} policy, run {})",
+                    self.shown.len(),
                     self.run.policy.label(),
                     self.run.run
                 ),
