@@ -20,6 +20,7 @@
 //! (final error, contacts, distance from the intended path), [`rehearsal`] (demonstrations
 //! without the FMU), [`render`] (offscreen pictures), [`path`] and [`pose`] (data).
 
+pub mod experiments;
 pub mod fmu;
 pub mod ik;
 pub mod learner;
@@ -28,6 +29,7 @@ pub mod path;
 pub mod pose;
 pub mod rehearsal;
 pub mod render;
+pub mod report;
 pub mod scene;
 pub mod session;
 pub mod sim;
