@@ -7,4 +7,4 @@ cd "$root"
 bash packaging/setup.sh
 cargo run --release --locked -p gpdmp-packaging --bin package-fmu
 cargo build --release --locked -p gpdmp-host --bin gpdmp
-target/release/gpdmp session --scene table "$@"
+target/release/gpdmp report "$@"
