@@ -2,7 +2,7 @@
 //! site Jacobian (`mj_jacSite`) with a null-space pull towards a rest posture.
 //!
 //! Used by the simulated teacher to turn its Cartesian demonstration into joint motion.
-//! The host never links the learner, so this is independent of the FMU's kinematics.
+//! It is independent of the FMU's own kinematics, so the two check each other.
 
 use std::rc::Rc;
 

@@ -1,5 +1,5 @@
-//! gpdmp-host: drives `GpDmp.fmu` (through FMI 2.0 Co-Simulation, never linking the
-//! learner) in closed loop with a MuJoCo 7-DoF arm and a simulated human teacher, as in
+//! gpdmp-host: drives `GpDmp.fmu` (the arm is controlled only through FMI 2.0
+//! Co-Simulation) in closed loop with a MuJoCo 7-DoF arm and a simulated human teacher, as in
 //! Sec. 4 of Maeda et al., "Active Incremental Learning of Robot Movement Primitives"
 //! (CoRL 2017).
 //!
