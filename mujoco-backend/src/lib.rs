@@ -3,6 +3,7 @@
 //! Sec. 4 of Maeda et al., "Active Incremental Learning of Robot Movement Primitives"
 //! (CoRL 2017).
 
+pub mod experiments;
 pub mod fmu;
 pub mod ik;
 pub mod learner;
@@ -11,6 +12,7 @@ pub mod path;
 pub mod pose;
 pub mod rehearsal;
 pub mod render;
+pub mod report;
 pub mod scene;
 pub mod session;
 pub mod sim;
