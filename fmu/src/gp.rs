@@ -70,6 +70,13 @@ use crate::demonstration::Demonstration;
 /// are all zero (the start of the movement with one demonstration).
 pub const AMPLITUDE_FLOOR: f64 = 1e-3;
 
+/// ν₀ of the scaled-inverse-χ² prior on each amplitude σ²_{n,a} when it is
+/// marginalised: the prior counts as this many pseudo-demonstrations.
+pub const MARGINAL_PRIOR_DOF: usize = 1;
+
+/// σ₀ of that prior (metres): the amplitude the pseudo-demonstrations report.
+pub const MARGINAL_PRIOR_STD: f64 = AMPLITUDE_FLOOR;
+
 /// Standard deviation, in natural-log units, of the log-normal priors on the length
 /// scales and on the noise-to-signal ratio: a factor e ≈ 2.7 either way is one σ.
 pub const PRIOR_LOG_STD: f64 = 1.0;
@@ -118,6 +125,11 @@ pub struct GpSettings {
     /// At most this many time steps (evenly spaced) enter the hyperparameter
     /// objective; predictions always use all N.
     pub max_fit_steps: usize,
+    /// How the per-output amplitudes enter the predictions (with `optimize`). A
+    /// library file without the field was written before the choice existed, by
+    /// the maximum-likelihood recipe.
+    #[serde(default = "AmplitudeTreatment::maximum_likelihood")]
+    pub treatment: AmplitudeTreatment,
 }
 
 impl Default for GpSettings {
@@ -126,6 +138,44 @@ impl Default for GpSettings {
             optimize: true,
             initial: Hyperparameters::default(),
             max_fit_steps: 100,
+            treatment: AmplitudeTreatment::default(),
+        }
+    }
+}
+
+/// How the per-output signal amplitudes σ²_{n,a} enter the predictions when they are
+/// fitted (decision 4 in the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum AmplitudeTreatment {
+    /// Plug in the closed-form maximum-likelihood amplitude; Gaussian predictions
+    /// (Eq. 3-4 taken literally).
+    MaximumLikelihood,
+    /// Marginalise each amplitude under a weak scaled-inverse-χ² prior; the
+    /// predictions are Student-t, reported as the Gaussian σ with the same expected
+    /// absolute error.
+    #[default]
+    Marginalised,
+}
+
+impl AmplitudeTreatment {
+    fn maximum_likelihood() -> AmplitudeTreatment {
+        AmplitudeTreatment::MaximumLikelihood
+    }
+
+    /// The FMU's `gp.treatment` code: 1 maximum likelihood, 2 marginalised.
+    pub fn code(self) -> i32 {
+        match self {
+            AmplitudeTreatment::MaximumLikelihood => 1,
+            AmplitudeTreatment::Marginalised => 2,
+        }
+    }
+
+    /// The treatment of a `gp.treatment` code, `None` for an unknown code.
+    pub fn from_code(code: i32) -> Option<AmplitudeTreatment> {
+        match code {
+            1 => Some(AmplitudeTreatment::MaximumLikelihood),
+            2 => Some(AmplitudeTreatment::Marginalised),
+            _ => None,
         }
     }
 }
@@ -435,7 +485,12 @@ impl TrajectoryGp {
                         .zip(ones)
                         .map(|(t, o)| (t - o * mu).powi(2))
                         .sum();
-                    (s / d as f64 + AMPLITUDE_FLOOR * AMPLITUDE_FLOOR).sqrt()
+                    match self.settings.treatment {
+                        AmplitudeTreatment::MaximumLikelihood => {
+                            (s / d as f64 + AMPLITUDE_FLOOR * AMPLITUDE_FLOOR).sqrt()
+                        }
+                        AmplitudeTreatment::Marginalised => marginal_amplitude(s, d),
+                    }
                 })
             })
             .collect();
@@ -597,6 +652,39 @@ fn check_sample_counts(demos: &[Demonstration]) -> Result<usize, GpError> {
         });
     }
     Ok(expected)
+}
+
+/// The amplitude of the Student-t prediction with σ² marginalised (decision 4): with
+/// the prior σ² ~ scaled-inv-χ²(ν₀, σ₀²) and `s = rᵀK̃⁻¹r` of D demonstrations, the
+/// posterior is scaled-inv-χ²(ν, (ν₀σ₀² + s)/ν), ν = ν₀ + D, and the prediction is
+/// Student-t with ν degrees of freedom and scale² `(ν₀σ₀² + s)/ν · (1 − vᵀv)`. The
+/// returned σ makes a Gaussian's E|e| = σ√(2/π) equal the Student-t's E|e|, so Eq. 5
+/// keeps measuring expected absolute error.
+fn marginal_amplitude(s: f64, d: usize) -> f64 {
+    let dof = MARGINAL_PRIOR_DOF + d;
+    let nu = dof as f64;
+    let scale_sq = (MARGINAL_PRIOR_DOF as f64 * MARGINAL_PRIOR_STD * MARGINAL_PRIOR_STD + s) / nu;
+    scale_sq.sqrt() * student_t_mean_abs(dof) / std::f64::consts::FRAC_2_SQRT_PI
+        * std::f64::consts::SQRT_2
+}
+
+/// E|T| of a standard Student-t with `dof` ≥ 2 degrees of freedom:
+/// `2√ν Γ((ν+1)/2) / (√π (ν−1) Γ(ν/2))`. The Gamma ratio follows the recursion
+/// `r(ν+2) = r(ν)·(ν+1)/ν` from r(1) = 1/√π and r(2) = √π/2, exact for integer ν
+/// without a special-function crate.
+fn student_t_mean_abs(dof: usize) -> f64 {
+    let sqrt_pi = std::f64::consts::PI.sqrt();
+    let (mut nu, mut ratio) = if dof % 2 == 1 {
+        (1, 1.0 / sqrt_pi)
+    } else {
+        (2, sqrt_pi / 2.0)
+    };
+    while nu < dof {
+        ratio *= (nu as f64 + 1.0) / nu as f64;
+        nu += 2;
+    }
+    let nu = dof as f64;
+    2.0 * nu.sqrt() * ratio / (sqrt_pi * (nu - 1.0))
 }
 
 fn mean_start(demos: &[Demonstration]) -> Vector3<f64> {
@@ -912,6 +1000,7 @@ mod tests {
                 noise_std: noise,
             },
             max_fit_steps: 100,
+            ..GpSettings::default()
         }
     }
 

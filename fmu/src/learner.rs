@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use crate::demonstration::Demonstration;
 use crate::dmp::{CartesianDmp, DmpRollout, DmpSettings};
 use crate::fmi2::model::{Failure, Model, Notes, ScalarVariable};
-use crate::gp::{GpSettings, TrajectoryGp};
+use crate::gp::{AmplitudeTreatment, GpSettings, TrajectoryGp};
 use crate::kinematics::{Arm, IkSettings, IkSolver};
 use crate::library::Library;
 use crate::policy::{RequestPolicy, next_request};
@@ -697,6 +697,7 @@ impl Model for Learner {
         match id {
             Var::NSamples => self.parameters.n_samples as i32,
             Var::DmpNBasis => self.parameters.dmp.n_basis as i32,
+            Var::GpTreatment => self.parameters.gp.treatment.code(),
             Var::Policy => self.parameters.policy,
             Var::Seed => self.parameters.seed,
             Var::CandidatesN => self.parameters.candidates_n as i32,
@@ -773,6 +774,13 @@ impl Model for Learner {
         match id {
             Var::NSamples => p.n_samples = check_count(value, 2, 10_000)?,
             Var::DmpNBasis => p.dmp.n_basis = check_count(value, 1, 1_000)?,
+            Var::GpTreatment => {
+                p.gp.treatment = AmplitudeTreatment::from_code(value).ok_or_else(|| {
+                    Failure::error(format!(
+                        "gp.treatment {value} is unknown: 1 maximum likelihood, 2 marginalised"
+                    ))
+                })?
+            }
             Var::Policy => {
                 RequestPolicy::try_from(value).map_err(|e| Failure::error(e.to_string()))?;
                 p.policy = value;

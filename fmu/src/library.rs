@@ -459,6 +459,7 @@ mod tests {
             optimize: false,
             initial: Hyperparameters::default(),
             max_fit_steps: 100,
+            ..GpSettings::default()
         };
         let lib = Library::from_bytes(&Library::new(20, settings).unwrap().to_bytes()).unwrap();
         let gp = lib.to_gp().unwrap();

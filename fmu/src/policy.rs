@@ -137,6 +137,7 @@ mod tests {
                 noise_std: 0.01,
             },
             max_fit_steps: 100,
+            ..GpSettings::default()
         }
     }
 

@@ -24,6 +24,7 @@ pub enum Var {
     DmpBetaY,
     DmpAlphaZ,
     GpOptimize,
+    GpTreatment,
     /// `gp.length_scale[i + 1]`
     GpLengthScale(usize),
     GpSignalStd,
@@ -246,6 +247,14 @@ pub fn table() -> Vec<Variable> {
         Boolean(p.gp.optimize),
         None,
         "Fit the GP hyperparameters by maximum likelihood, or use the given ones",
+    );
+    t.parameter(
+        Var::GpTreatment,
+        "gp.treatment",
+        false,
+        Integer(p.gp.treatment.code()),
+        None,
+        "With gp.optimize, the per-step signal amplitudes: 1 maximum likelihood with Gaussian predictions (the paper's recipe), 2 marginalised under a weak prior, Student-t predictions (calibrated)",
     );
     for (i, length_scale) in p.gp.initial.length_scales.iter().enumerate() {
         let name = format!("gp.length_scale[{}]", i + 1);

@@ -52,6 +52,7 @@ fn fixed() -> impl Strategy<Value = GpSettings> {
             noise_std: ratio * sf,
         },
         max_fit_steps: 100,
+        ..GpSettings::default()
     })
 }
 

@@ -8,7 +8,9 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use gpdmp::demonstration::Demonstration;
-use gpdmp::gp::{AMPLITUDE_FLOOR, GpSettings, Hyperparameters, PRIOR_LOG_STD, TrajectoryGp};
+use gpdmp::gp::{
+    AMPLITUDE_FLOOR, AmplitudeTreatment, GpSettings, Hyperparameters, PRIOR_LOG_STD, TrajectoryGp,
+};
 use gpdmp::policy::expected_totals;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde_json::{Value, json};
@@ -116,6 +118,7 @@ fn fixed_hyperparameters_match_numpy() {
             noise_std: 0.01,
         },
         max_fit_steps: 100,
+        ..GpSettings::default()
     };
     let gp = TrajectoryGp::fit(&demos, settings).unwrap();
     let reference = run_reference(&json!({
@@ -140,7 +143,12 @@ fn fixed_hyperparameters_match_numpy() {
 #[test]
 fn fitted_hyperparameters_match_numpy_and_are_its_optimum() {
     let demos = demonstrations(7, 30);
-    let settings = GpSettings::default();
+    // The reference implements the plug-in amplitudes; the marginalised ones are
+    // checked against a closed form in gp.rs.
+    let settings = GpSettings {
+        treatment: AmplitudeTreatment::MaximumLikelihood,
+        ..GpSettings::default()
+    };
     let gp = TrajectoryGp::fit(&demos, settings).unwrap();
     let kernel = gp.kernel();
     let centre = settings.initial_kernel();
