@@ -89,7 +89,8 @@ pub enum Value {
 pub struct Fmu {
     instance: InstanceCS,
     variables: HashMap<String, Variable>,
-    import: Fmi2Import,
+    /// Never read: owning it keeps the unpacked binary and resources on disk.
+    _import: Fmi2Import,
 }
 
 fn call<T>(name: &'static str, r: Result<T, fmi::fmi2::Fmi2Error>) -> Result<T, FmuError> {
@@ -136,12 +137,8 @@ impl Fmu {
         Ok(Self {
             instance,
             variables,
-            import,
+            _import: import,
         })
-    }
-
-    pub fn model_name(&self) -> &str {
-        &self.import.model_description().model_name
     }
 
     /// The variable `name` with the expected type.
@@ -201,6 +198,15 @@ impl Fmu {
     pub fn do_step(&mut self, time: f64, step: f64) -> Result<(), FmuError> {
         call("fmi2DoStep", self.instance.do_step(time, step, true))?;
         Ok(())
+    }
+
+    /// fmi2GetRealStatus(fmi2LastSuccessfulTime): where the FMU's time stands after a
+    /// discarded step.
+    pub fn last_successful_time(&mut self) -> Result<f64, FmuError> {
+        call(
+            "fmi2GetRealStatus(fmi2LastSuccessfulTime)",
+            self.instance.last_successful_time(),
+        )
     }
 
     pub fn terminate(&mut self) -> Result<(), FmuError> {
@@ -308,19 +314,30 @@ impl Fmu {
 }
 
 /// Prints the FMU's log messages (delivered by `fmi` through the `log` crate) to stderr:
-/// warnings and errors always, info when `GPDMP_FMU_LOG=info`.
+/// errors, warnings and discards always, plain information when `GPDMP_FMU_LOG=info`.
 struct FmuLogPrinter {
-    level: log::LevelFilter,
+    show_info: bool,
 }
 
 impl log::Log for FmuLogPrinter {
     fn enabled(&self, metadata: &log::Metadata) -> bool {
-        metadata.level() <= self.level
+        // fmi-sys logs fmi2Discard at Trace level and fmi2OK at Info level.
+        match metadata.level() {
+            log::Level::Error | log::Level::Warn | log::Level::Trace => true,
+            log::Level::Info => self.show_info,
+            log::Level::Debug => false,
+        }
     }
 
     fn log(&self, record: &log::Record) {
-        if self.enabled(record.metadata()) {
-            eprintln!("[{} {}] {}", record.target(), record.level(), record.args());
+        // Only the FMU's own messages (fmi-sys's logger callback); not the fmi crate's
+        // tracing of its internals.
+        if record.module_path() == Some("logger") && self.enabled(record.metadata()) {
+            let status = match record.level() {
+                log::Level::Trace => "discard".to_owned(),
+                level => level.to_string().to_lowercase(),
+            };
+            eprintln!("[{} {status}] {}", record.target(), record.args());
         }
     }
 
@@ -328,13 +345,10 @@ impl log::Log for FmuLogPrinter {
 }
 
 fn install_log_printer() {
-    let level = match std::env::var("GPDMP_FMU_LOG").as_deref() {
-        Ok("info") => log::LevelFilter::Info,
-        _ => log::LevelFilter::Warn,
-    };
+    let show_info = std::env::var("GPDMP_FMU_LOG").as_deref() == Ok("info");
     // A second call (another FMU instance, or a logger installed by the caller) keeps the
     // existing logger.
-    if log::set_boxed_logger(Box::new(FmuLogPrinter { level })).is_ok() {
-        log::set_max_level(level);
+    if log::set_boxed_logger(Box::new(FmuLogPrinter { show_info })).is_ok() {
+        log::set_max_level(log::LevelFilter::Trace);
     }
 }

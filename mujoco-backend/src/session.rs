@@ -46,11 +46,14 @@ pub struct SessionConfig {
     /// Time (s) the arm is held still after a movement before it is measured, and while
     /// still teaching after a demonstration.
     pub settle_time: f64,
-    /// Duration (s) of the return to the start posture between movements.
+    /// Duration (s) of the final joint blend onto the start posture after the return route.
     pub return_duration: f64,
     /// Seed of the teacher's variability.
     pub seed: u64,
     pub teacher: TeacherSettings,
+    /// Whether the teacher steers around the scene's obstacles. A careless teacher (false)
+    /// moves straight in, which shows what contacts look like in the records.
+    pub teacher_avoids_obstacles: bool,
     /// FMU parameters set at initialisation, as (name, value text).
     pub parameters: Vec<(String, String)>,
 }
@@ -60,9 +63,10 @@ impl Default for SessionConfig {
         Self {
             control_period: 0.01,
             settle_time: 0.3,
-            return_duration: 2.0,
+            return_duration: 0.5,
             seed: 1,
             teacher: TeacherSettings::default(),
+            teacher_avoids_obstacles: true,
             parameters: Vec::new(),
         }
     }
@@ -79,6 +83,9 @@ pub struct TeachRecord {
     #[serde(skip)]
     pub demonstration: Demonstration,
     pub metrics: MovementMetrics,
+    /// Largest distance (m) between the hand and the teacher's hand path while the servos
+    /// followed it (each sample against the pose commanded one control period earlier).
+    pub tracking_error_max: f64,
     /// Demonstrations in the FMU's library afterwards.
     pub n_demos: i32,
 }
@@ -87,10 +94,14 @@ pub struct TeachRecord {
 #[derive(Debug, Clone, Serialize)]
 pub struct AttemptRecord {
     pub goal: String,
+    /// The goal position (m).
+    pub goal_position: [f64; 3],
     pub uncertainty: f64,
     pub u_trig: f64,
     pub confident: bool,
     pub requested_demo: bool,
+    /// The FMU found no joint posture for the goal pose (fmi2Discard) and held the arm.
+    pub out_of_reach: bool,
     pub execution: Option<ExecutionRecord>,
 }
 
@@ -117,17 +128,22 @@ pub struct Session {
     rng: ChaCha8Rng,
     goals: Vec<Goal>,
     config: SessionConfig,
-    substeps: usize,
     time: f64,
     /// Contacts since the current movement began.
     contacts: Vec<ArmContact>,
-    last_outputs: Option<LearnerOutputs>,
+    /// Whether a step since the flag was cleared was discarded by the FMU.
+    discarded: bool,
 }
 
 impl Session {
     pub fn new(scene: &Path, fmu: &Path, config: SessionConfig) -> Result<Self, SessionError> {
         let sim = ArmSim::load(scene)?;
-        let teacher = Teacher::new(scene::obstacles(&sim), config.teacher);
+        let obstacles = if config.teacher_avoids_obstacles {
+            scene::obstacles(&sim)
+        } else {
+            Vec::new()
+        };
+        let teacher = Teacher::new(obstacles, config.teacher);
         let start = sim.layout().start_posture(sim.model());
         let kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
         let goals = scene::goals(&sim);
@@ -143,10 +159,9 @@ impl Session {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             goals,
             config,
-            substeps,
             time: 0.0,
             contacts: Vec::new(),
-            last_outputs: None,
+            discarded: false,
         })
     }
 
@@ -199,19 +214,32 @@ impl Session {
     ) -> Result<LearnerOutputs, SessionError> {
         self.learner
             .set_measured_joints(&self.sim.joint_positions())?;
-        self.learner
-            .do_step(self.time, self.config.control_period)?;
+        let h = self.config.control_period;
+        let (h, discarded) = match self.learner.do_step(self.time, h) {
+            Ok(()) => (h, false),
+            // fmi2Discard: the FMU refused the step's request (a goal out of reach) and
+            // holds the arm; it says how far its time got.
+            Err(FmuError::Call {
+                source: fmi::fmi2::Fmi2Error::Discard,
+                ..
+            }) => {
+                let reached = self.learner.fmu().last_successful_time()?;
+                ((reached - self.time).clamp(0.0, h), true)
+            }
+            Err(e) => return Err(e.into()),
+        };
+        self.discarded |= discarded;
         let outputs = self.learner.outputs()?;
         match command {
             Some(q) => self.sim.set_servo_targets(q),
             None if outputs.executing => self.sim.set_servo_targets(&outputs.q_ref),
             None => {}
         }
-        for _ in 0..self.substeps {
+        let substeps = (h / self.sim.timestep()).round() as usize;
+        for _ in 0..substeps {
             self.sim.step(&mut self.contacts);
         }
-        self.time += self.config.control_period;
-        self.last_outputs = Some(outputs);
+        self.time += substeps as f64 * self.sim.timestep();
         Ok(outputs)
     }
 
@@ -223,10 +251,29 @@ impl Session {
         Ok(())
     }
 
-    /// Drives the arm back to its start posture along a minimum-jerk joint motion.
+    /// Brings the arm back to its start posture the way it came: along the teacher's
+    /// obstacle-aware route to the start pose (a joint-space move could sweep the hand
+    /// through the table), then a short minimum-jerk joint blend onto the exact posture.
     pub fn return_to_start(&mut self) -> Result<(), SessionError> {
-        let from = self.sim.joint_positions();
         let to = self.start_posture();
+        let home = Goal {
+            name: "start".into(),
+            pose: self.kinematics.forward(&to),
+        };
+        let route = self.teacher.intended_motion(
+            &self.sim.hand_pose(),
+            &self.sim.joint_positions(),
+            &home,
+            self.config.control_period,
+            &mut self.kinematics,
+        );
+        // Already at the start, or no route: the blend alone moves the arm.
+        if let Ok(route) = route {
+            for q in &route.joints {
+                self.control_step(Some(q))?;
+            }
+        }
+        let from = self.sim.joint_positions();
         let steps = (self.config.return_duration / self.config.control_period).ceil() as usize;
         for k in 1..=steps {
             let s = minimum_jerk(k as f64 / steps as f64);
@@ -273,11 +320,19 @@ impl Session {
         let outputs = self.control_step(Some(&last))?;
         let metrics =
             MovementMetrics::measure(&self.sim, &goal.pose, &measured, &intended, &self.contacts);
+        // measured[k + 1] is the hand after the step that commanded demonstration sample k.
+        let tracking_error_max = demonstration
+            .hand
+            .positions()
+            .zip(measured.positions().skip(1))
+            .map(|(commanded, reached)| (commanded - reached).norm())
+            .fold(0.0, f64::max);
         Ok(TeachRecord {
             goal: goal.name.clone(),
             measured,
             demonstration,
             metrics,
+            tracking_error_max,
             n_demos: outputs.n_demos,
         })
     }
@@ -293,18 +348,26 @@ impl Session {
         self.learner.set_goal(&goal.pose)?;
         self.learner.set_execute(true)?;
         self.contacts.clear();
+        self.discarded = false;
         let first = self.control_step(Some(&hold))?;
         self.learner.set_execute(false)?;
         let u_trig = self.learner.fmu().get_real("u_trig")?;
+        // The FMU discards the step of a goal its IK cannot reach and holds the arm: an
+        // outcome to record, not a failure of the session.
+        let out_of_reach = self.discarded;
         let mut record = AttemptRecord {
             goal: goal.name.clone(),
+            goal_position: goal.pose.position.into(),
             uncertainty: first.uncertainty,
             u_trig,
             confident: first.confident,
             requested_demo: first.request_demo,
+            out_of_reach,
             execution: None,
         };
         if !first.executing {
+            // One step with `execute` low, so the next attempt is a rising edge again.
+            self.control_step(Some(&hold))?;
             return Ok(record);
         }
         let mut executed = HandPath::default();
@@ -314,7 +377,6 @@ impl Session {
         let limit = self.limit_of_execution();
         let began = self.time;
         let mut outputs = first;
-        self.sim.set_servo_targets(&first.q_ref);
         while outputs.executing {
             if self.time - began > limit {
                 return Err(SessionError::ExecutionTimeout(self.time - began));
@@ -355,6 +417,15 @@ impl Session {
         3.0 * duration + 5.0
     }
 
+    /// The learner's view of `goal` without moving: the goal is set and one step is made
+    /// with the arm held (`execute` low), so `uncertainty`, `confident`, `candidate_u` and
+    /// `next_request` are those of the current library.
+    pub fn evaluate(&mut self, goal: &Goal) -> Result<LearnerOutputs, SessionError> {
+        let hold = self.sim.joint_positions();
+        self.learner.set_goal(&goal.pose)?;
+        self.control_step(Some(&hold))
+    }
+
     /// Sets a tunable FMU parameter between movements.
     pub fn set_parameter(&mut self, name: &str, value: &Value) -> Result<(), SessionError> {
         Ok(self.learner.set_parameter(name, value)?)
@@ -363,11 +434,6 @@ impl Session {
     /// The hand's current pose.
     pub fn hand_pose(&self) -> Pose {
         self.sim.hand_pose()
-    }
-
-    /// The FMU's outputs after the last step.
-    pub fn last_outputs(&self) -> Option<LearnerOutputs> {
-        self.last_outputs
     }
 
     pub fn finish(mut self) -> Result<(), SessionError> {
