@@ -44,6 +44,28 @@
 //! (a zero mean in the robot frame does), and unlike a per-step empirical mean it
 //! does not collapse the uncertainty to zero with a single demonstration.
 //!
+//! **Decision 4 — the amplitudes' uncertainty** ([`GpSettings::treatment`], FMU
+//! parameter `gp.treatment`). Plugging the ML amplitude into Eq. 4
+//! ([`AmplitudeTreatment::MaximumLikelihood`]) ignores that σ̂² is estimated from D
+//! residuals — with D = 1-3 it is as likely to be far too small as right. The default,
+//! [`AmplitudeTreatment::Marginalised`], integrates each σ²_{n,a} out under a weak
+//! scaled-inverse-χ² prior (ν₀ = [`MARGINAL_PRIOR_DOF`] pseudo-demonstration of
+//! amplitude σ₀ = [`MARGINAL_PRIOR_STD`]): the prediction becomes Student-t with
+//! ν₀ + D degrees of freedom, heavier-tailed the fewer the demonstrations. It is
+//! reported as the Gaussian σ with the same expected absolute error, so Eq. 5 still
+//! reads as "expected summed error / √(2/π)" and u_trig keeps its meaning; with one
+//! demonstration that is exactly √(π/2) ≈ 1.25 times the ML σ, and the factor falls
+//! to 1 as D grows. The hyperparameter fit (decision 2) is the same for both.
+//! Measured in closed loop (`gpdmp report --no-renders --executed-runs 0`, E1 with
+//! 10 runs × 3 policies at seed 1, E2 and E3 at seeds 1-6 where the host's teacher
+//! could demonstrate every goal; true error against the teacher's noise-free
+//! intended path): neither treatment had a confident trajectory more than u_trig off
+//! (0 of 85/80 in E1, 0 of 15 in E2, 0 of 69 in E3); marginalising lowered the tail
+//! of error/u (E1 90th percentile 1.00 → 0.89, E2 median 1.42 → 1.35) for +0.1
+//! requests per E1 run (most uncertain 5.6 → 5.7). A stronger prior (ν₀ > 1) would
+//! only add requests: the bulk is already on the conservative side (median error/u
+//! 0.61-0.76 against the calibrated 0.80).
+//!
 //! **Fixed hyperparameters** (`optimize = false`): a plain GP per step and axis, with
 //! `signal_std` and `noise_std` absolute for every output (ρ = noise/signal). This is
 //! the case the independent numpy implementation in `tests/reference/` checks.
@@ -664,9 +686,11 @@ fn marginal_amplitude(s: f64, d: usize) -> f64 {
     let dof = MARGINAL_PRIOR_DOF + d;
     let nu = dof as f64;
     let scale_sq = (MARGINAL_PRIOR_DOF as f64 * MARGINAL_PRIOR_STD * MARGINAL_PRIOR_STD + s) / nu;
-    scale_sq.sqrt() * student_t_mean_abs(dof) / std::f64::consts::FRAC_2_SQRT_PI
-        * std::f64::consts::SQRT_2
+    scale_sq.sqrt() * student_t_mean_abs(dof) / GAUSSIAN_MEAN_ABS
 }
+
+/// E|Z| = √(2/π) of a standard Gaussian.
+const GAUSSIAN_MEAN_ABS: f64 = std::f64::consts::FRAC_2_SQRT_PI * std::f64::consts::FRAC_1_SQRT_2;
 
 /// E|T| of a standard Student-t with `dof` ≥ 2 degrees of freedom:
 /// `2√ν Γ((ν+1)/2) / (√π (ν−1) Γ(ν/2))`. The Gamma ratio follows the recursion
@@ -1294,6 +1318,106 @@ mod tests {
             TrajectoryGp::fit(&demos, bad),
             Err(GpError::InvalidSettings(_))
         ));
+    }
+
+    #[test]
+    fn student_t_mean_absolute_values() {
+        // E|T| = √2 for ν = 2 and 2√3/π for ν = 3; it falls towards the Gaussian's
+        // √(2/π) as ν grows.
+        assert_relative_eq!(student_t_mean_abs(2), 2f64.sqrt(), epsilon = 1e-15);
+        assert_relative_eq!(
+            student_t_mean_abs(3),
+            2.0 * 3f64.sqrt() / std::f64::consts::PI,
+            epsilon = 1e-15
+        );
+        let gaussian = (2.0 / std::f64::consts::PI).sqrt();
+        assert_relative_eq!(student_t_mean_abs(2001), gaussian, max_relative = 1e-3);
+        let values: Vec<f64> = (2..40).map(student_t_mean_abs).collect();
+        assert!(values.windows(2).all(|w| w[1] < w[0]), "{values:?}");
+    }
+
+    fn with_treatment(treatment: AmplitudeTreatment) -> GpSettings {
+        GpSettings {
+            treatment,
+            ..GpSettings::default()
+        }
+    }
+
+    #[test]
+    fn marginalised_amplitudes_with_one_demonstration_are_sqrt_pi_over_2_wider() {
+        // D = 1, ν₀ = 1, σ₀ = ε: scale² = (ε² + s)/2 and E|T₂| = √2, so the reported σ
+        // is √((ε² + s)/2)·√2/√(2/π) = √(π/2)·√(s + ε²), the ML value times √(π/2).
+        let demos = some_demos(30);
+        let kernel = GpSettings::default().initial_kernel();
+        let queries = [Vector3::new(0.5, 0.1, 0.2), Vector3::new(0.9, -0.4, 0.0)];
+        let ml = TrajectoryGp::fit_with_kernel(
+            &demos[..1],
+            with_treatment(AmplitudeTreatment::MaximumLikelihood),
+            kernel,
+        )
+        .unwrap();
+        let marginal = TrajectoryGp::fit_with_kernel(
+            &demos[..1],
+            with_treatment(AmplitudeTreatment::Marginalised),
+            kernel,
+        )
+        .unwrap();
+        let factor = (std::f64::consts::PI / 2.0).sqrt();
+        for (a, b) in ml.amplitudes().iter().zip(marginal.amplitudes()) {
+            assert_vec_close(a * factor, *b, 1e-15);
+        }
+        for (a, b) in ml
+            .uncertainties(&queries)
+            .iter()
+            .zip(marginal.uncertainties(&queries))
+        {
+            assert_relative_eq!(a * factor, b, max_relative = 1e-12);
+        }
+    }
+
+    #[test]
+    fn marginalised_amplitudes_match_the_student_t_closed_form() {
+        // D = 3: ν = 4, E|T₄| = 1, σ = √((ε² + s)/4) / √(2/π), s = rᵀK̃⁻¹r.
+        let demos = some_demos(20);
+        let settings = with_treatment(AmplitudeTreatment::Marginalised);
+        let gp = TrajectoryGp::fit(&demos[..3], settings).unwrap();
+        let ml = TrajectoryGp::fit_with_kernel(
+            &demos[..3],
+            with_treatment(AmplitudeTreatment::MaximumLikelihood),
+            gp.kernel(),
+        )
+        .unwrap();
+        let floor_sq = AMPLITUDE_FLOOR * AMPLITUDE_FLOOR;
+        for (m, a) in ml.amplitudes().iter().zip(gp.amplitudes()) {
+            for axis in 0..3 {
+                // ML: σ̂² = s/3 + ε², so s = 3(σ̂² − ε²).
+                let s = 3.0 * (m[axis] * m[axis] - floor_sq);
+                let expected = ((floor_sq + s) / 4.0).sqrt() / (2.0 / std::f64::consts::PI).sqrt();
+                assert_relative_eq!(a[axis], expected, max_relative = 1e-9);
+            }
+        }
+        // With few demonstrations marginalising widens the predictions.
+        assert!(gp.uncertainty_scale() > ml.uncertainty_scale());
+    }
+
+    #[test]
+    fn treatment_codes_round_trip_and_unknown_codes_are_refused() {
+        for t in [
+            AmplitudeTreatment::MaximumLikelihood,
+            AmplitudeTreatment::Marginalised,
+        ] {
+            assert_eq!(AmplitudeTreatment::from_code(t.code()), Some(t));
+        }
+        assert_eq!(AmplitudeTreatment::from_code(0), None);
+        assert_eq!(AmplitudeTreatment::from_code(3), None);
+    }
+
+    #[test]
+    fn settings_without_a_treatment_are_the_maximum_likelihood_recipe() {
+        let json = r#"{"optimize": true, "initial": {"length_scales": [0.3, 0.3, 0.3],
+            "signal_std": 0.1, "noise_std": 0.005}, "max_fit_steps": 100}"#;
+        let settings: GpSettings = serde_json::from_str(json).unwrap();
+        assert_eq!(settings.treatment, AmplitudeTreatment::MaximumLikelihood);
     }
 
     #[test]

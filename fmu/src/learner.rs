@@ -997,6 +997,11 @@ mod tests {
         assert!(learner.set_real(Var::QMeas(2), f64::INFINITY).is_err());
         assert!(learner.set_real(Var::Duration, 0.0).is_err());
         assert!(learner.set_integer(Var::Policy, 0).is_err());
+        assert!(learner.set_integer(Var::GpTreatment, 3).is_err());
+        assert_eq!(
+            learner.get_integer(Var::GpTreatment),
+            Parameters::default().gp.treatment.code()
+        );
         assert!(learner.set_integer(Var::CandidatesN, -1).is_err());
         assert_eq!(
             learner.get_real(Var::GoalPosition(0)),

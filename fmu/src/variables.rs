@@ -254,7 +254,7 @@ pub fn table() -> Vec<Variable> {
         false,
         Integer(p.gp.treatment.code()),
         None,
-        "With gp.optimize, the per-step signal amplitudes: 1 maximum likelihood with Gaussian predictions (the paper's recipe), 2 marginalised under a weak prior, Student-t predictions (calibrated)",
+        "With gp.optimize, how the per-step signal amplitudes enter the predictions: 1 maximum-likelihood plug-in, Gaussian (Eq. 3-4 literally); 2 marginalised under a weak inverse-gamma prior, Student-t reported as the Gaussian sigma of equal expected absolute error",
     );
     for (i, length_scale) in p.gp.initial.length_scales.iter().enumerate() {
         let name = format!("gp.length_scale[{}]", i + 1);

@@ -105,3 +105,27 @@ def test_fast_movement_respects_the_joint_speed_bound_and_settles_on_the_goal(ma
     assert steps > 30, "the speed bound makes it take longer than 0.3 s"
     position, _ = arm.forward(trace[-1])
     assert np.linalg.norm(position - goal) < 1e-3
+
+
+def test_marginalised_amplitudes_widen_one_demonstration_by_sqrt_pi_over_2(fmu_path, arm):
+    """gp.treatment 2 (the default) marginalises the amplitudes: with one demonstration
+    the reported u is the maximum-likelihood recipe's (gp.treatment 1) times sqrt(pi/2)."""
+    reach_end, reach_quat = arm.forward(Q_REACH)
+    goal = reach_end + np.array([0.02, -0.015, 0.01])
+    runs = {
+        treatment: simulate_fmu(
+            fmu_path,
+            fmi_type="CoSimulation",
+            stop_time=STOP,
+            step_size=H,
+            output_interval=H,
+            start_values={"duration": DURATION, "gp.treatment": treatment},
+            input=scenario(goal, reach_quat),
+            output=["uncertainty", "n_demos"],
+        )
+        for treatment in (1, 2)
+    }
+    taught = (runs[1]["time"] > TEACH[1] + 0.05) & (runs[1]["time"] < EXECUTE_AT)
+    assert (runs[1]["n_demos"][taught] == 1).all() and (runs[2]["n_demos"][taught] == 1).all()
+    ratio = runs[2]["uncertainty"][taught] / runs[1]["uncertainty"][taught]
+    assert np.allclose(ratio, np.sqrt(np.pi / 2), rtol=1e-9), ratio
