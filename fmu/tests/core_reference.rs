@@ -9,7 +9,8 @@ use std::process::Command;
 
 use gpdmp::demonstration::Demonstration;
 use gpdmp::gp::{
-    AMPLITUDE_FLOOR, AmplitudeTreatment, GpSettings, Hyperparameters, PRIOR_LOG_STD, TrajectoryGp,
+    AMPLITUDE_FLOOR, AmplitudeTreatment, GpSettings, Hyperparameters, MARGINAL_PRIOR_DOF,
+    MARGINAL_PRIOR_STD, PRIOR_LOG_STD, TrajectoryGp,
 };
 use gpdmp::policy::expected_totals;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -186,4 +187,33 @@ fn fitted_hyperparameters_match_numpy_and_are_its_optimum() {
             .abs()
             > 0.05
     );
+}
+
+#[test]
+fn marginalised_amplitudes_match_numpy() {
+    // Three demonstrations, where the Student-t prediction (ν = 4) differs most from
+    // the plug-in one; numpy computes E|T| from lgamma, the Rust side by recursion.
+    let demos = demonstrations(3, 30);
+    let settings = GpSettings {
+        treatment: AmplitudeTreatment::Marginalised,
+        ..GpSettings::default()
+    };
+    let gp = TrajectoryGp::fit(&demos, settings).unwrap();
+    let kernel = gp.kernel();
+    let reference = run_reference(&json!({
+        "mode": "fitted",
+        "treatment": "marginalised",
+        "demos": demos.iter().map(|d| as_json(d.positions())).collect::<Vec<_>>(),
+        "queries": as_json(&queries()),
+        "length_scales": kernel.length_scales,
+        "noise_ratio": kernel.noise_ratio,
+        "amplitude_floor": AMPLITUDE_FLOOR,
+        "marginal_prior_dof": MARGINAL_PRIOR_DOF,
+        "marginal_prior_std": MARGINAL_PRIOR_STD,
+        "prior_log_std": PRIOR_LOG_STD,
+        "prior_centre": settings.initial_kernel().length_scales.iter().map(|l| l.ln())
+            .chain([settings.initial_kernel().noise_ratio.ln()]).collect::<Vec<_>>(),
+    }));
+    let worst = compare_predictions(&gp, &reference);
+    assert!(worst < TOLERANCE, "largest difference {worst}");
 }

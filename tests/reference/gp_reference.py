@@ -20,6 +20,7 @@ Usage: gp_reference.py CASE.json  -> prints a JSON result on stdout.
 """
 
 import json
+import math
 import sys
 
 import numpy as np
@@ -81,6 +82,28 @@ def fitted_amplitudes(demos, length_scales, noise_ratio, floor):
     return amp
 
 
+def marginalised_amplitudes(demos, length_scales, noise_ratio, prior_dof, prior_std):
+    """Amplitudes integrated out under a scaled-inverse-chi^2(prior_dof, prior_std^2) prior:
+    the Student-t prediction with nu = prior_dof + D degrees of freedom and scale^2
+    (prior_dof prior_std^2 + r^T K^-1 r) / nu, as the Gaussian std of equal E|e|."""
+    demos = np.asarray(demos, dtype=float)
+    n_demos = demos.shape[0]
+    contexts = demos[:, -1, :]
+    prior = demos[:, 0, :].mean(axis=0)
+    kt = unit_kernel(contexts, contexts, length_scales) + noise_ratio**2 * np.eye(n_demos)
+    residuals = demos - prior[None, None, :]
+    nu = prior_dof + n_demos
+    mean_abs_t = 2 * math.sqrt(nu) * math.exp(math.lgamma((nu + 1) / 2) - math.lgamma(nu / 2))
+    mean_abs_t /= math.sqrt(math.pi) * (nu - 1)
+    amp = np.empty(demos.shape[1:])
+    for n in range(demos.shape[1]):
+        for a in range(3):
+            r = residuals[:, n, a]
+            scale = math.sqrt((prior_dof * prior_std**2 + r @ np.linalg.solve(kt, r)) / nu)
+            amp[n, a] = scale * mean_abs_t / math.sqrt(2 / math.pi)
+    return amp
+
+
 def log_posterior(theta, demos, floor, prior_centre, prior_log_std):
     """The MAP objective over theta = (ln l1, ln l2, ln l3, ln rho): per output the log
     marginal likelihood plus the amplitude prior at the maximising amplitude, summed over
@@ -132,7 +155,10 @@ def run(case):
         out["expected_totals"] = expected_totals(demos, queries, ls, sf, sn)
     else:
         ls, rho, floor = case["length_scales"], case["noise_ratio"], case["amplitude_floor"]
-        amp = fitted_amplitudes(demos, ls, rho, floor)
+        if case.get("treatment") == "marginalised":
+            amp = marginalised_amplitudes(demos, ls, rho, case["marginal_prior_dof"], case["marginal_prior_std"])
+        else:
+            amp = fitted_amplitudes(demos, ls, rho, floor)
         mean, std = predict(demos, queries, ls, amp, rho * amp)
         theta = np.log(np.append(np.asarray(ls, dtype=float), rho))
         args = (demos, floor, case["prior_centre"], case["prior_log_std"])

@@ -54,3 +54,11 @@ def test_fitted_amplitude_of_one_demonstration():
     amp = ref.fitted_amplitudes(demo[None], [0.3] * 3, 0.1, 1e-3)
     r = demo - demo[0]
     np.testing.assert_allclose(amp, np.sqrt(r**2 / 1.01 + 1e-6), atol=1e-15)
+
+
+def test_marginalised_amplitudes_with_one_demonstration_are_sqrt_pi_over_2_times_ml():
+    # nu = 2 with one pseudo-demonstration of amplitude = the floor: E|T_2| = sqrt(2).
+    demo = line_demo([0.3, 0.0, 0.4], [0.6, 0.2, 0.1], 6)[None]
+    ml = ref.fitted_amplitudes(demo, [0.3] * 3, 0.05, 1e-3)
+    marginal = ref.marginalised_amplitudes(demo, [0.3] * 3, 0.05, 1, 1e-3)
+    np.testing.assert_allclose(marginal, ml * np.sqrt(np.pi / 2), rtol=1e-13)
