@@ -62,9 +62,11 @@
 //! intended path): neither treatment had a confident trajectory more than u_trig off
 //! (0 of 85/80 in E1, 0 of 15 in E2, 0 of 69 in E3); marginalising lowered the tail
 //! of error/u (E1 90th percentile 1.00 → 0.89, E2 median 1.42 → 1.35) for +0.1
-//! requests per E1 run (most uncertain 5.6 → 5.7). A stronger prior (ν₀ > 1) would
-//! only add requests: the bulk is already on the conservative side (median error/u
-//! 0.61-0.76 against the calibrated 0.80).
+//! requests per E1 run (most uncertain 5.6 → 5.7). A stronger prior that pulls every
+//! amplitude towards 3 cm (ν₀ = 3, σ₀ = 0.03 m) asked less (5.2) but shrank the
+//! large amplitudes, so the tail grew (E1 error/u median 0.78, 90th percentile 1.25);
+//! the weak prior keeps the bulk slightly conservative (median 0.61-0.76 against the
+//! calibrated 0.80) and the tail short.
 //!
 //! **Fixed hyperparameters** (`optimize = false`): a plain GP per step and axis, with
 //! `signal_std` and `noise_std` absolute for every output (ρ = noise/signal). This is
