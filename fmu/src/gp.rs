@@ -44,6 +44,30 @@
 //! (a zero mean in the robot frame does), and unlike a per-step empirical mean it
 //! does not collapse the uncertainty to zero with a single demonstration.
 //!
+//! **Decision 4 — the amplitudes' uncertainty** ([`GpSettings::treatment`], FMU
+//! parameter `gp.treatment`). Plugging the ML amplitude into Eq. 4
+//! ([`AmplitudeTreatment::MaximumLikelihood`]) ignores that σ̂² is estimated from D
+//! residuals — with D = 1-3 it is as likely to be far too small as right. The default,
+//! [`AmplitudeTreatment::Marginalised`], integrates each σ²_{n,a} out under a weak
+//! scaled-inverse-χ² prior (ν₀ = [`MARGINAL_PRIOR_DOF`] pseudo-demonstration of
+//! amplitude σ₀ = [`MARGINAL_PRIOR_STD`]): the prediction becomes Student-t with
+//! ν₀ + D degrees of freedom, heavier-tailed the fewer the demonstrations. It is
+//! reported as the Gaussian σ with the same expected absolute error, so Eq. 5 still
+//! reads as "expected summed error / √(2/π)" and u_trig keeps its meaning; with one
+//! demonstration that is exactly √(π/2) ≈ 1.25 times the ML σ, and the factor falls
+//! to 1 as D grows. The hyperparameter fit (decision 2) is the same for both.
+//! Measured in closed loop (`gpdmp report --no-renders --executed-runs 0`, E1 with
+//! 10 runs × 3 policies at seed 1, E2 and E3 at seeds 1-6 where the host's teacher
+//! could demonstrate every goal; true error against the teacher's noise-free
+//! intended path): neither treatment had a confident trajectory more than u_trig off
+//! (0 of 85/80 in E1, 0 of 15 in E2, 0 of 69 in E3); marginalising lowered the tail
+//! of error/u (E1 90th percentile 1.00 → 0.89, E2 median 1.42 → 1.35) for +0.1
+//! requests per E1 run (most uncertain 5.6 → 5.7). A stronger prior that pulls every
+//! amplitude towards 3 cm (ν₀ = 3, σ₀ = 0.03 m) asked less (5.2) but shrank the
+//! large amplitudes, so the tail grew (E1 error/u median 0.78, 90th percentile 1.25);
+//! the weak prior keeps the bulk slightly conservative (median 0.61-0.76 against the
+//! calibrated 0.80) and the tail short.
+//!
 //! **Fixed hyperparameters** (`optimize = false`): a plain GP per step and axis, with
 //! `signal_std` and `noise_std` absolute for every output (ρ = noise/signal). This is
 //! the case the independent numpy implementation in `tests/reference/` checks.
@@ -69,6 +93,13 @@ use crate::demonstration::Demonstration;
 /// variability and keeps the profile likelihood finite for outputs whose residuals
 /// are all zero (the start of the movement with one demonstration).
 pub const AMPLITUDE_FLOOR: f64 = 1e-3;
+
+/// ν₀ of the scaled-inverse-χ² prior on each amplitude σ²_{n,a} when it is
+/// marginalised: the prior counts as this many pseudo-demonstrations.
+pub const MARGINAL_PRIOR_DOF: usize = 1;
+
+/// σ₀ of that prior (metres): the amplitude the pseudo-demonstrations report.
+pub const MARGINAL_PRIOR_STD: f64 = AMPLITUDE_FLOOR;
 
 /// Standard deviation, in natural-log units, of the log-normal priors on the length
 /// scales and on the noise-to-signal ratio: a factor e ≈ 2.7 either way is one σ.
@@ -118,6 +149,11 @@ pub struct GpSettings {
     /// At most this many time steps (evenly spaced) enter the hyperparameter
     /// objective; predictions always use all N.
     pub max_fit_steps: usize,
+    /// How the per-output amplitudes enter the predictions (with `optimize`). A
+    /// library file without the field was written before the choice existed, by
+    /// the maximum-likelihood recipe.
+    #[serde(default = "AmplitudeTreatment::maximum_likelihood")]
+    pub treatment: AmplitudeTreatment,
 }
 
 impl Default for GpSettings {
@@ -126,6 +162,44 @@ impl Default for GpSettings {
             optimize: true,
             initial: Hyperparameters::default(),
             max_fit_steps: 100,
+            treatment: AmplitudeTreatment::default(),
+        }
+    }
+}
+
+/// How the per-output signal amplitudes σ²_{n,a} enter the predictions when they are
+/// fitted (decision 4 in the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum AmplitudeTreatment {
+    /// Plug in the closed-form maximum-likelihood amplitude; Gaussian predictions
+    /// (Eq. 3-4 taken literally).
+    MaximumLikelihood,
+    /// Marginalise each amplitude under a weak scaled-inverse-χ² prior; the
+    /// predictions are Student-t, reported as the Gaussian σ with the same expected
+    /// absolute error.
+    #[default]
+    Marginalised,
+}
+
+impl AmplitudeTreatment {
+    fn maximum_likelihood() -> AmplitudeTreatment {
+        AmplitudeTreatment::MaximumLikelihood
+    }
+
+    /// The FMU's `gp.treatment` code: 1 maximum likelihood, 2 marginalised.
+    pub fn code(self) -> i32 {
+        match self {
+            AmplitudeTreatment::MaximumLikelihood => 1,
+            AmplitudeTreatment::Marginalised => 2,
+        }
+    }
+
+    /// The treatment of a `gp.treatment` code, `None` for an unknown code.
+    pub fn from_code(code: i32) -> Option<AmplitudeTreatment> {
+        match code {
+            1 => Some(AmplitudeTreatment::MaximumLikelihood),
+            2 => Some(AmplitudeTreatment::Marginalised),
+            _ => None,
         }
     }
 }
@@ -435,7 +509,12 @@ impl TrajectoryGp {
                         .zip(ones)
                         .map(|(t, o)| (t - o * mu).powi(2))
                         .sum();
-                    (s / d as f64 + AMPLITUDE_FLOOR * AMPLITUDE_FLOOR).sqrt()
+                    match self.settings.treatment {
+                        AmplitudeTreatment::MaximumLikelihood => {
+                            (s / d as f64 + AMPLITUDE_FLOOR * AMPLITUDE_FLOOR).sqrt()
+                        }
+                        AmplitudeTreatment::Marginalised => marginal_amplitude(s, d),
+                    }
                 })
             })
             .collect();
@@ -597,6 +676,41 @@ fn check_sample_counts(demos: &[Demonstration]) -> Result<usize, GpError> {
         });
     }
     Ok(expected)
+}
+
+/// The amplitude of the Student-t prediction with σ² marginalised (decision 4): with
+/// the prior σ² ~ scaled-inv-χ²(ν₀, σ₀²) and `s = rᵀK̃⁻¹r` of D demonstrations, the
+/// posterior is scaled-inv-χ²(ν, (ν₀σ₀² + s)/ν), ν = ν₀ + D, and the prediction is
+/// Student-t with ν degrees of freedom and scale² `(ν₀σ₀² + s)/ν · (1 − vᵀv)`. The
+/// returned σ makes a Gaussian's E|e| = σ√(2/π) equal the Student-t's E|e|, so Eq. 5
+/// keeps measuring expected absolute error.
+fn marginal_amplitude(s: f64, d: usize) -> f64 {
+    let dof = MARGINAL_PRIOR_DOF + d;
+    let nu = dof as f64;
+    let scale_sq = (MARGINAL_PRIOR_DOF as f64 * MARGINAL_PRIOR_STD * MARGINAL_PRIOR_STD + s) / nu;
+    scale_sq.sqrt() * student_t_mean_abs(dof) / GAUSSIAN_MEAN_ABS
+}
+
+/// E|Z| = √(2/π) of a standard Gaussian.
+const GAUSSIAN_MEAN_ABS: f64 = std::f64::consts::FRAC_2_SQRT_PI * std::f64::consts::FRAC_1_SQRT_2;
+
+/// E|T| of a standard Student-t with `dof` ≥ 2 degrees of freedom:
+/// `2√ν Γ((ν+1)/2) / (√π (ν−1) Γ(ν/2))`. The Gamma ratio follows the recursion
+/// `r(ν+2) = r(ν)·(ν+1)/ν` from r(1) = 1/√π and r(2) = √π/2, exact for integer ν
+/// without a special-function crate.
+fn student_t_mean_abs(dof: usize) -> f64 {
+    let sqrt_pi = std::f64::consts::PI.sqrt();
+    let (mut nu, mut ratio) = if dof % 2 == 1 {
+        (1, 1.0 / sqrt_pi)
+    } else {
+        (2, sqrt_pi / 2.0)
+    };
+    while nu < dof {
+        ratio *= (nu as f64 + 1.0) / nu as f64;
+        nu += 2;
+    }
+    let nu = dof as f64;
+    2.0 * nu.sqrt() * ratio / (sqrt_pi * (nu - 1.0))
 }
 
 fn mean_start(demos: &[Demonstration]) -> Vector3<f64> {
@@ -912,6 +1026,7 @@ mod tests {
                 noise_std: noise,
             },
             max_fit_steps: 100,
+            ..GpSettings::default()
         }
     }
 
@@ -1205,6 +1320,106 @@ mod tests {
             TrajectoryGp::fit(&demos, bad),
             Err(GpError::InvalidSettings(_))
         ));
+    }
+
+    #[test]
+    fn student_t_mean_absolute_values() {
+        // E|T| = √2 for ν = 2 and 2√3/π for ν = 3; it falls towards the Gaussian's
+        // √(2/π) as ν grows.
+        assert_relative_eq!(student_t_mean_abs(2), 2f64.sqrt(), epsilon = 1e-15);
+        assert_relative_eq!(
+            student_t_mean_abs(3),
+            2.0 * 3f64.sqrt() / std::f64::consts::PI,
+            epsilon = 1e-15
+        );
+        let gaussian = (2.0 / std::f64::consts::PI).sqrt();
+        assert_relative_eq!(student_t_mean_abs(2001), gaussian, max_relative = 1e-3);
+        let values: Vec<f64> = (2..40).map(student_t_mean_abs).collect();
+        assert!(values.windows(2).all(|w| w[1] < w[0]), "{values:?}");
+    }
+
+    fn with_treatment(treatment: AmplitudeTreatment) -> GpSettings {
+        GpSettings {
+            treatment,
+            ..GpSettings::default()
+        }
+    }
+
+    #[test]
+    fn marginalised_amplitudes_with_one_demonstration_are_sqrt_pi_over_2_wider() {
+        // D = 1, ν₀ = 1, σ₀ = ε: scale² = (ε² + s)/2 and E|T₂| = √2, so the reported σ
+        // is √((ε² + s)/2)·√2/√(2/π) = √(π/2)·√(s + ε²), the ML value times √(π/2).
+        let demos = some_demos(30);
+        let kernel = GpSettings::default().initial_kernel();
+        let queries = [Vector3::new(0.5, 0.1, 0.2), Vector3::new(0.9, -0.4, 0.0)];
+        let ml = TrajectoryGp::fit_with_kernel(
+            &demos[..1],
+            with_treatment(AmplitudeTreatment::MaximumLikelihood),
+            kernel,
+        )
+        .unwrap();
+        let marginal = TrajectoryGp::fit_with_kernel(
+            &demos[..1],
+            with_treatment(AmplitudeTreatment::Marginalised),
+            kernel,
+        )
+        .unwrap();
+        let factor = (std::f64::consts::PI / 2.0).sqrt();
+        for (a, b) in ml.amplitudes().iter().zip(marginal.amplitudes()) {
+            assert_vec_close(a * factor, *b, 1e-15);
+        }
+        for (a, b) in ml
+            .uncertainties(&queries)
+            .iter()
+            .zip(marginal.uncertainties(&queries))
+        {
+            assert_relative_eq!(a * factor, b, max_relative = 1e-12);
+        }
+    }
+
+    #[test]
+    fn marginalised_amplitudes_match_the_student_t_closed_form() {
+        // D = 3: ν = 4, E|T₄| = 1, σ = √((ε² + s)/4) / √(2/π), s = rᵀK̃⁻¹r.
+        let demos = some_demos(20);
+        let settings = with_treatment(AmplitudeTreatment::Marginalised);
+        let gp = TrajectoryGp::fit(&demos[..3], settings).unwrap();
+        let ml = TrajectoryGp::fit_with_kernel(
+            &demos[..3],
+            with_treatment(AmplitudeTreatment::MaximumLikelihood),
+            gp.kernel(),
+        )
+        .unwrap();
+        let floor_sq = AMPLITUDE_FLOOR * AMPLITUDE_FLOOR;
+        for (m, a) in ml.amplitudes().iter().zip(gp.amplitudes()) {
+            for axis in 0..3 {
+                // ML: σ̂² = s/3 + ε², so s = 3(σ̂² − ε²).
+                let s = 3.0 * (m[axis] * m[axis] - floor_sq);
+                let expected = ((floor_sq + s) / 4.0).sqrt() / (2.0 / std::f64::consts::PI).sqrt();
+                assert_relative_eq!(a[axis], expected, max_relative = 1e-9);
+            }
+        }
+        // With few demonstrations marginalising widens the predictions.
+        assert!(gp.uncertainty_scale() > ml.uncertainty_scale());
+    }
+
+    #[test]
+    fn treatment_codes_round_trip_and_unknown_codes_are_refused() {
+        for t in [
+            AmplitudeTreatment::MaximumLikelihood,
+            AmplitudeTreatment::Marginalised,
+        ] {
+            assert_eq!(AmplitudeTreatment::from_code(t.code()), Some(t));
+        }
+        assert_eq!(AmplitudeTreatment::from_code(0), None);
+        assert_eq!(AmplitudeTreatment::from_code(3), None);
+    }
+
+    #[test]
+    fn settings_without_a_treatment_are_the_maximum_likelihood_recipe() {
+        let json = r#"{"optimize": true, "initial": {"length_scales": [0.3, 0.3, 0.3],
+            "signal_std": 0.1, "noise_std": 0.005}, "max_fit_steps": 100}"#;
+        let settings: GpSettings = serde_json::from_str(json).unwrap();
+        assert_eq!(settings.treatment, AmplitudeTreatment::MaximumLikelihood);
     }
 
     #[test]
