@@ -111,13 +111,25 @@ pub struct ReportArgs {
     pub no_renders: bool,
 }
 
-/// The hyperparameter treatments compared: the FMU's default (fitted, MAP) and the
-/// fixed initial hyperparameters (DESIGN.md §2, `gp.optimize`).
-fn model_variants() -> [ModelVariant; 2] {
+/// The model variants compared: the FMU's default (fitted hyperparameters, per-step
+/// amplitudes marginalised: Student-t predictions), the same fit with plug-in
+/// maximum-likelihood amplitudes (the treatment before calibration, `gp.treatment = 1`),
+/// and the fixed initial hyperparameters (DESIGN.md §2, `gp.optimize`).
+fn model_variants() -> [ModelVariant; 3] {
     [
         ModelVariant {
-            name: "fitted hyperparameters".into(),
-            parameters: vec![("gp.optimize".into(), "true".into())],
+            name: "fitted, marginalised amplitudes".into(),
+            parameters: vec![
+                ("gp.optimize".into(), "true".into()),
+                ("gp.treatment".into(), "2".into()),
+            ],
+        },
+        ModelVariant {
+            name: "fitted, plug-in amplitudes".into(),
+            parameters: vec![
+                ("gp.optimize".into(), "true".into()),
+                ("gp.treatment".into(), "1".into()),
+            ],
         },
         ModelVariant {
             name: "fixed hyperparameters".into(),
@@ -298,13 +310,14 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         },
     };
     let wants = |e: Experiment| args.only.contains(&e);
-    let [fitted, fixed] = model_variants();
+    let variants = model_variants();
+    let fitted = variants[0].clone();
     let runs_total = if wants(Experiment::Assembly) {
         3 * args.runs
     } else {
         0
     } + if wants(Experiment::Sensitivity) {
-        2 * args.sensitivity_u_trig.len() * args.sensitivity_runs
+        variants.len() * args.sensitivity_u_trig.len() * args.sensitivity_runs
     } else {
         0
     } + usize::from(wants(Experiment::Contextual))
@@ -433,7 +446,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
                     runs: args.sensitivity_runs,
                     ..settings
                 },
-                &[fitted.clone(), fixed.clone()],
+                &variants,
                 &args.sensitivity_u_trig,
                 args.seed,
                 args.u_trig,
