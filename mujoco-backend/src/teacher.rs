@@ -25,6 +25,9 @@ use crate::pose::Pose;
 use crate::scene::{Aabb, Goal};
 use crate::sim::JointVector;
 
+/// How often the teacher tries a demonstration the arm cannot follow before giving up.
+pub const DEMONSTRATION_ATTEMPTS: usize = 5;
+
 #[derive(Debug, Error)]
 pub enum TeacherError {
     #[error("no collision-free path to goal `{goal}` around the scene's obstacles")]
@@ -123,6 +126,10 @@ impl Teacher {
 
     /// One human-like demonstration from `start` to `goal`, turned into joint references
     /// (seeded at `q_start`, the arm's current joints) every `period` s.
+    ///
+    /// Like a person guiding the arm, the teacher tries again with a fresh variation when
+    /// the arm cannot follow an attempt (a random bow can push the hand against a joint
+    /// limit near the workspace's edge), up to [`DEMONSTRATION_ATTEMPTS`] times.
     pub fn demonstrate(
         &self,
         start: &Pose,
@@ -133,15 +140,23 @@ impl Teacher {
         rng: &mut impl Rng,
     ) -> Result<Demonstration, TeacherError> {
         let direction = (goal.pose.position - start.position).normalize();
-        let random = Vector3::new(gaussian(rng), gaussian(rng), gaussian(rng));
-        // Sideways only: a bow along the direction of motion would just retime the path.
-        let bow = (random - direction * random.dot(&direction)) * self.settings.bow_std;
-        let duration_scale = (1.0 + self.settings.duration_jitter * gaussian(rng)).max(0.5);
-        let variation = Variation {
-            bow,
-            duration_scale,
-        };
-        self.joint_motion(start, q_start, goal, period, kinematics, variation)
+        let mut attempt = 1;
+        loop {
+            let random = Vector3::new(gaussian(rng), gaussian(rng), gaussian(rng));
+            // Sideways only: a bow along the direction of motion would just retime the path.
+            let bow = (random - direction * random.dot(&direction)) * self.settings.bow_std;
+            let duration_scale = (1.0 + self.settings.duration_jitter * gaussian(rng)).max(0.5);
+            let variation = Variation {
+                bow,
+                duration_scale,
+            };
+            match self.joint_motion(start, q_start, goal, period, kinematics, variation) {
+                Err(TeacherError::Unreachable { .. }) if attempt < DEMONSTRATION_ATTEMPTS => {
+                    attempt += 1;
+                }
+                result => return result,
+            }
+        }
     }
 
     /// The intended (noise-free) path as joint references, e.g. for the robot's return to

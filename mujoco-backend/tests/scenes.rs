@@ -78,6 +78,35 @@ fn every_goal_is_demonstrated_to_within_a_millimetre_without_contact() {
     }
 }
 
+/// The teacher's variability must not make a goal near the workspace's edge undemonstrable:
+/// whatever the seed, the low pole block is demonstrated to the goal.
+#[test]
+fn the_low_pole_block_is_demonstrated_whatever_the_teachers_variability() {
+    let (mut sim, mut kinematics) = setup("table");
+    let teacher = Teacher::new(scene::obstacles(&sim), TeacherSettings::default());
+    let goal = scene::goal(&scene::goals(&sim), "train_pole_1")
+        .expect("the table scene has train_pole_1")
+        .clone();
+    for seed in 0..16 {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let r = rehearse(
+            &mut sim,
+            &teacher,
+            &mut kinematics,
+            &goal,
+            0.01,
+            0.3,
+            &mut rng,
+        )
+        .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        assert!(
+            r.metrics.final_position_error < 1e-3,
+            "seed {seed}: {} m",
+            r.metrics.final_position_error
+        );
+    }
+}
+
 /// A goal under the table top, reached pointing down: the straight way in from behind the
 /// table goes through the table's back edge.
 fn goal_under_the_table(start: &Pose) -> Goal {
