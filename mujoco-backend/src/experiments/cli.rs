@@ -18,7 +18,7 @@ use crate::ik::HandKinematics;
 use crate::pose::Pose;
 use crate::rehearsal::rehearse;
 use crate::render::{Polyline, render_png};
-use crate::report::data::{Point3, Policy, Render, ReportData, Setting, Target};
+use crate::report::data::{Execution, Point3, Policy, Render, ReportData, Setting, Target};
 use crate::report::{ReportOptions, write_report};
 use crate::scene::{self, Goal};
 use crate::session::SessionConfig;
@@ -231,6 +231,24 @@ struct Runner<'a> {
 }
 
 impl Runner<'_> {
+    /// Opens `scene` with the report's seed and u_trig.
+    fn open_with(
+        &self,
+        scene: &str,
+        policy: Policy,
+        model: &ModelVariant,
+    ) -> Result<MujocoLoop, ExperimentError> {
+        self.open(
+            scene,
+            &LoopRequest {
+                policy,
+                seed: self.args.seed,
+                u_trig: self.args.u_trig,
+                model,
+            },
+        )
+    }
+
     fn open(&self, scene: &str, request: &LoopRequest) -> Result<MujocoLoop, ExperimentError> {
         MujocoLoop::new(
             &scene::scene_path(scene),
@@ -246,13 +264,16 @@ impl Runner<'_> {
     }
 }
 
-/// Renders `closed_loop`'s scene with demonstrations (red) and executions (blue).
+/// Renders `closed_loop`'s scene with demonstrations (red) and executed paths (blue)
+/// into `dir/file`; returns the report's entry for it.
 fn render(
     closed_loop: &mut MujocoLoop,
     demonstrations: &[Vec<Point3>],
-    executions: &[Vec<Point3>],
-    out: &Path,
-) -> Result<()> {
+    executions: &[Execution],
+    dir: &Path,
+    file: &str,
+    caption: String,
+) -> Result<Render> {
     let polyline = |path: &Vec<Point3>, rgba: [f32; 4]| Polyline {
         points: path.iter().map(|p| nalgebra::Vector3::from(*p)).collect(),
         rgba,
@@ -264,18 +285,23 @@ fn render(
         .chain(
             executions
                 .iter()
-                .map(|p| polyline(p, [0.15, 0.35, 0.85, 1.0])),
+                .map(|e| polyline(&e.executed, [0.15, 0.35, 0.85, 1.0])),
         )
         .collect();
+    let out = dir.join(file);
     render_png(
         closed_loop.session_mut().sim_mut(),
         None,
         &paths,
         &[],
         RENDER_SIZE,
-        out,
+        &out,
     )
-    .with_context(|| format!("rendering {}", out.display()))
+    .with_context(|| format!("rendering {}", out.display()))?;
+    Ok(Render {
+        caption,
+        file: PathBuf::from(file),
+    })
 }
 
 /// Runs everything `args` asks for and writes the report; returns its folder.
@@ -375,15 +401,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
 
     if wants(Experiment::Assembly) || wants(Experiment::Sensitivity) {
         // The scene's goals are the candidates; a probe session reads them.
-        let probe = context.open(
-            "assembly",
-            &LoopRequest {
-                policy: Policy::MostUncertain,
-                seed: args.seed,
-                u_trig: args.u_trig,
-                model: &fitted,
-            },
-        )?;
+        let probe = context.open_with("assembly", Policy::MostUncertain, &fitted)?;
         let targets = scene_targets(probe.session());
         drop(probe);
         fig5_targets = targets
@@ -413,28 +431,19 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             if !args.no_renders
                 && let Some(run) = assembly.runs.iter().find(|r| !r.executions.is_empty())
             {
-                let mut closed_loop = new_assembly_loop(LoopRequest {
-                    policy: run.policy,
-                    seed: args.seed,
-                    u_trig: args.u_trig,
-                    model: &fitted,
-                })?;
-                let executed: Vec<Vec<Point3>> =
-                    run.executions.iter().map(|e| e.executed.clone()).collect();
-                render(
+                let mut closed_loop = context.open_with("assembly", run.policy, &fitted)?;
+                data.renders.push(render(
                     &mut closed_loop,
                     &run.demonstrations,
-                    &executed,
-                    &dir.join("render_assembly.png"),
-                )?;
-                data.renders.push(Render {
-                        caption: format!(
-                            "Assembly scene: the demonstrations of {} run {} (red) and the executed primitives (blue)",
-                            run.policy.label(),
-                            run.run
-                        ),
-                        file: PathBuf::from("render_assembly.png"),
-                    });
+                    &run.executions,
+                    &dir,
+                    "render_assembly.png",
+                    format!(
+                        "Assembly scene: the demonstrations of {} run {} (red) and the executed primitives (blue)",
+                        run.policy.label(),
+                        run.run
+                    ),
+                )?);
             }
             data.assembly = Some(assembly);
         }
@@ -464,15 +473,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
 
     if wants(Experiment::Contextual) {
         progress.set_message("E2 contextual (table scene)");
-        let mut closed_loop = context.open(
-            "table",
-            &LoopRequest {
-                policy: Policy::MostUncertain,
-                seed: args.seed,
-                u_trig: args.u_trig,
-                model: &fitted,
-            },
-        )?;
+        let mut closed_loop = context.open_with("table", Policy::MostUncertain, &fitted)?;
         let goals = scene_targets(closed_loop.session());
         let (training, tests): (Vec<Target>, Vec<Target>) = goals
             .into_iter()
@@ -490,22 +491,14 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         )?;
         data.calibration.extend(pairs);
         if !args.no_renders {
-            let executed: Vec<Vec<Point3>> = contextual
-                .executions
-                .iter()
-                .map(|e| e.executed.clone())
-                .collect();
-            render(
+            data.renders.push(render(
                 &mut closed_loop,
                 &contextual.demonstrations,
-                &executed,
-                &dir.join("render_table.png"),
-            )?;
-            data.renders.push(Render {
-                caption: "Table scene: demonstrations (red) and executed generalisations (blue)"
-                    .into(),
-                file: PathBuf::from("render_table.png"),
-            });
+                &contextual.executions,
+                &dir,
+                "render_table.png",
+                "Table scene: demonstrations (red) and executed generalisations (blue)".into(),
+            )?);
         }
         data.contextual = Some(contextual);
         progress.inc(1);
@@ -530,15 +523,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             context.session.teacher,
             context.session.control_period,
         )?;
-        let mut closed_loop = context.open(
-            "free",
-            &LoopRequest {
-                policy: Policy::MostUncertain,
-                seed: args.seed,
-                u_trig: args.u_trig,
-                model: &fitted,
-            },
-        )?;
+        let mut closed_loop = context.open_with("free", Policy::MostUncertain, &fitted)?;
         let (coverage, pairs) = run_coverage(
             &mut closed_loop,
             &initial,
@@ -554,21 +539,14 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
                 .cloned()
                 .chain(coverage.added().map(|g| g.path.clone()))
                 .collect();
-            let executed: Vec<Vec<Point3>> = coverage
-                .executions
-                .iter()
-                .map(|e| e.executed.clone())
-                .collect();
-            render(
+            data.renders.push(render(
                 &mut closed_loop,
                 &taught,
-                &executed,
-                &dir.join("render_free.png"),
-            )?;
-            data.renders.push(Render {
-                caption: "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
-                file: PathBuf::from("render_free.png"),
-            });
+                &coverage.executions,
+                &dir,
+                "render_free.png",
+                "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
+            )?);
         }
         data.coverage = Some(coverage);
         progress.inc(1);

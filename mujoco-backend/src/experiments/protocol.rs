@@ -85,6 +85,27 @@ fn step_error<E: std::error::Error + Send + Sync + 'static>(
     }
 }
 
+/// The teacher demonstrates `target` (Algorithm 1, line 8).
+fn teach<L: ClosedLoop>(
+    closed_loop: &mut L,
+    target: &Target,
+) -> Result<Vec<Point3>, ExperimentError> {
+    closed_loop
+        .teach(target)
+        .map_err(step_error(format!("teaching {}", target.name)))
+}
+
+/// The teacher demonstrates every target in turn.
+fn teach_all<L: ClosedLoop>(
+    closed_loop: &mut L,
+    targets: &[Target],
+) -> Result<Vec<Vec<Point3>>, ExperimentError> {
+    targets
+        .iter()
+        .map(|target| teach(closed_loop, target))
+        .collect()
+}
+
 /// A model variant: a name and the FMU parameters that make it (DESIGN.md §3).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelVariant {
@@ -196,10 +217,7 @@ pub fn assembly_run<L: ClosedLoop>(
     let mut pairs = Vec::new();
     let mut intended_cache = Vec::new();
     let all_confident = loop {
-        let demo = closed_loop
-            .teach(&targets[request])
-            .map_err(step_error(format!("teaching {}", targets[request].name)))?;
-        demonstrations.push(demo);
+        demonstrations.push(teach(closed_loop, &targets[request])?);
         demonstrated[request] = true;
         let ranking = ranking_of(closed_loop, targets.len())?;
         let predictions = closed_loop
@@ -366,14 +384,7 @@ pub fn run_contextual<L: ClosedLoop>(
     if training.is_empty() || tests.is_empty() {
         return Err(ExperimentError::NoTargets("the contextual experiment"));
     }
-    let mut demonstrations = Vec::new();
-    for target in training {
-        demonstrations.push(
-            closed_loop
-                .teach(target)
-                .map_err(step_error(format!("teaching {}", target.name)))?,
-        );
-    }
+    let demonstrations = teach_all(closed_loop, training)?;
     let predictions = closed_loop
         .predict(tests)
         .map_err(step_error("predicting"))?;
@@ -427,14 +438,7 @@ pub fn run_coverage<L: ClosedLoop>(
     if initial.is_empty() || goals.is_empty() {
         return Err(ExperimentError::NoTargets("the coverage experiment"));
     }
-    let mut initial_paths = Vec::new();
-    for target in initial {
-        initial_paths.push(
-            closed_loop
-                .teach(target)
-                .map_err(step_error(format!("teaching {}", target.name)))?,
-        );
-    }
+    let initial_paths = teach_all(closed_loop, initial)?;
     let mut records = Vec::new();
     let mut executions = Vec::new();
     let mut pairs = Vec::new();
@@ -457,12 +461,7 @@ pub fn run_coverage<L: ClosedLoop>(
             .map_err(step_error(format!("attempting {}", goal.name)))?;
         let (requested, path) = match (attempt.confident, attempt.generalised) {
             (true, Some(path)) => (false, path),
-            _ => {
-                let demo = closed_loop
-                    .teach(goal)
-                    .map_err(step_error(format!("teaching {}", goal.name)))?;
-                (true, demo)
-            }
+            _ => (true, teach(closed_loop, goal)?),
         };
         executions.extend(attempt.execution);
         records.push(CoverageGoal {

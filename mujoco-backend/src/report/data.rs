@@ -365,17 +365,7 @@ struct SensitivityCsvRow<'a> {
 /// Writes `data.json` (everything) and the flat CSV files into `dir`; returns the
 /// paths written, relative to `dir`.
 pub fn write_data_files(dir: &Path, data: &ReportData) -> Result<Vec<PathBuf>, DataError> {
-    let mut written = Vec::new();
-    let json_path = dir.join("data.json");
-    let file = File::create(&json_path).map_err(|source| DataError::Io {
-        path: json_path.clone(),
-        source,
-    })?;
-    serde_json::to_writer(BufWriter::new(file), data).map_err(|source| DataError::Json {
-        path: json_path,
-        source,
-    })?;
-    written.push(PathBuf::from("data.json"));
+    let mut written = vec![write_json(dir, "data.json", data, JsonLayout::Compact)?];
 
     let mut executions = Vec::new();
     if let Some(assembly) = &data.assembly {
@@ -524,6 +514,34 @@ fn execution_row<'a>(experiment: &'a str, run: &str, execution: &'a Execution) -
             .fold(0.0, f64::max),
         contact_bodies: bodies.join(";"),
     }
+}
+
+/// Whitespace of a JSON file: compact for the bulky raw data, indented for short summaries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JsonLayout {
+    Compact,
+    Pretty,
+}
+
+/// Writes `value` as `<dir>/<name>`; returns `name`.
+pub fn write_json<T: Serialize>(
+    dir: &Path,
+    name: &str,
+    value: &T,
+    layout: JsonLayout,
+) -> Result<PathBuf, DataError> {
+    let path = dir.join(name);
+    let file = File::create(&path).map_err(|source| DataError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    let writer = BufWriter::new(file);
+    match layout {
+        JsonLayout::Compact => serde_json::to_writer(writer, value),
+        JsonLayout::Pretty => serde_json::to_writer_pretty(writer, value),
+    }
+    .map_err(|source| DataError::Json { path, source })?;
+    Ok(PathBuf::from(name))
 }
 
 fn write_csv<T: Serialize>(dir: &Path, name: &str, rows: &[T]) -> Result<PathBuf, DataError> {

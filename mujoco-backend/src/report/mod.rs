@@ -8,8 +8,6 @@ pub mod figures;
 pub mod hull;
 pub mod markdown;
 
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -37,11 +35,6 @@ pub enum ReportError {
     Io {
         path: PathBuf,
         source: std::io::Error,
-    },
-    #[error("cannot write JSON to {path}: {source}")]
-    Json {
-        path: PathBuf,
-        source: serde_json::Error,
     },
 }
 
@@ -138,18 +131,12 @@ pub fn write_report(
         coverage_volumes: data.coverage.as_ref().map(coverage_volumes).transpose()?,
         calibration: calibration_by_model(data, options.calibration_bins)?,
     };
-    let summary_path = dir.join("summary.json");
-    let file = File::create(&summary_path).map_err(|source| ReportError::Io {
-        path: summary_path.clone(),
-        source,
-    })?;
-    serde_json::to_writer_pretty(BufWriter::new(file), &derived).map_err(|source| {
-        ReportError::Json {
-            path: summary_path,
-            source,
-        }
-    })?;
-    data_files.push(PathBuf::from("summary.json"));
+    data_files.push(data::write_json(
+        dir,
+        "summary.json",
+        &derived,
+        data::JsonLayout::Pretty,
+    )?);
     let figures = figures::write_figures(
         dir,
         data,
