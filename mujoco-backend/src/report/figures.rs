@@ -7,7 +7,9 @@
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
+use plotters::chart::MeshStyle;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::calibration::CALIBRATED_RATIO;
@@ -63,21 +65,80 @@ fn save(dir: &Path, figure: &impl Figure) -> Result<Vec<PathBuf>, FigureError> {
     };
     let svg = PathBuf::from(format!("{stem}.svg"));
     let png = PathBuf::from(format!("{stem}.png"));
-    {
-        let path = dir.join(&svg);
-        let root = SVGBackend::new(&path, figure.size()).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_error).map_err(failed)?;
-        figure.draw(&root).map_err(failed)?;
-        root.present().map_err(draw_error).map_err(failed)?;
-    }
-    {
-        let path = dir.join(&png);
-        let root = BitMapBackend::new(&path, figure.size()).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_error).map_err(failed)?;
-        figure.draw(&root).map_err(failed)?;
-        root.present().map_err(draw_error).map_err(failed)?;
-    }
+    let svg_path = dir.join(&svg);
+    draw_on_white(
+        SVGBackend::new(&svg_path, figure.size()).into_drawing_area(),
+        figure,
+    )
+    .map_err(failed)?;
+    let png_path = dir.join(&png);
+    draw_on_white(
+        BitMapBackend::new(&png_path, figure.size()).into_drawing_area(),
+        figure,
+    )
+    .map_err(failed)?;
     Ok(vec![svg, png])
+}
+
+/// Draws `figure` on a white `root` and finishes the file.
+fn draw_on_white<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    figure: &impl Figure,
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(draw_error)?;
+    figure.draw(&root)?;
+    root.present().map_err(draw_error)
+}
+
+/// Pixel sizes of a chart's caption font, margin and axis label areas.
+#[derive(Debug, Clone, Copy)]
+struct ChartLayout {
+    caption_size: u32,
+    margin: u32,
+    x_label_area: u32,
+    y_label_area: u32,
+}
+
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A chart on `area` with `caption` above it and the given axis ranges.
+fn chart_on<'a, DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    caption: &str,
+    layout: ChartLayout,
+    x_range: Range<f64>,
+    y_range: Range<f64>,
+) -> Result<Chart<'a, DB>, String> {
+    ChartBuilder::on(area)
+        .caption(caption, (FONT, layout.caption_size))
+        .margin(layout.margin)
+        .x_label_area_size(layout.x_label_area)
+        .y_label_area_size(layout.y_label_area)
+        .build_cartesian_2d(x_range, y_range)
+        .map_err(draw_error)
+}
+
+/// Axis descriptions, the light grid's style and the text sizes of a chart's mesh.
+struct MeshLook<'s> {
+    x_desc: &'s str,
+    y_desc: &'s str,
+    grid: ShapeStyle,
+    label_size: u32,
+    desc_size: u32,
+}
+
+/// The mesh of `chart` styled by `look`; the caller adds what is particular and draws it.
+fn mesh<'a, 'b, DB: DrawingBackend>(
+    chart: &'b mut Chart<'a, DB>,
+    look: MeshLook<'_>,
+) -> MeshStyle<'a, 'b, RangedCoordf64, RangedCoordf64, DB> {
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(look.x_desc)
+        .y_desc(look.y_desc)
+        .light_line_style(look.grid)
+        .label_style((FONT, look.label_size))
+        .axis_desc_style((FONT, look.desc_size));
+    mesh
 }
 
 /// A view of the workspace: which two axes a 3-D point is projected on.
@@ -190,25 +251,26 @@ impl WorkspacePanel<'_> {
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let (x_range, y_range) =
             equal_aspect_ranges(self.extent.iter().copied(), plot_pixels(area));
-        let mut chart = ChartBuilder::on(area)
-            .caption(&self.title, (FONT, 18))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(55)
-            .build_cartesian_2d(x_range, y_range)
-            .map_err(draw_error)?;
+        let layout = ChartLayout {
+            caption_size: 18,
+            margin: 10,
+            x_label_area: 40,
+            y_label_area: 55,
+        };
+        let mut chart = chart_on(area, &self.title, layout, x_range, y_range)?;
         let (x_desc, y_desc) = self.plane.axis_names();
-        chart
-            .configure_mesh()
-            .x_desc(x_desc)
-            .y_desc(y_desc)
+        let look = MeshLook {
+            x_desc,
+            y_desc,
+            grid: WHITE.mix(0.0).into(),
+            label_size: 13,
+            desc_size: 14,
+        };
+        mesh(&mut chart, look)
             .x_labels(6)
             .y_labels(6)
             .x_label_formatter(&tick_label)
             .y_label_formatter(&tick_label)
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
-            .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(draw_error)?;
         let plane = self.plane;
@@ -456,21 +518,25 @@ impl Figure for TargetUncertaintyFigure<'_> {
             .iter()
             .map(|s| self.assembly.targets[s.requested].name.as_str())
             .collect();
-        let mut chart = ChartBuilder::on(root)
-            .caption(
-                format!(
-                    "Fig. 5 — uncertainty of {} objects over the requests ({} policy, run {})",
-                    self.shown.len(),
-                    self.run.policy.label(),
-                    self.run.run
-                ),
-                (FONT, 18),
-            )
-            .margin(15)
-            .x_label_area_size(50)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.5..steps.len() as f64 + 0.5, 0.0..u_max * 1.1)
-            .map_err(draw_error)?;
+        let caption = format!(
+            "Fig. 5 — uncertainty of {} objects over the requests ({} policy, run {})",
+            self.shown.len(),
+            self.run.policy.label(),
+            self.run.run
+        );
+        let layout = ChartLayout {
+            caption_size: 18,
+            margin: 15,
+            x_label_area: 50,
+            y_label_area: 60,
+        };
+        let mut chart = chart_on(
+            root,
+            &caption,
+            layout,
+            0.5..steps.len() as f64 + 0.5,
+            0.0..u_max * 1.1,
+        )?;
         let label_of = |x: &f64| {
             let k = x.round() as usize;
             if (x - x.round()).abs() < 1e-6 && (1..=order.len()).contains(&k) {
@@ -479,15 +545,16 @@ impl Figure for TargetUncertaintyFigure<'_> {
                 String::new()
             }
         };
-        chart
-            .configure_mesh()
-            .x_desc("request number: object demonstrated")
-            .y_desc("uncertainty u, Eq. 5 (m)")
+        let look = MeshLook {
+            x_desc: "request number: object demonstrated",
+            y_desc: "uncertainty u, Eq. 5 (m)",
+            grid: LIGHT_GRID.into(),
+            label_size: 12,
+            desc_size: 14,
+        };
+        mesh(&mut chart, look)
             .x_labels(steps.len() + 1)
             .x_label_formatter(&label_of)
-            .light_line_style(LIGHT_GRID)
-            .label_style((FONT, 12))
-            .axis_desc_style((FONT, 14))
             .draw()
             .map_err(draw_error)?;
         for (series_index, &target) in self.shown.iter().enumerate() {
@@ -621,19 +688,23 @@ impl Figure for PolicyUncertaintyFigure<'_> {
         let u_trig = self.assembly.u_trig;
         for (k, (area, stats)) in areas.iter().zip(&statistics).enumerate() {
             let below = stats.iter().filter(|(m, _)| *m < u_trig).count();
-            let mut chart = ChartBuilder::on(area)
-                .caption(
-                    format!(
-                        "after request {}: {below}/{n_targets} means below u_trig",
-                        k + 1
-                    ),
-                    (FONT, 15),
-                )
-                .margin(8)
-                .x_label_area_size(35)
-                .y_label_area_size(50)
-                .build_cartesian_2d(0.5..n_targets as f64 + 0.5, 0.0..y_max)
-                .map_err(draw_error)?;
+            let caption = format!(
+                "after request {}: {below}/{n_targets} means below u_trig",
+                k + 1
+            );
+            let layout = ChartLayout {
+                caption_size: 15,
+                margin: 8,
+                x_label_area: 35,
+                y_label_area: 50,
+            };
+            let mut chart = chart_on(
+                area,
+                &caption,
+                layout,
+                0.5..n_targets as f64 + 0.5,
+                0.0..y_max,
+            )?;
             let object_label = |x: &f64| {
                 if (x - x.round()).abs() < 1e-6 {
                     format!("{}", x.round() as usize)
@@ -641,16 +712,17 @@ impl Figure for PolicyUncertaintyFigure<'_> {
                     String::new()
                 }
             };
-            chart
-                .configure_mesh()
+            let look = MeshLook {
+                x_desc: "object",
+                y_desc: "u (m)",
+                grid: LIGHT_GRID.into(),
+                label_size: 12,
+                desc_size: 13,
+            };
+            mesh(&mut chart, look)
                 .disable_x_mesh()
                 .x_labels(n_targets + 1)
                 .x_label_formatter(&object_label)
-                .light_line_style(LIGHT_GRID)
-                .x_desc("object")
-                .y_desc("u (m)")
-                .label_style((FONT, 12))
-                .axis_desc_style((FONT, 13))
                 .draw()
                 .map_err(draw_error)?;
             chart
@@ -874,25 +946,27 @@ impl Figure for CalibrationFigure<'_> {
             .flat_map(|p| [p.uncertainty, p.true_error])
             .fold(self.u_trig, f64::max)
             * 1.08;
-        let mut chart = ChartBuilder::on(root)
-            .caption(
-                "Calibration — true error against predicted uncertainty",
-                (FONT, 20),
-            )
-            .margin(15)
-            .x_label_area_size(50)
-            .y_label_area_size(65)
-            .build_cartesian_2d(0.0..limit, 0.0..limit)
-            .map_err(draw_error)?;
-        chart
-            .configure_mesh()
-            .x_desc("uncertainty u, Eq. 5 (m)")
-            .y_desc("true error vs. intended path (m)")
-            .light_line_style(LIGHT_GRID)
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 15))
-            .draw()
-            .map_err(draw_error)?;
+        let layout = ChartLayout {
+            caption_size: 20,
+            margin: 15,
+            x_label_area: 50,
+            y_label_area: 65,
+        };
+        let mut chart = chart_on(
+            root,
+            "Calibration — true error against predicted uncertainty",
+            layout,
+            0.0..limit,
+            0.0..limit,
+        )?;
+        let look = MeshLook {
+            x_desc: "uncertainty u, Eq. 5 (m)",
+            y_desc: "true error vs. intended path (m)",
+            grid: LIGHT_GRID.into(),
+            label_size: 13,
+            desc_size: 15,
+        };
+        mesh(&mut chart, look).draw().map_err(draw_error)?;
         let grey = RGBColor(110, 110, 110);
         chart
             .draw_series(LineSeries::new(
