@@ -47,7 +47,6 @@ pub enum FigureError {
 
 /// A figure that can be drawn on any plotters backend.
 trait Figure {
-    fn stem(&self) -> &str;
     fn size(&self) -> (u32, u32);
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
 }
@@ -57,8 +56,7 @@ fn draw_error<E: std::fmt::Display>(error: E) -> String {
 }
 
 /// Writes `figure` as `<dir>/<stem>.svg` and `.png`; returns both paths relative to `dir`.
-fn save(dir: &Path, figure: &impl Figure) -> Result<Vec<PathBuf>, FigureError> {
-    let stem = figure.stem();
+fn save(dir: &Path, stem: &str, figure: &impl Figure) -> Result<Vec<PathBuf>, FigureError> {
     let failed = |message: String| FigureError::Draw {
         stem: stem.to_owned(),
         message,
@@ -407,7 +405,6 @@ fn prediction_extent(plane: Plane, prediction: &Prediction) -> Vec<(f64, f64)> {
 struct PredictionsFigure<'a> {
     assembly: &'a AssemblyResult,
     run: &'a AssemblyRun,
-    stem: String,
 }
 
 impl PredictionsFigure<'_> {
@@ -422,10 +419,6 @@ impl PredictionsFigure<'_> {
 }
 
 impl Figure for PredictionsFigure<'_> {
-    fn stem(&self) -> &str {
-        &self.stem
-    }
-
     fn size(&self) -> (u32, u32) {
         (560 * self.snapshots().len().max(1) as u32, 620)
     }
@@ -500,10 +493,6 @@ struct TargetUncertaintyFigure<'a> {
 }
 
 impl Figure for TargetUncertaintyFigure<'_> {
-    fn stem(&self) -> &str {
-        "fig5_screws_uncertainty"
-    }
-
     fn size(&self) -> (u32, u32) {
         (800, 520)
     }
@@ -613,7 +602,6 @@ fn mean_std(values: &[f64]) -> (f64, f64) {
 struct PolicyUncertaintyFigure<'a> {
     assembly: &'a AssemblyResult,
     policy: Policy,
-    stem: String,
 }
 
 impl PolicyUncertaintyFigure<'_> {
@@ -640,10 +628,6 @@ impl PolicyUncertaintyFigure<'_> {
 }
 
 impl Figure for PolicyUncertaintyFigure<'_> {
-    fn stem(&self) -> &str {
-        &self.stem
-    }
-
     fn size(&self) -> (u32, u32) {
         let columns = self.panels().clamp(1, 4) as u32;
         let rows = self.panels().div_ceil(4).max(1) as u32;
@@ -766,10 +750,6 @@ struct ContextualFigure<'a> {
 }
 
 impl Figure for ContextualFigure<'_> {
-    fn stem(&self) -> &str {
-        "fig7_contextual"
-    }
-
     fn size(&self) -> (u32, u32) {
         (1200, 620)
     }
@@ -843,10 +823,6 @@ struct CoverageFigure<'a> {
 }
 
 impl Figure for CoverageFigure<'_> {
-    fn stem(&self) -> &str {
-        "fig8_coverage"
-    }
-
     fn size(&self) -> (u32, u32) {
         (1500, 1000)
     }
@@ -931,10 +907,6 @@ struct CalibrationFigure<'a> {
 }
 
 impl Figure for CalibrationFigure<'_> {
-    fn stem(&self) -> &str {
-        "calibration"
-    }
-
     fn size(&self) -> (u32, u32) {
         (820, 760)
     }
@@ -1068,11 +1040,8 @@ pub fn write_figures(
             if run.steps.iter().any(|s| !s.predictions.is_empty()) {
                 written.extend(save(
                     dir,
-                    &PredictionsFigure {
-                        assembly,
-                        run,
-                        stem: "fig4_predictions".into(),
-                    },
+                    "fig4_predictions",
+                    &PredictionsFigure { assembly, run },
                 )?);
             }
             if !fig5_targets.is_empty() && !run.steps.is_empty() {
@@ -1081,6 +1050,7 @@ pub fn write_figures(
                 }
                 written.extend(save(
                     dir,
+                    "fig5_screws_uncertainty",
                     &TargetUncertaintyFigure {
                         assembly,
                         run,
@@ -1093,24 +1063,30 @@ pub fn write_figures(
             if assembly.runs_of(policy).any(|r| !r.steps.is_empty()) {
                 written.extend(save(
                     dir,
-                    &PolicyUncertaintyFigure {
-                        assembly,
-                        policy,
-                        stem: format!("fig6{letter}_{}", policy.slug()),
-                    },
+                    &format!("fig6{letter}_{}", policy.slug()),
+                    &PolicyUncertaintyFigure { assembly, policy },
                 )?);
             }
         }
     }
     if let Some(contextual) = &data.contextual {
-        written.extend(save(dir, &ContextualFigure { contextual })?);
+        written.extend(save(
+            dir,
+            "fig7_contextual",
+            &ContextualFigure { contextual },
+        )?);
     }
     if let (Some(coverage), Some(volumes)) = (&data.coverage, volumes) {
-        written.extend(save(dir, &CoverageFigure { coverage, volumes })?);
+        written.extend(save(
+            dir,
+            "fig8_coverage",
+            &CoverageFigure { coverage, volumes },
+        )?);
     }
     if !data.calibration.is_empty() {
         written.extend(save(
             dir,
+            "calibration",
             &CalibrationFigure {
                 pairs: &data.calibration,
                 u_trig: data.u_trig,
