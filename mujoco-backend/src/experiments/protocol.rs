@@ -106,6 +106,23 @@ fn teach_all<L: ClosedLoop>(
         .collect()
 }
 
+/// The learner attempts every target in turn (executing the confident ones); the
+/// executions that happened. `during` names the step in errors.
+fn executions_of<L: ClosedLoop>(
+    closed_loop: &mut L,
+    targets: &[Target],
+    during: &str,
+) -> Result<Vec<Execution>, ExperimentError> {
+    let mut executions = Vec::new();
+    for target in targets {
+        let attempt = closed_loop
+            .attempt(target)
+            .map_err(step_error(format!("{during} {}", target.name)))?;
+        executions.extend(attempt.execution);
+    }
+    Ok(executions)
+}
+
 /// A model variant: a name and the FMU parameters that make it (DESIGN.md §3).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelVariant {
@@ -256,15 +273,11 @@ pub fn assembly_run<L: ClosedLoop>(
             step: steps.len(),
         })?;
     };
-    let mut executions = Vec::new();
-    if execute {
-        for target in targets {
-            let attempt = closed_loop
-                .attempt(target)
-                .map_err(step_error(format!("executing {}", target.name)))?;
-            executions.extend(attempt.execution);
-        }
-    }
+    let executions = if execute {
+        executions_of(closed_loop, targets, "executing")?
+    } else {
+        Vec::new()
+    };
     Ok((
         AssemblyRun {
             policy,
@@ -404,13 +417,7 @@ pub fn run_contextual<L: ClosedLoop>(
         u_trig,
         &mut Vec::new(),
     )?;
-    let mut executions = Vec::new();
-    for target in tests {
-        let attempt = closed_loop
-            .attempt(target)
-            .map_err(step_error(format!("attempting {}", target.name)))?;
-        executions.extend(attempt.execution);
-    }
+    let executions = executions_of(closed_loop, tests, "attempting")?;
     Ok((
         ContextualResult {
             u_trig,

@@ -336,21 +336,16 @@ impl WorkspacePanel<'_> {
                 ))
                 .map_err(draw_error)?;
             let confident = prediction.uncertainty < self.u_trig;
-            if confident && legend_confident {
-                legend_confident = false;
+            let (unlabelled, relation) = if confident {
+                (&mut legend_confident, "<")
+            } else {
+                (&mut legend_uncertain, "≥")
+            };
+            if *unlabelled {
+                *unlabelled = false;
                 series
                     .label(format!(
-                        "prediction, u < {:.0} cm (±1σ)",
-                        self.u_trig * 100.0
-                    ))
-                    .legend(move |(x, y)| {
-                        PathElement::new([(x, y), (x + 18, y)], color.stroke_width(2))
-                    });
-            } else if !confident && legend_uncertain {
-                legend_uncertain = false;
-                series
-                    .label(format!(
-                        "prediction, u ≥ {:.0} cm (±1σ)",
+                        "prediction, u {relation} {:.0} cm (±1σ)",
                         self.u_trig * 100.0
                     ))
                     .legend(move |(x, y)| {
