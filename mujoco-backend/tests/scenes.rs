@@ -4,10 +4,10 @@
 
 use gpdmp_host::ik::HandKinematics;
 use gpdmp_host::pose::Pose;
-use gpdmp_host::rehearsal::rehearse;
+use gpdmp_host::rehearsal::{Rehearsal, rehearse};
 use gpdmp_host::scene::{self, Goal};
 use gpdmp_host::sim::ArmSim;
-use gpdmp_host::teacher::{Teacher, TeacherSettings};
+use gpdmp_host::teacher::{Teacher, TeacherError, TeacherSettings};
 use nalgebra::Vector3;
 use rand::SeedableRng;
 
@@ -16,6 +16,18 @@ fn setup(name: &str) -> (ArmSim, HandKinematics) {
     let start = sim.layout().start_posture(sim.model());
     let kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
     (sim, kinematics)
+}
+
+/// The teacher's demonstration of `goal` from the scene's start, at the session's 100 Hz
+/// control rate, held 0.3 s at the end.
+fn rehearse_at_100_hz(
+    sim: &mut ArmSim,
+    teacher: &Teacher,
+    kinematics: &mut HandKinematics,
+    goal: &Goal,
+    rng: &mut impl rand::Rng,
+) -> Result<Rehearsal, TeacherError> {
+    rehearse(sim, teacher, kinematics, goal, 0.01, 0.3, rng)
 }
 
 #[test]
@@ -47,16 +59,8 @@ fn every_goal_is_demonstrated_to_within_a_millimetre_without_contact() {
         let teacher = Teacher::new(scene::obstacles(&sim), TeacherSettings::default());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         for goal in scene::goals(&sim) {
-            let r = rehearse(
-                &mut sim,
-                &teacher,
-                &mut kinematics,
-                &goal,
-                0.01,
-                0.3,
-                &mut rng,
-            )
-            .unwrap_or_else(|e| panic!("{name}/{}: {e}", goal.name));
+            let r = rehearse_at_100_hz(&mut sim, &teacher, &mut kinematics, &goal, &mut rng)
+                .unwrap_or_else(|e| panic!("{name}/{}: {e}", goal.name));
             assert!(
                 r.metrics.final_position_error < 1e-3,
                 "{name}/{}: {} m",
@@ -89,16 +93,8 @@ fn the_low_pole_block_is_demonstrated_whatever_the_teachers_variability() {
         .clone();
     for seed in 0..16 {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let r = rehearse(
-            &mut sim,
-            &teacher,
-            &mut kinematics,
-            &goal,
-            0.01,
-            0.3,
-            &mut rng,
-        )
-        .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        let r = rehearse_at_100_hz(&mut sim, &teacher, &mut kinematics, &goal, &mut rng)
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         assert!(
             r.metrics.final_position_error < 1e-3,
             "seed {seed}: {} m",
@@ -122,16 +118,7 @@ fn a_straight_reach_under_the_table_is_reported_as_contacts_with_the_table() {
     let careless = Teacher::new(Vec::new(), TeacherSettings::default());
     let goal = goal_under_the_table(&sim.hand_pose());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let r = rehearse(
-        &mut sim,
-        &careless,
-        &mut kinematics,
-        &goal,
-        0.01,
-        0.3,
-        &mut rng,
-    )
-    .unwrap();
+    let r = rehearse_at_100_hz(&mut sim, &careless, &mut kinematics, &goal, &mut rng).unwrap();
     assert!(!r.metrics.contacts.is_empty(), "no contact reported");
     let table = r
         .metrics

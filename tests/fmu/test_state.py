@@ -7,10 +7,8 @@ from gpdmp_fmu import Q_HOME, Q_REACH, teach
 OUTPUTS = ["uncertainty", "phase", "ik_residual"] + [f"q_ref[{i}]" for i in range(1, 8)]
 
 
-def taught(make_slave, arm, **start):
-    slave = make_slave().instantiate().initialize(duration=1.0, **start)
-    slave.set_q(Q_HOME)
-    slave.step()
+def teach_and_aim_nearby(slave, arm):
+    """Teaches the reach from Q_HOME to Q_REACH, then sets a goal 1.7 cm from its end."""
     teach(slave, Q_HOME, Q_REACH)
     slave.set_q(Q_HOME)
     goal, quat = arm.forward(Q_REACH)
@@ -18,6 +16,13 @@ def taught(make_slave, arm, **start):
     slave.set(goal__x=goal[0], goal__y=goal[1], goal__z=goal[2])
     slave.set(goal__qw=quat[0], goal__qx=quat[1], goal__qy=quat[2], goal__qz=quat[3])
     slave.step()
+
+
+def taught(make_slave, arm, **start):
+    slave = make_slave().instantiate().initialize(duration=1.0, **start)
+    slave.set_q(Q_HOME)
+    slave.step()
+    teach_and_aim_nearby(slave, arm)
     return slave
 
 
@@ -94,12 +99,6 @@ def test_reset_gives_the_same_outputs_again(make_slave, arm):
     slave.set(duration=1.0)
     slave.set_q(Q_HOME)
     slave.step()
-    teach(slave, Q_HOME, Q_REACH)
-    slave.set_q(Q_HOME)
-    goal, quat = arm.forward(Q_REACH)
-    goal = goal + np.array([0.01, 0.01, -0.01])
-    slave.set(goal__x=goal[0], goal__y=goal[1], goal__z=goal[2])
-    slave.set(goal__qw=quat[0], goal__qx=quat[1], goal__qy=quat[2], goal__qz=quat[3])
-    slave.step()
+    teach_and_aim_nearby(slave, arm)
     second = run(slave)
     np.testing.assert_array_equal(first, second)
