@@ -37,13 +37,13 @@ impl Display for Urdf<'_> {
             let joint = &link.joint;
             let (lower, upper) = joint.range();
             write_link(f, &link.body)?;
-            writeln!(f, r#"  <joint name="{}" type="revolute">"#, joint.name)?;
-            writeln!(f, r#"    <parent link="{parent}"/>"#)?;
-            writeln!(f, r#"    <child link="{}"/>"#, link.body.name)?;
-            writeln!(
+            write_joint_frame(
                 f,
-                r#"    <origin xyz="{}" rpy="0 0 0"/>"#,
-                Numbers(&link.origin)
+                joint.name,
+                "revolute",
+                parent,
+                link.body.name,
+                &link.origin,
             )?;
             writeln!(f, r#"    <axis xyz="{}"/>"#, Numbers(&joint.axis.unit()))?;
             writeln!(
@@ -62,20 +62,29 @@ impl Display for Urdf<'_> {
 
         let tool = &arm.tool;
         write_link(f, &tool.body)?;
-        writeln!(f, r#"  <joint name="{}" type="fixed">"#, tool.joint)?;
-        writeln!(f, r#"    <parent link="{parent}"/>"#)?;
-        writeln!(f, r#"    <child link="{}"/>"#, tool.body.name)?;
-        writeln!(
-            f,
-            r#"    <origin xyz="{}" rpy="0 0 0"/>"#,
-            Numbers(&tool.origin)
-        )?;
+        write_joint_frame(f, tool.joint, "fixed", parent, tool.body.name, &tool.origin)?;
         writeln!(f, "  </joint>")?;
         writeln!(f, "</robot>")
     }
 }
 
 /// One `<link>` with its inertial, and the body's cylinder as visual and collision.
+/// The opening of a `<joint>`: its name and type, the links it joins and its origin
+/// (every frame of the arm is parallel to its parent's, so `rpy` is zero).
+fn write_joint_frame(
+    f: &mut Formatter<'_>,
+    name: &str,
+    kind: &str,
+    parent: &str,
+    child: &str,
+    origin: &[f64; 3],
+) -> fmt::Result {
+    writeln!(f, r#"  <joint name="{name}" type="{kind}">"#)?;
+    writeln!(f, r#"    <parent link="{parent}"/>"#)?;
+    writeln!(f, r#"    <child link="{child}"/>"#)?;
+    writeln!(f, r#"    <origin xyz="{}" rpy="0 0 0"/>"#, Numbers(origin))
+}
+
 fn write_link(f: &mut Formatter<'_>, body: &Body) -> fmt::Result {
     let shell = &body.shell;
     let [ixx, iyy, izz] = body.principal_inertia();
