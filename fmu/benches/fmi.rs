@@ -9,10 +9,8 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gpdmp::fmi2::exports::*;
-use gpdmp::fmi2::ffi::{
-    fmi2CallbackFunctions, fmi2CoSimulation, fmi2Component, fmi2OK, fmi2Status,
-};
+use fmi2_cs::ffi::{fmi2CallbackFunctions, fmi2CoSimulation, fmi2Component, fmi2OK, fmi2Status};
+use gpdmp::exports::*;
 use gpdmp::kinematics::Arm;
 use gpdmp::variables::{Variable, guid, table};
 

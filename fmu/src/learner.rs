@@ -25,12 +25,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::demonstration::Demonstration;
 use crate::dmp::{CartesianDmp, DmpRollout, DmpSettings};
-use crate::fmi2::model::{Failure, Model, Notes, ScalarVariable};
 use crate::gp::{AmplitudeTreatment, GpSettings, TrajectoryGp};
 use crate::kinematics::{Arm, IkSettings, IkSolver};
 use crate::library::Library;
 use crate::policy::{RequestPolicy, next_request};
 use crate::variables::{self, MAX_CANDIDATES, N_JOINTS, Var, Variable};
+use fmi2_cs::model::{Failure, LogCategory, Model, Notes, ScalarVariable};
 
 /// File name of the arm's URDF inside the FMU's `resources/`.
 pub const URDF_RESOURCE: &str = "lwr.urdf";
@@ -565,8 +565,22 @@ impl Learner {
 impl Model for Learner {
     type Id = Var;
 
+    const STATE_MAGIC: [u8; 8] = *b"GPDMPST1";
+
     fn guid() -> String {
         variables::guid(&variables::table())
+    }
+
+    fn log_category_description(category: LogCategory) -> &'static str {
+        match category {
+            LogCategory::StatusWarning => {
+                "Calls that return fmi2Warning, e.g. a rejected demonstration"
+            }
+            LogCategory::Events => {
+                "Demonstrations added, requests raised, movements started and finished"
+            }
+            LogCategory::StatusError => category.description(),
+        }
     }
 
     fn variables(&self) -> &[ScalarVariable<Var>] {

@@ -7,12 +7,13 @@
 //! with a DMP trained on the GP mean (Eq. 6) and requesting a demonstration
 //! (Algorithm 1).
 //!
-//! The model modules are plain safe Rust; [`fmi2`] is the generic FMI 2.0
-//! Co-Simulation layer that exports them from the cdylib.
+//! The model modules are plain safe Rust; the shared FMI 2.0 Co-Simulation layer
+//! (`fmi2-cs`) exports [`learner::Learner`] from the cdylib as [`exports`].
+
+#![forbid(unsafe_code)]
 
 pub mod demonstration;
 pub mod dmp;
-pub mod fmi2;
 pub mod gp;
 pub mod kinematics;
 pub mod learner;
@@ -20,3 +21,9 @@ pub mod library;
 pub mod policy;
 pub mod uncertainty;
 pub mod variables;
+
+/// GpDmp.fmu's FMI 2.0 Co-Simulation C API: the shared layer's 34 functions for
+/// [`learner::Learner`].
+pub mod exports {
+    fmi2_cs::export_fmu!(crate::learner::Learner);
+}

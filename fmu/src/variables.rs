@@ -5,8 +5,8 @@
 
 use sha2::{Digest, Sha256};
 
-use crate::fmi2::model::{Causality, Initial, ScalarVariable, Start, ValueType, Variability};
 use crate::learner::Parameters;
+use fmi2_cs::model::{Causality, Initial, ScalarVariable, Start, ValueType, Variability};
 
 /// Number of candidate contexts the FMU can rank (`candidate[1..32]`).
 pub const MAX_CANDIDATES: usize = 32;

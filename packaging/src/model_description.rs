@@ -2,7 +2,8 @@
 
 use std::io;
 
-use gpdmp::fmi2::model::{Causality, Initial, LogCategory, Start, Variability};
+use fmi2_cs::model::{Causality, Initial, LogCategory, Model, Start, Variability};
+use gpdmp::learner::Learner;
 use gpdmp::variables::Variable;
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, Event};
@@ -33,7 +34,7 @@ fn variability(v: Variability) -> &'static str {
 /// `(element, start)` of a variable's type element; `{}` of an f64 is the shortest
 /// string that reads back to the same value, a valid xs:double for finite values.
 fn type_element(start: &Start) -> (&'static str, Option<String>) {
-    use gpdmp::fmi2::model::ValueType;
+    use fmi2_cs::model::ValueType;
     match start {
         Start::Real(v) => ("Real", Some(v.to_string())),
         Start::Integer(v) => ("Integer", Some(v.to_string())),
@@ -92,7 +93,7 @@ pub fn model_description(
             w.create_element("LogCategories").write_inner_content(|w| {
                 for category in LogCategory::ALL {
                     w.create_element("Category")
-                        .with_attributes([("name", category.name()), ("description", category.description())])
+                        .with_attributes([("name", category.name()), ("description", Learner::log_category_description(category))])
                         .write_empty()?;
                 }
                 Ok(())

@@ -1,10 +1,12 @@
-//! The FMI 2.0 Co-Simulation C API exported from the cdylib (FMI 2.0 §2.1, §4.2).
+//! The FMI 2.0 Co-Simulation C API (FMI 2.0 §2.1, §4.2), generic over the model.
 //!
-//! Each function converts the C arguments, then calls the safe [`Instance`] inside
-//! `catch_unwind`, so that no panic ever unwinds into the importer (DESIGN.md §5).
-//! The checks that several functions share live in one helper each; the functions
-//! whose C signatures differ only by the value type are written once, as macros.
-//! This file and `logger.rs` hold all the unsafe code of the crate.
+//! Each function here takes the standard's C arguments and the model type `M`;
+//! [`export_fmu!`](crate::export_fmu) exports one `#[no_mangle]` function per
+//! standard name that calls it, once per cdylib. Each converts the C arguments, then
+//! calls the safe [`Instance`] inside `catch_unwind`, so that no panic ever unwinds
+//! into the importer. The checks that several functions share live in one helper
+//! each; the functions whose C signatures differ only by the value type are written
+//! once, as macros. This file and `logger.rs` hold all the unsafe code of an FMU.
 
 #![allow(non_snake_case)]
 
@@ -13,16 +15,11 @@ use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr;
 
-use super::ffi::*;
-use super::instance::{Instance, SavedState};
-use super::logger::Logger;
-use super::model::{LogCategory, Model, ValueType};
-use super::resource::resource_path;
-use crate::learner::Learner;
-
-/// The model this cdylib exports.
-type Exported = Instance<Learner>;
-type State = SavedState<Learner>;
+use crate::ffi::*;
+use crate::instance::{Instance, SavedState};
+use crate::logger::Logger;
+use crate::model::{LogCategory, Model, ValueType};
+use crate::resource::resource_path;
 
 fn panic_message(payload: &(dyn Any + Send)) -> String {
     payload
@@ -37,12 +34,12 @@ fn panic_message(payload: &(dyn Any + Send)) -> String {
 ///
 /// # Safety
 /// `c` is null or a pointer returned by [`fmi2Instantiate`] and not yet freed.
-unsafe fn with_instance(
+pub unsafe fn with_instance<M: Model>(
     function: &str,
     c: fmi2Component,
-    body: impl FnOnce(&mut Exported) -> fmi2Status,
+    body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> fmi2Status {
-    let instance = c.cast::<Exported>();
+    let instance = c.cast::<Instance<M>>();
     if instance.is_null() {
         return fmi2Error;
     }
@@ -65,9 +62,9 @@ unsafe fn with_instance(
 ///
 /// # Safety
 /// `c` is null or a live instance.
-unsafe fn refuse_always(function: &str, c: fmi2Component, message: &str) -> fmi2Status {
+unsafe fn refuse_always<M: Model>(function: &str, c: fmi2Component, message: &str) -> fmi2Status {
     unsafe {
-        with_instance(function, c, |instance| {
+        with_instance::<M>(function, c, |instance| {
             instance.refuse(function, fmi2Error, message)
         })
     }
@@ -108,7 +105,7 @@ unsafe fn strings<'a>(pointers: &[fmi2String]) -> Option<Vec<&'a str>> {
     pointers.iter().map(|&p| unsafe { string(p) }).collect()
 }
 
-fn null_argument(instance: &Exported, function: &str, what: &str) -> fmi2Status {
+fn null_argument<M: Model>(instance: &Instance<M>, function: &str, what: &str) -> fmi2Status {
     instance.refuse(
         function,
         fmi2Error,
@@ -118,15 +115,13 @@ fn null_argument(instance: &Exported, function: &str, what: &str) -> fmi2Status 
 
 /// # Safety
 /// A valid `fmi2GetTypesPlatform` call (FMI 2.0 §2.1.4).
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+pub unsafe fn get_types_platform<M: Model>() -> *const c_char {
     c"default".as_ptr()
 }
 
 /// # Safety
 /// A valid `fmi2GetVersion` call (FMI 2.0 §2.1.4).
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetVersion() -> *const c_char {
+pub unsafe fn get_version<M: Model>() -> *const c_char {
     c"2.0".as_ptr()
 }
 /// Creates an instance; NULL (with a log line) for a wrong GUID or fmuType, an
@@ -134,8 +129,7 @@ pub unsafe extern "C" fn fmi2GetVersion() -> *const c_char {
 ///
 /// # Safety
 /// Arguments as FMI 2.0 §2.1.5 prescribes: valid strings, `functions` valid.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2Instantiate(
+pub unsafe fn instantiate<M: Model>(
     instanceName: fmi2String,
     fmuType: fmi2Type,
     fmuGUID: fmi2String,
@@ -178,7 +172,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 "fmuType {fmuType} is not supported: this FMU is Co-Simulation only"
             ));
         }
-        let expected = Learner::guid();
+        let expected = M::guid();
         if guid != Some(expected.as_str()) {
             return fail(format!(
                 "GUID {guid:?} does not match this FMU's GUID {expected}"
@@ -200,7 +194,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             name,
             loggingOn != fmi2False,
         );
-        match Exported::new(logger, resources.as_deref()) {
+        match Instance::<M>::new(logger, resources.as_deref()) {
             Ok(instance) => Box::into_raw(Box::new(instance)).cast(),
             Err(failure) => fail(failure.message),
         }
@@ -215,19 +209,17 @@ pub unsafe extern "C" fn fmi2Instantiate(
 
 /// # Safety
 /// `c` is null or a live instance; it must not be used afterwards.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     if !c.is_null() {
         // SAFETY: created by Box::into_raw in fmi2Instantiate and freed only here.
-        let instance = unsafe { Box::from_raw(c.cast::<Exported>()) };
+        let instance = unsafe { Box::from_raw(c.cast::<Instance<M>>()) };
         let _ = catch_unwind(AssertUnwindSafe(move || drop(instance)));
     }
 }
 
 /// # Safety
 /// `c` is a live instance; `categories` points to `nCategories` strings.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetDebugLogging(
+pub unsafe fn set_debug_logging<M: Model>(
     c: fmi2Component,
     loggingOn: fmi2Boolean,
     nCategories: usize,
@@ -235,7 +227,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
 ) -> fmi2Status {
     const F: &str = "fmi2SetDebugLogging";
     unsafe {
-        with_instance(F, c, |instance| {
+        with_instance::<M>(F, c, |instance| {
             let Some(pointers) = slice(categories, nCategories) else {
                 return null_argument(instance, F, "categories");
             };
@@ -260,8 +252,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
 
 /// # Safety
 /// `c` is a live instance.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetupExperiment(
+pub unsafe fn setup_experiment<M: Model>(
     c: fmi2Component,
     _toleranceDefined: fmi2Boolean,
     _tolerance: fmi2Real,
@@ -270,7 +261,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     _stopTime: fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        with_instance("fmi2SetupExperiment", c, |instance| {
+        with_instance::<M>("fmi2SetupExperiment", c, |instance| {
             instance.setup_experiment(startTime)
         })
     }
@@ -278,42 +269,38 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 
 /// # Safety
 /// `c` is a live instance.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
-        with_instance(
+        with_instance::<M>(
             "fmi2EnterInitializationMode",
             c,
-            Exported::enter_initialization_mode,
+            Instance::<M>::enter_initialization_mode,
         )
     }
 }
 
 /// # Safety
 /// `c` is a live instance.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
-        with_instance(
+        with_instance::<M>(
             "fmi2ExitInitializationMode",
             c,
-            Exported::exit_initialization_mode,
+            Instance::<M>::exit_initialization_mode,
         )
     }
 }
 
 /// # Safety
 /// `c` is a live instance.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance("fmi2Terminate", c, Exported::terminate) }
+pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe { with_instance::<M>("fmi2Terminate", c, Instance::<M>::terminate) }
 }
 
 /// # Safety
 /// `c` is a live instance.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance("fmi2Reset", c, Exported::reset) }
+pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
+    unsafe { with_instance::<M>("fmi2Reset", c, Instance::<M>::reset) }
 }
 
 /// `fmi2Get*`: checks the C arrays, reads the values of `vr` with `fetch` and copies
@@ -321,16 +308,16 @@ pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
 ///
 /// # Safety
 /// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-unsafe fn get_values<C>(
+unsafe fn get_values<M: Model, C>(
     function: &str,
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut C,
-    fetch: impl FnOnce(&mut Exported, &[u32]) -> Result<Vec<C>, fmi2Status>,
+    fetch: impl FnOnce(&mut Instance<M>, &[u32]) -> Result<Vec<C>, fmi2Status>,
 ) -> fmi2Status {
     unsafe {
-        with_instance(function, c, |instance| {
+        with_instance::<M>(function, c, |instance| {
             let Some(vrs) = slice(vr, nvr) else {
                 return null_argument(instance, function, "vr");
             };
@@ -356,16 +343,16 @@ unsafe fn get_values<C>(
 ///
 /// # Safety
 /// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-unsafe fn set_values<C>(
+unsafe fn set_values<M: Model, C>(
     function: &str,
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const C,
-    store: impl FnOnce(&mut Exported, &[u32], &[C]) -> fmi2Status,
+    store: impl FnOnce(&mut Instance<M>, &[u32], &[C]) -> fmi2Status,
 ) -> fmi2Status {
     unsafe {
-        with_instance(function, c, |instance| {
+        with_instance::<M>(function, c, |instance| {
             let (Some(vrs), Some(values)) = (slice(vr, nvr), slice(value, nvr)) else {
                 return null_argument(instance, function, "vr or value");
             };
@@ -374,23 +361,22 @@ unsafe fn set_values<C>(
     }
 }
 
-/// Exports `fmi2Get<Type>` and `fmi2Set<Type>` for a value type whose C values the
-/// model reads and writes directly: `read` converts a model value to C, `write`
-/// sets one C value (FMI 2.0 §2.1.7).
-macro_rules! export_get_set {
-    ($($get:ident, $set:ident: $c:ty, $value_type:ident, $read:expr, $write:expr;)*) => {$(
+/// `fmi2Get<Type>` and `fmi2Set<Type>` for a value type whose C values the model
+/// reads and writes directly: `read` converts a model value to C, `write` sets one C
+/// value (FMI 2.0 §2.1.7).
+macro_rules! get_set {
+    ($($get:ident, $set:ident, $get_name:literal, $set_name:literal: $c:ty, $value_type:ident, $read:expr, $write:expr;)*) => {$(
         /// # Safety
         /// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $get(
+        pub unsafe fn $get<M: Model>(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             nvr: usize,
             value: *mut $c,
         ) -> fmi2Status {
-            const F: &str = stringify!($get);
+            const F: &str = $get_name;
             unsafe {
-                get_values(F, c, vr, nvr, value, |instance, vrs| {
+                get_values::<M, _>(F, c, vr, nvr, value, |instance, vrs| {
                     instance.get(F, ValueType::$value_type, vrs, $read)
                 })
             }
@@ -398,16 +384,15 @@ macro_rules! export_get_set {
 
         /// # Safety
         /// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $set(
+        pub unsafe fn $set<M: Model>(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             nvr: usize,
             value: *const $c,
         ) -> fmi2Status {
-            const F: &str = stringify!($set);
+            const F: &str = $set_name;
             unsafe {
-                set_values(F, c, vr, nvr, value, |instance, vrs, values| {
+                set_values::<M, _>(F, c, vr, nvr, value, |instance, vrs, values| {
                     instance.set(F, ValueType::$value_type, vrs, values, $write)
                 })
             }
@@ -415,27 +400,27 @@ macro_rules! export_get_set {
     )*};
 }
 
-export_get_set! {
-    fmi2GetReal, fmi2SetReal: fmi2Real, Real, Learner::get_real, Learner::set_real;
-    fmi2GetInteger, fmi2SetInteger: fmi2Integer, Integer, Learner::get_integer, Learner::set_integer;
-    fmi2GetBoolean, fmi2SetBoolean: fmi2Boolean, Boolean,
-        |model, id| if model.get_boolean(id) { fmi2True } else { fmi2False },
-        |model, id, v| model.set_boolean(id, v != fmi2False);
+get_set! {
+    get_real, set_real, "fmi2GetReal", "fmi2SetReal": fmi2Real, Real, M::get_real, M::set_real;
+    get_integer, set_integer, "fmi2GetInteger", "fmi2SetInteger": fmi2Integer, Integer,
+        M::get_integer, M::set_integer;
+    get_boolean, set_boolean, "fmi2GetBoolean", "fmi2SetBoolean": fmi2Boolean, Boolean,
+        |model: &M, id| if model.get_boolean(id) { fmi2True } else { fmi2False },
+        |model: &mut M, id, v| model.set_boolean(id, v != fmi2False);
 }
 
 /// The strings stay valid until the next `fmi2GetString` on this instance.
 ///
 /// # Safety
 /// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetString(
+pub unsafe fn get_string<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut fmi2String,
 ) -> fmi2Status {
     unsafe {
-        get_values("fmi2GetString", c, vr, nvr, value, |instance, vrs| {
+        get_values::<M, _>("fmi2GetString", c, vr, nvr, value, |instance, vrs| {
             let strings = instance.get_strings(vrs)?;
             Ok(strings.iter().map(|s| s.as_ptr()).collect())
         })
@@ -444,8 +429,7 @@ pub unsafe extern "C" fn fmi2GetString(
 
 /// # Safety
 /// `c` is a live instance; `vr` and `value` point to `nvr` elements, each a valid string.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetString(
+pub unsafe fn set_string<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -453,11 +437,11 @@ pub unsafe extern "C" fn fmi2SetString(
 ) -> fmi2Status {
     const F: &str = "fmi2SetString";
     unsafe {
-        set_values(F, c, vr, nvr, value, |instance, vrs, pointers| {
+        set_values::<M, _>(F, c, vr, nvr, value, |instance, vrs, pointers| {
             let Some(strings) = strings(pointers) else {
                 return null_argument(instance, F, "a string value");
             };
-            instance.set(F, ValueType::String, vrs, &strings, Learner::set_string)
+            instance.set(F, ValueType::String, vrs, &strings, M::set_string)
         })
     }
 }
@@ -467,14 +451,14 @@ pub unsafe extern "C" fn fmi2SetString(
 ///
 /// # Safety
 /// `c` is a live instance; `FMUstate` is null or valid.
-unsafe fn with_state_slot(
+unsafe fn with_state_slot<M: Model>(
     function: &str,
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
-    body: impl FnOnce(&mut Exported, &mut fmi2FMUstate) -> fmi2Status,
+    body: impl FnOnce(&mut Instance<M>, &mut fmi2FMUstate) -> fmi2Status,
 ) -> fmi2Status {
     unsafe {
-        with_instance(function, c, |instance| match FMUstate.as_mut() {
+        with_instance::<M>(function, c, |instance| match FMUstate.as_mut() {
             Some(slot) => body(instance, slot),
             None => null_argument(instance, function, "FMUstate"),
         })
@@ -486,13 +470,16 @@ unsafe fn with_state_slot(
 ///
 /// # Safety
 /// `slot` is null or a state allocated by this FMU.
-unsafe fn store_state(slot: &mut fmi2FMUstate, state: Result<State, fmi2Status>) -> fmi2Status {
+unsafe fn store_state<M: Model>(
+    slot: &mut fmi2FMUstate,
+    state: Result<SavedState<M>, fmi2Status>,
+) -> fmi2Status {
     let state = match state {
         Ok(state) => state,
         Err(status) => return status,
     };
     // SAFETY: by the caller's contract a non-null slot holds a `State` of this FMU.
-    match unsafe { slot.cast::<State>().as_mut() } {
+    match unsafe { slot.cast::<SavedState<M>>().as_mut() } {
         Some(existing) => *existing = state,
         None => *slot = Box::into_raw(Box::new(state)).cast(),
     }
@@ -503,13 +490,9 @@ unsafe fn store_state(slot: &mut fmi2FMUstate, state: Result<State, fmi2Status>)
 ///
 /// # Safety
 /// `c` is a live instance; `FMUstate` is valid, `*FMUstate` null or from this FMU.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetFMUstate(
-    c: fmi2Component,
-    FMUstate: *mut fmi2FMUstate,
-) -> fmi2Status {
+pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
     unsafe {
-        with_state_slot("fmi2GetFMUstate", c, FMUstate, |instance, slot| {
+        with_state_slot::<M>("fmi2GetFMUstate", c, FMUstate, |instance, slot| {
             store_state(slot, instance.get_state())
         })
     }
@@ -517,29 +500,29 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
 
 /// # Safety
 /// `c` is a live instance; `FMUstate` null or a state from this FMU.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
+pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
     const F: &str = "fmi2SetFMUstate";
     unsafe {
-        with_instance(F, c, |instance| match FMUstate.cast::<State>().as_ref() {
-            Some(state) => instance.set_state(state),
-            None => null_argument(instance, F, "FMUstate"),
+        with_instance::<M>(F, c, |instance| {
+            match FMUstate.cast::<SavedState<M>>().as_ref() {
+                Some(state) => instance.set_state(state),
+                None => null_argument(instance, F, "FMUstate"),
+            }
         })
     }
 }
 
 /// # Safety
 /// `c` is a live instance; `FMUstate` valid, `*FMUstate` null or a state from this FMU.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2FreeFMUstate(
+pub unsafe fn free_fmu_state<M: Model>(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
     unsafe {
-        with_state_slot("fmi2FreeFMUstate", c, FMUstate, |_, slot| {
+        with_state_slot::<M>("fmi2FreeFMUstate", c, FMUstate, |_, slot| {
             if !slot.is_null() {
                 // SAFETY: allocated by Box::into_raw in `store_state`.
-                drop(Box::from_raw(slot.cast::<State>()));
+                drop(Box::from_raw(slot.cast::<SavedState<M>>()));
                 *slot = ptr::null_mut();
             }
             fmi2OK
@@ -554,15 +537,15 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
 ///
 /// # Safety
 /// `FMUstate` is null or a state from this FMU.
-unsafe fn serialize_state(
-    instance: &Exported,
+unsafe fn serialize_state<M: Model>(
+    instance: &Instance<M>,
     function: &str,
     FMUstate: fmi2FMUstate,
     output_null: bool,
     pointers: &str,
 ) -> Result<Vec<u8>, fmi2Status> {
     instance.check_state_call(function)?;
-    match unsafe { FMUstate.cast::<State>().as_ref() } {
+    match unsafe { FMUstate.cast::<SavedState<M>>().as_ref() } {
         Some(state) if !output_null => instance.serialize(function, state),
         _ => Err(null_argument(instance, function, pointers)),
     }
@@ -570,15 +553,14 @@ unsafe fn serialize_state(
 
 /// # Safety
 /// `c` is a live instance; `FMUstate` a state from this FMU; `size` valid.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+pub unsafe fn serialized_fmu_state_size<M: Model>(
     c: fmi2Component,
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
     const F: &str = "fmi2SerializedFMUstateSize";
     unsafe {
-        with_instance(F, c, |instance| {
+        with_instance::<M>(F, c, |instance| {
             match serialize_state(instance, F, FMUstate, size.is_null(), "FMUstate or size") {
                 Ok(bytes) => {
                     *size = bytes.len();
@@ -592,8 +574,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
 
 /// # Safety
 /// `c` is a live instance; `FMUstate` a state from this FMU; `serializedState` holds `size` bytes.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SerializeFMUstate(
+pub unsafe fn serialize_fmu_state<M: Model>(
     c: fmi2Component,
     FMUstate: fmi2FMUstate,
     serializedState: *mut fmi2Byte,
@@ -601,7 +582,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 ) -> fmi2Status {
     const F: &str = "fmi2SerializeFMUstate";
     unsafe {
-        with_instance(F, c, |instance| {
+        with_instance::<M>(F, c, |instance| {
             let bytes = match serialize_state(instance, F, FMUstate, false, "FMUstate") {
                 Ok(bytes) => bytes,
                 Err(status) => return status,
@@ -622,8 +603,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 /// # Safety
 /// `c` is a live instance; `serializedState` holds `size` bytes; `FMUstate` valid,
 /// `*FMUstate` null or a state from this FMU.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+pub unsafe fn deserialize_fmu_state<M: Model>(
     c: fmi2Component,
     serializedState: *const fmi2Byte,
     size: usize,
@@ -631,7 +611,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 ) -> fmi2Status {
     const F: &str = "fmi2DeSerializeFMUstate";
     unsafe {
-        with_instance(F, c, |instance| {
+        with_instance::<M>(F, c, |instance| {
             let (Some(bytes), false) = (
                 slice(serializedState.cast::<u8>(), size),
                 FMUstate.is_null(),
@@ -647,8 +627,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 ///
 /// # Safety
 /// `c` is a live instance.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+pub unsafe fn get_directional_derivative<M: Model>(
     c: fmi2Component,
     _vUnknown_ref: *const fmi2ValueReference,
     _nUnknown: usize,
@@ -658,7 +637,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     _dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        refuse_always(
+        refuse_always::<M>(
             "fmi2GetDirectionalDerivative",
             c,
             "not supported (providesDirectionalDerivative is false)",
@@ -670,8 +649,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 ///
 /// # Safety
 /// `c` is a live instance.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+pub unsafe fn set_real_input_derivatives<M: Model>(
     c: fmi2Component,
     _vr: *const fmi2ValueReference,
     _nvr: usize,
@@ -679,7 +657,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     _value: *const fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        refuse_always(
+        refuse_always::<M>(
             "fmi2SetRealInputDerivatives",
             c,
             "not supported (canInterpolateInputs is false)",
@@ -691,8 +669,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 ///
 /// # Safety
 /// `c` is a live instance.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+pub unsafe fn get_real_output_derivatives<M: Model>(
     c: fmi2Component,
     _vr: *const fmi2ValueReference,
     _nvr: usize,
@@ -700,7 +677,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     _value: *mut fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        refuse_always(
+        refuse_always::<M>(
             "fmi2GetRealOutputDerivatives",
             c,
             "not supported (maxOutputDerivativeOrder is 0)",
@@ -712,10 +689,9 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
 ///
 /// # Safety
 /// `c` is a live instance.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
-        refuse_always(
+        refuse_always::<M>(
             "fmi2CancelStep",
             c,
             "illegal call sequence: no asynchronous step is in progress",
@@ -728,14 +704,14 @@ pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
 ///
 /// # Safety
 /// `c` is a live instance; `value` valid.
-unsafe fn get_status<T>(
+unsafe fn get_status<M: Model, T>(
     function: &str,
     c: fmi2Component,
     value: *mut T,
-    answer: impl FnOnce(&Exported) -> Result<T, String>,
+    answer: impl FnOnce(&Instance<M>) -> Result<T, String>,
 ) -> fmi2Status {
     unsafe {
-        with_instance(function, c, |instance| {
+        with_instance::<M>(function, c, |instance| {
             if let Err(status) = instance.check_status_query(function) {
                 return status;
             }
@@ -758,205 +734,202 @@ fn never_pending(kind: fmi2StatusKind) -> String {
     format!("status kind {kind} is not available: steps are never pending")
 }
 
-/// Exports `fmi2Get<Type>Status`, with `answer` run on the instance and the status
-/// kind `s`.
-macro_rules! export_get_status {
-    ($($(#[$doc:meta])* $name:ident: $c:ty, |$instance:pat_param, $s:ident| $answer:expr;)*) => {$(
+/// `fmi2Get<Type>Status`, with `answer` run on the instance and the status kind `s`.
+macro_rules! get_status_kind {
+    ($($(#[$doc:meta])* $fn_name:ident, $name:literal: $c:ty, |$instance:pat_param, $s:ident| $answer:expr;)*) => {$(
         $(#[$doc])*
         ///
         /// # Safety
         /// `c` is a live instance; `value` valid.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $name(
+        pub unsafe fn $fn_name<M: Model>(
             c: fmi2Component,
             $s: fmi2StatusKind,
             value: *mut $c,
         ) -> fmi2Status {
-            unsafe { get_status(stringify!($name), c, value, |$instance| $answer) }
+            unsafe { get_status::<M, _>($name, c, value, |$instance| $answer) }
         }
     )*};
 }
 
-export_get_status! {
+get_status_kind! {
     /// `fmi2DoStepStatus` only exists while an asynchronous step is pending: never here.
-    fmi2GetStatus: fmi2Status, |_, s| Err(never_pending(s));
+    get_status_value, "fmi2GetStatus": fmi2Status, |_, s| Err(never_pending(s));
     /// `fmi2LastSuccessfulTime`: the time reached by the last step.
-    fmi2GetRealStatus: fmi2Real, |instance, s| if s == fmi2LastSuccessfulTime {
+    get_real_status, "fmi2GetRealStatus": fmi2Real, |instance, s| if s == fmi2LastSuccessfulTime {
         Ok(instance.time())
     } else {
         Err(format!("status kind {s} is not a Real status"))
     };
     /// No Integer status kind exists in FMI 2.0.
-    fmi2GetIntegerStatus: fmi2Integer, |_, s| Err(format!("status kind {s} is not an Integer status"));
+    get_integer_status, "fmi2GetIntegerStatus": fmi2Integer,
+        |_, s| Err(format!("status kind {s} is not an Integer status"));
     /// `fmi2Terminated`: this slave never asks the master to stop.
-    fmi2GetBooleanStatus: fmi2Boolean, |_, s| if s == fmi2Terminated {
+    get_boolean_status, "fmi2GetBooleanStatus": fmi2Boolean, |_, s| if s == fmi2Terminated {
         Ok(fmi2False)
     } else {
         Err(format!("status kind {s} is not a Boolean status"))
     };
     /// `fmi2PendingStatus` only exists while an asynchronous step is pending: never here.
-    fmi2GetStringStatus: fmi2String, |_, s| Err(never_pending(s));
+    get_string_status, "fmi2GetStringStatus": fmi2String, |_, s| Err(never_pending(s));
 }
 
 /// # Safety
 /// `c` is a live instance.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2DoStep(
+pub unsafe fn do_step<M: Model>(
     c: fmi2Component,
     currentCommunicationPoint: fmi2Real,
     communicationStepSize: fmi2Real,
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
     unsafe {
-        with_instance("fmi2DoStep", c, |instance| {
+        with_instance::<M>("fmi2DoStep", c, |instance| {
             instance.do_step(currentCommunicationPoint, communicationStepSize)
         })
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::fmi2::instance::Phase;
-
-    fn instantiate(guid: &str, fmu_type: fmi2Type) -> fmi2Component {
-        let resources = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
-        let location = std::ffi::CString::new(format!("file://{}/", resources.display())).unwrap();
-        let guid = std::ffi::CString::new(guid).unwrap();
-        let callbacks = fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: ptr::null_mut(),
-        };
-        // SAFETY: valid strings and callbacks for the duration of the call.
-        unsafe {
-            fmi2Instantiate(
-                c"test".as_ptr(),
-                fmu_type,
-                guid.as_ptr(),
-                location.as_ptr(),
-                &callbacks,
-                0,
-                0,
-            )
+/// Exports the 34 FMI 2.0 Co-Simulation functions (FMI 2.0 §2.1, §4.2) for one model
+/// type, as unmangled `extern "C"` functions in the module where it is called. Call it
+/// once per cdylib: the symbols' names are the standard's, so two calls collide.
+///
+/// ```ignore
+/// fmi2_cs::export_fmu!(crate::learner::Learner);
+/// ```
+#[macro_export]
+macro_rules! export_fmu {
+    ($model:ty) => {
+        $crate::export_fmu! { @each $model;
+            fmi2GetTypesPlatform = get_types_platform() -> *const ::std::ffi::c_char;
+            fmi2GetVersion = get_version() -> *const ::std::ffi::c_char;
+            fmi2SetDebugLogging = set_debug_logging(
+                c: $crate::ffi::fmi2Component, logging_on: $crate::ffi::fmi2Boolean,
+                n_categories: usize, categories: *const $crate::ffi::fmi2String,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2Instantiate = instantiate(
+                instance_name: $crate::ffi::fmi2String, fmu_type: $crate::ffi::fmi2Type,
+                fmu_guid: $crate::ffi::fmi2String, fmu_resource_location: $crate::ffi::fmi2String,
+                functions: *const $crate::ffi::fmi2CallbackFunctions,
+                visible: $crate::ffi::fmi2Boolean, logging_on: $crate::ffi::fmi2Boolean,
+            ) -> $crate::ffi::fmi2Component;
+            fmi2FreeInstance = free_instance(c: $crate::ffi::fmi2Component);
+            fmi2SetupExperiment = setup_experiment(
+                c: $crate::ffi::fmi2Component, tolerance_defined: $crate::ffi::fmi2Boolean,
+                tolerance: $crate::ffi::fmi2Real, start_time: $crate::ffi::fmi2Real,
+                stop_time_defined: $crate::ffi::fmi2Boolean, stop_time: $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2EnterInitializationMode = enter_initialization_mode(
+                c: $crate::ffi::fmi2Component,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2ExitInitializationMode = exit_initialization_mode(
+                c: $crate::ffi::fmi2Component,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2Terminate = terminate(c: $crate::ffi::fmi2Component) -> $crate::ffi::fmi2Status;
+            fmi2Reset = reset(c: $crate::ffi::fmi2Component) -> $crate::ffi::fmi2Status;
+            fmi2GetReal = get_real(
+                c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize, value: *mut $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2GetInteger = get_integer(
+                c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize, value: *mut $crate::ffi::fmi2Integer,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2GetBoolean = get_boolean(
+                c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize, value: *mut $crate::ffi::fmi2Boolean,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2GetString = get_string(
+                c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize, value: *mut $crate::ffi::fmi2String,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2SetReal = set_real(
+                c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize, value: *const $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2SetInteger = set_integer(
+                c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize, value: *const $crate::ffi::fmi2Integer,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2SetBoolean = set_boolean(
+                c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize, value: *const $crate::ffi::fmi2Boolean,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2SetString = set_string(
+                c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize, value: *const $crate::ffi::fmi2String,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2GetFMUstate = get_fmu_state(
+                c: $crate::ffi::fmi2Component, state: *mut $crate::ffi::fmi2FMUstate,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2SetFMUstate = set_fmu_state(
+                c: $crate::ffi::fmi2Component, state: $crate::ffi::fmi2FMUstate,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2FreeFMUstate = free_fmu_state(
+                c: $crate::ffi::fmi2Component, state: *mut $crate::ffi::fmi2FMUstate,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2SerializedFMUstateSize = serialized_fmu_state_size(
+                c: $crate::ffi::fmi2Component, state: $crate::ffi::fmi2FMUstate, size: *mut usize,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2SerializeFMUstate = serialize_fmu_state(
+                c: $crate::ffi::fmi2Component, state: $crate::ffi::fmi2FMUstate,
+                serialized_state: *mut $crate::ffi::fmi2Byte, size: usize,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2DeSerializeFMUstate = deserialize_fmu_state(
+                c: $crate::ffi::fmi2Component, serialized_state: *const $crate::ffi::fmi2Byte,
+                size: usize, state: *mut $crate::ffi::fmi2FMUstate,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2GetDirectionalDerivative = get_directional_derivative(
+                c: $crate::ffi::fmi2Component, v_unknown_ref: *const $crate::ffi::fmi2ValueReference,
+                n_unknown: usize, v_known_ref: *const $crate::ffi::fmi2ValueReference,
+                n_known: usize, dv_known: *const $crate::ffi::fmi2Real,
+                dv_unknown: *mut $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2SetRealInputDerivatives = set_real_input_derivatives(
+                c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize, order: *const $crate::ffi::fmi2Integer,
+                value: *const $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2GetRealOutputDerivatives = get_real_output_derivatives(
+                c: $crate::ffi::fmi2Component, vr: *const $crate::ffi::fmi2ValueReference,
+                nvr: usize, order: *const $crate::ffi::fmi2Integer,
+                value: *mut $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2DoStep = do_step(
+                c: $crate::ffi::fmi2Component, current_communication_point: $crate::ffi::fmi2Real,
+                communication_step_size: $crate::ffi::fmi2Real,
+                no_set_fmu_state_prior_to_current_point: $crate::ffi::fmi2Boolean,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2CancelStep = cancel_step(c: $crate::ffi::fmi2Component) -> $crate::ffi::fmi2Status;
+            fmi2GetStatus = get_status_value(
+                c: $crate::ffi::fmi2Component, kind: $crate::ffi::fmi2StatusKind,
+                value: *mut $crate::ffi::fmi2Status,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2GetRealStatus = get_real_status(
+                c: $crate::ffi::fmi2Component, kind: $crate::ffi::fmi2StatusKind,
+                value: *mut $crate::ffi::fmi2Real,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2GetIntegerStatus = get_integer_status(
+                c: $crate::ffi::fmi2Component, kind: $crate::ffi::fmi2StatusKind,
+                value: *mut $crate::ffi::fmi2Integer,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2GetBooleanStatus = get_boolean_status(
+                c: $crate::ffi::fmi2Component, kind: $crate::ffi::fmi2StatusKind,
+                value: *mut $crate::ffi::fmi2Boolean,
+            ) -> $crate::ffi::fmi2Status;
+            fmi2GetStringStatus = get_string_status(
+                c: $crate::ffi::fmi2Component, kind: $crate::ffi::fmi2StatusKind,
+                value: *mut $crate::ffi::fmi2String,
+            ) -> $crate::ffi::fmi2Status;
         }
-    }
-
-    #[test]
-    fn a_panic_inside_a_call_is_caught_and_poisons_the_instance() {
-        let c = instantiate(&Learner::guid(), fmi2CoSimulation);
-        assert!(!c.is_null());
-        // SAFETY: `c` is a live instance from fmi2Instantiate.
-        unsafe {
-            let status = with_instance("test", c, |_| panic!("boom"));
-            assert_eq!(status, fmi2Fatal);
-            assert_eq!((*c.cast::<Exported>()).phase(), Phase::Error);
-            assert_eq!(
-                fmi2EnterInitializationMode(c),
-                fmi2Error,
-                "only reset or free remain"
-            );
-            assert_eq!(fmi2Reset(c), fmi2OK);
-            assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
-            fmi2FreeInstance(c);
+    };
+    (@each $model:ty; $($name:ident = $inner:ident($($arg:ident: $t:ty),* $(,)?) $(-> $ret:ty)?;)*) => {$(
+        #[doc = concat!("`", stringify!($name), "` (FMI 2.0 §2.1, §4.2) for this FMU's model.")]
+        ///
+        /// # Safety
+        /// The arguments are as the FMI 2.0 standard prescribes for this function.
+        #[allow(non_snake_case)]
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name($($arg: $t),*) $(-> $ret)? {
+            unsafe { $crate::exports::$inner::<$model>($($arg),*) }
         }
-    }
-
-    #[test]
-    fn instantiate_refuses_a_wrong_guid_or_model_exchange() {
-        assert!(instantiate("{not-the-guid}", fmi2CoSimulation).is_null());
-        assert!(instantiate(&Learner::guid(), fmi2ModelExchange).is_null());
-    }
-
-    #[test]
-    fn status_queries_answer_after_a_step_and_only_their_own_kinds() {
-        let c = instantiate(&Learner::guid(), fmi2CoSimulation);
-        assert!(!c.is_null());
-        let (mut real, mut boolean, mut integer) = (-1.0, 7, 7);
-        let (mut status, mut string) = (fmi2Fatal, ptr::null());
-        // SAFETY: `c` is a live instance; every value pointer is valid or null.
-        unsafe {
-            let time = fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &mut real);
-            assert_eq!(time, fmi2Error, "no step yet");
-            assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.5, 0, 0.0), fmi2OK);
-            assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
-            assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
-            assert_eq!(fmi2DoStep(c, 0.5, 0.25, 1), fmi2OK);
-            assert_eq!(
-                fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &mut real),
-                fmi2OK
-            );
-            assert_eq!(real, 0.75);
-            assert_eq!(
-                fmi2GetBooleanStatus(c, fmi2Terminated, &mut boolean),
-                fmi2OK
-            );
-            assert_eq!(boolean, fmi2False);
-            for kind in [fmi2DoStepStatus, fmi2PendingStatus, fmi2Terminated] {
-                assert_eq!(fmi2GetRealStatus(c, kind, &mut real), fmi2Discard);
-            }
-            assert_eq!(
-                fmi2GetBooleanStatus(c, fmi2DoStepStatus, &mut boolean),
-                fmi2Discard
-            );
-            assert_eq!(
-                fmi2GetIntegerStatus(c, fmi2DoStepStatus, &mut integer),
-                fmi2Discard
-            );
-            assert_eq!(fmi2GetStatus(c, fmi2DoStepStatus, &mut status), fmi2Discard);
-            assert_eq!(
-                fmi2GetStringStatus(c, fmi2PendingStatus, &mut string),
-                fmi2Discard
-            );
-            assert_eq!((integer, status, string), (7, fmi2Fatal, ptr::null()));
-            let null_value = fmi2GetRealStatus(c, fmi2LastSuccessfulTime, ptr::null_mut());
-            assert_eq!(null_value, fmi2Error);
-            fmi2FreeInstance(c);
-        }
-    }
-
-    #[test]
-    fn null_arrays_and_unsupported_calls_are_refused() {
-        let c = instantiate(&Learner::guid(), fmi2CoSimulation);
-        assert!(!c.is_null());
-        let vr = [0];
-        let mut real = 0.0;
-        // SAFETY: `c` is a live instance; the arrays are valid or null as each call says.
-        unsafe {
-            assert_eq!(fmi2GetReal(c, ptr::null(), 1, &mut real), fmi2Error);
-            assert_eq!(fmi2GetReal(c, vr.as_ptr(), 1, ptr::null_mut()), fmi2Error);
-            assert_eq!(
-                fmi2GetReal(c, ptr::null(), 0, ptr::null_mut()),
-                fmi2Error,
-                "no get before initialization mode"
-            );
-            assert_eq!(fmi2SetReal(c, vr.as_ptr(), 1, ptr::null()), fmi2Error);
-            assert_eq!(fmi2SetReal(c, ptr::null(), 0, ptr::null()), fmi2OK);
-            let no_string = [ptr::null()];
-            assert_eq!(
-                fmi2SetString(c, vr.as_ptr(), 1, no_string.as_ptr()),
-                fmi2Error
-            );
-            assert_eq!(fmi2SetDebugLogging(c, 1, 1, no_string.as_ptr()), fmi2Error);
-            assert_eq!(fmi2GetFMUstate(c, ptr::null_mut()), fmi2Error);
-            let mut state: fmi2FMUstate = ptr::null_mut();
-            assert_eq!(fmi2FreeFMUstate(c, &mut state), fmi2OK, "freeing no state");
-            assert_eq!(fmi2CancelStep(c), fmi2Error);
-            let derivatives =
-                fmi2SetRealInputDerivatives(c, ptr::null(), 0, ptr::null(), ptr::null());
-            assert_eq!(derivatives, fmi2Error);
-            fmi2FreeInstance(c);
-        }
-    }
-
-    #[test]
-    fn null_instance_is_an_error_not_a_crash() {
-        // SAFETY: null is explicitly allowed and refused.
-        unsafe {
-            assert_eq!(fmi2DoStep(ptr::null_mut(), 0.0, 0.01, 1), fmi2Error);
-            fmi2FreeInstance(ptr::null_mut());
-        }
-    }
+    )*};
 }

@@ -2,7 +2,7 @@
 //! `fmi2FunctionTypes.h`), as the exported functions see them.
 //!
 //! Written out here rather than taken from `fmi-sys`, which needs libclang at build
-//! time and leaks a `callback_log` symbol into the cdylib (DESIGN.md §5); a test
+//! time and leaks a `callback_log` symbol into the cdylib; a test
 //! checks every exported signature against `fmi-sys` at compile time.
 
 #![allow(non_camel_case_types, non_snake_case, non_upper_case_globals)]

@@ -52,10 +52,6 @@ pub struct SavedState<M> {
     model: M,
 }
 
-/// Serialised form: magic, GUID (a state only restores into the same interface),
-/// phase, time, model bytes.
-const STATE_MAGIC: &[u8; 8] = b"GPDMPST1";
-
 /// Where `fmi2Get*` reads values that are meaningful (the standard allows the other
 /// listed states for debugging only).
 const GET_PHASES: &[Phase] = &[
@@ -236,7 +232,8 @@ impl<M: Model> Instance<M> {
             Err(failure) => {
                 self.report(F, notes);
                 // A discarded step refuses what the inputs asked for but completes the
-                // step with the arm held: the master decides how to go on (FMI 2.0 §2.1.3).
+                // step with what the model holds: the master decides how to go on
+                // (FMI 2.0 §2.1.3).
                 if failure.severity == Severity::Discard {
                     self.time = current_time + step;
                 }
@@ -416,6 +413,8 @@ impl<M: Model> Instance<M> {
         );
     }
 
+    /// Serialised form: the model's magic, its GUID (a state only restores into the
+    /// same interface), phase, time, model bytes.
     pub fn serialize(&self, function: &str, state: &SavedState<M>) -> Result<Vec<u8>, fmi2Status> {
         let model = state
             .model
@@ -423,8 +422,8 @@ impl<M: Model> Instance<M> {
             .map_err(|failure| self.refuse(function, fmi2Error, &failure.message))?;
         let guid = M::guid();
         let mut bytes =
-            Vec::with_capacity(STATE_MAGIC.len() + 1 + guid.len() + 1 + 8 + model.len());
-        bytes.extend_from_slice(STATE_MAGIC);
+            Vec::with_capacity(M::STATE_MAGIC.len() + 1 + guid.len() + 1 + 8 + model.len());
+        bytes.extend_from_slice(&M::STATE_MAGIC);
         bytes.push(guid.len() as u8);
         bytes.extend_from_slice(guid.as_bytes());
         bytes.push(state.phase.code());
@@ -438,11 +437,11 @@ impl<M: Model> Instance<M> {
         const F: &str = "fmi2DeSerializeFMUstate";
         self.check_phase(F, STATE_PHASES)?;
         let guid = M::guid();
-        let header = STATE_MAGIC.len() + 1 + guid.len();
+        let header = M::STATE_MAGIC.len() + 1 + guid.len();
         let valid_header = bytes.len() >= header + 9
-            && bytes.starts_with(STATE_MAGIC)
-            && bytes[STATE_MAGIC.len()] as usize == guid.len()
-            && &bytes[STATE_MAGIC.len() + 1..header] == guid.as_bytes();
+            && bytes.starts_with(&M::STATE_MAGIC)
+            && bytes[M::STATE_MAGIC.len()] as usize == guid.len()
+            && &bytes[M::STATE_MAGIC.len() + 1..header] == guid.as_bytes();
         if !valid_header {
             return Err(self.refuse(
                 F,

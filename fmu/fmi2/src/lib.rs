@@ -1,25 +1,26 @@
-//! The generic FMI 2.0 Co-Simulation layer, after the Reference FMUs
+//! A generic FMI 2.0 Co-Simulation layer, after the Reference FMUs
 //! (modelica/Reference-FMUs): C types, the exported C API, the instance state
-//! machine, value-reference dispatch and logging. The model behind it is any
-//! [`model::Model`]; the cdylib exports [`crate::learner::Learner`].
+//! machine, value-reference dispatch, logging and FMU state. It names no model: a
+//! model implements [`model::Model`] (its variable table, GUID, start values, step
+//! and state, as a Reference FMU's `config.h` and `model.c` do) and its cdylib calls
+//! [`export_fmu!`] once to export the 34 functions for that type.
 //!
-//! All unsafe code of the crate lives in this module (`exports`, `logger`).
+//! All unsafe code of an FMU lives in this crate (`exports`, `logger`); the model
+//! crates say `#![forbid(unsafe_code)]`.
 //!
 //! How calls are answered (every refusal also sends a log line, category
 //! `logStatusError`, through the importer's logger):
 //! - a call in a state the standard does not allow (FMI 2.0 §4.2.4), an unknown
 //!   value reference, a wrong type, a variable that may not be set now: `fmi2Error`,
 //!   nothing changes — the instance stays in its state and usable;
-//! - a refused value (non-finite, absurd, out of range): `fmi2Error`, the old value
-//!   is kept, the instance stays usable;
-//! - a failure that leaves the model without what it needs (URDF, library at
-//!   `fmi2ExitInitializationMode`): `fmi2Error` and the error state, from which
-//!   `fmi2Reset` (or `fmi2SetFMUstate`) recovers;
-//! - a step that cannot do what its inputs ask (goal out of reach, no rotation
-//!   quaternion): `fmi2Discard` — the step is completed with the arm held, and the
-//!   master decides how to go on (FMI 2.0 §2.1.3);
+//! - a value the model refuses: `fmi2Error` (or the model's `fmi2Discard`), the old
+//!   value is kept, the instance stays usable;
+//! - a model failure at `fmi2ExitInitializationMode` or in a step: `fmi2Error` and
+//!   the error state, from which `fmi2Reset` (or `fmi2SetFMUstate`) recovers;
+//! - a step the model discards: `fmi2Discard` — the step is completed with what the
+//!   model holds, and the master decides how to go on (FMI 2.0 §2.1.3);
 //! - a panic: caught, `fmi2Fatal`, the instance in the error state;
-//! - warnings (a demonstration rejected, IK not converged): `fmi2Warning`.
+//! - a model's warnings: `fmi2Warning`.
 
 pub mod exports;
 pub mod ffi;

@@ -122,7 +122,7 @@ pub enum LogCategory {
     StatusError,
     /// Calls answered with `fmi2Warning`.
     StatusWarning,
-    /// What the model did: demonstrations added, movements started and finished.
+    /// What the model did during a call (the model's own event messages).
     Events,
 }
 
@@ -141,17 +141,15 @@ impl LogCategory {
         }
     }
 
+    /// A description that fits any model; [`Model::log_category_description`] may
+    /// say more.
     pub fn description(self) -> &'static str {
         match self {
             LogCategory::StatusError => {
                 "Calls that return fmi2Error or fmi2Discard, with the reason"
             }
-            LogCategory::StatusWarning => {
-                "Calls that return fmi2Warning, e.g. a rejected demonstration"
-            }
-            LogCategory::Events => {
-                "Demonstrations added, requests raised, movements started and finished"
-            }
+            LogCategory::StatusWarning => "Calls that return fmi2Warning, with the reason",
+            LogCategory::Events => "What the model did during a call",
         }
     }
 }
@@ -184,6 +182,15 @@ pub trait Model: Sized + Send + Clone {
 
     /// The GUID written into modelDescription.xml and checked by `fmi2Instantiate`.
     fn guid() -> String;
+
+    /// The first 8 bytes of a serialised FMU state (`fmi2SerializeFMUstate`), so that
+    /// bytes from another model are refused before the GUID is even compared.
+    const STATE_MAGIC: [u8; 8];
+
+    /// The description of a log category in modelDescription.xml.
+    fn log_category_description(category: LogCategory) -> &'static str {
+        category.description()
+    }
 
     /// Every variable, with `value_reference` equal to its index.
     fn variables(&self) -> &[ScalarVariable<Self::Id>];

@@ -1,10 +1,16 @@
-//! Every exported FMI 2.0 Co-Simulation function has exactly the standard's C
+//! Every function [`fmi2_cs::export_fmu!`] exports has exactly the standard's C
 //! signature: each is coerced to the function-pointer type `fmi-sys` generates from
 //! the standard headers (`fmi2FunctionTypes.h`), which fails to compile on any
-//! mismatch of an argument or return type.
+//! mismatch of an argument or return type. The macro expands the same way for every
+//! model, so the test model here stands for GpDmp and the arm.
+
+mod support;
 
 use fmi_sys::fmi2 as std_fmi2;
-use gpdmp::fmi2::exports as ours;
+
+mod ours {
+    fmi2_cs::export_fmu!(crate::support::Integrator);
+}
 
 macro_rules! check_signatures {
     ($($name:ident => $ty:ident),* $(,)?) => {
@@ -65,7 +71,7 @@ fn instantiate_has_the_standard_signature() {
         fmi2Type,
         fmi2String,
         fmi2String,
-        *const gpdmp::fmi2::ffi::fmi2CallbackFunctions,
+        *const fmi2_cs::ffi::fmi2CallbackFunctions,
         fmi2Boolean,
         fmi2Boolean,
     ) -> fmi2Component;
@@ -75,7 +81,7 @@ fn instantiate_has_the_standard_signature() {
 
 #[test]
 fn callback_struct_has_the_standard_layout() {
-    use gpdmp::fmi2::ffi::fmi2CallbackFunctions as Ours;
+    use fmi2_cs::ffi::fmi2CallbackFunctions as Ours;
     use std::mem::{align_of, offset_of, size_of};
     use std_fmi2::fmi2CallbackFunctions as Std;
     assert_eq!(size_of::<Ours>(), size_of::<Std>());
@@ -100,7 +106,7 @@ fn callback_struct_has_the_standard_layout() {
 /// if they are the same type.
 #[test]
 fn callback_types_are_the_standard_ones() {
-    use gpdmp::fmi2::ffi;
+    use fmi2_cs::ffi;
     let logger: fn(ffi::fmi2CallbackLogger) -> std_fmi2::fmi2CallbackLogger = |f| f;
     let allocate: fn(ffi::fmi2CallbackAllocateMemory) -> std_fmi2::fmi2CallbackAllocateMemory =
         |f| f;
