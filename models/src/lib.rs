@@ -2,6 +2,8 @@
 //! generated from it, the URDF ([`urdf`], used by the FMU's kinematics) and the MJCF
 //! ([`mjcf`], simulated by MuJoCo), so that both describe the same robot.
 
+#![forbid(unsafe_code)]
+
 pub mod arm;
 pub mod mjcf;
 mod numbers;

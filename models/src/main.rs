@@ -1,5 +1,7 @@
 //! `generate-models`: writes the arm's URDF and MJCF from the parameter table.
 
+#![forbid(unsafe_code)]
+
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};

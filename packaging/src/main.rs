@@ -2,6 +2,8 @@
 //! `binaries/linux64/GpDmp.so`, modelDescription.xml from the variable table, and
 //! the arm's URDF in `resources/`.
 
+#![forbid(unsafe_code)]
+
 mod model_description;
 
 use std::fs;
