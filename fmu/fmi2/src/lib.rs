@@ -27,4 +27,5 @@ pub mod ffi;
 pub mod instance;
 pub mod logger;
 pub mod model;
+pub mod model_description;
 pub mod resource;

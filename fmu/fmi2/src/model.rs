@@ -192,6 +192,15 @@ pub trait Model: Sized + Send + Clone {
         category.description()
     }
 
+    /// The 1-based indices (into `table`) of the inputs an output depends on directly
+    /// within a step, for `ModelStructure` (FMI 2.0 §2.2.8); `None`: every input.
+    fn output_dependencies(
+        _table: &[ScalarVariable<Self::Id>],
+        _output: &ScalarVariable<Self::Id>,
+    ) -> Option<Vec<usize>> {
+        None
+    }
+
     /// Every variable, with `value_reference` equal to its index.
     fn variables(&self) -> &[ScalarVariable<Self::Id>];
 
