@@ -6,7 +6,7 @@
 //! starts with the hand behind the table); otherwise they begin at `home`.
 
 use std::path::Path;
-use std::rc::Rc;
+use std::sync::Arc;
 
 use mujoco_rs::prelude::*;
 use thiserror::Error;
@@ -22,6 +22,14 @@ pub type JointVector = [f64; N_JOINTS];
 pub enum SimError {
     #[error("cannot load MuJoCo model {path}: {message}")]
     Load { path: String, message: String },
+    #[error("a saved MuJoCo state of {got} numbers does not fit this scene ({needed})")]
+    State { got: usize, needed: usize },
+    #[error("{what} {value} is not usable: {why}")]
+    Setting {
+        what: &'static str,
+        value: f64,
+        why: &'static str,
+    },
     #[error("the model has no {kind} named `{name}` (the arm contract of models/arm/lwr.xml)")]
     Missing { kind: &'static str, name: String },
 }
@@ -106,22 +114,97 @@ pub struct ArmContact {
     pub penetration: f64,
 }
 
-/// A loaded scene with the arm, stepped by MuJoCo.
+/// Changes to the scene's physics settings, applied when a scene is loaded. The
+/// default changes nothing: the MJCF's 2 ms timestep and servo gains, as the host runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tuning {
+    /// Physics timestep (s); `None` keeps the MJCF's.
+    pub timestep: Option<f64>,
+    /// Factor on every servo's stiffness `kp`.
+    pub kp_scale: f64,
+    /// Factor on every servo's damping `kv`.
+    pub kv_scale: f64,
+}
+
+impl Default for Tuning {
+    fn default() -> Self {
+        Self {
+            timestep: None,
+            kp_scale: 1.0,
+            kv_scale: 1.0,
+        }
+    }
+}
+
+impl Tuning {
+    /// Writes the settings into a freshly loaded model.
+    fn apply(&self, model: &mut MjModel, layout: &ArmLayout) -> Result<(), SimError> {
+        if let Some(timestep) = self.timestep {
+            if !(timestep.is_finite() && timestep > 0.0 && timestep <= 0.1) {
+                return Err(SimError::Setting {
+                    what: "physics timestep",
+                    value: timestep,
+                    why: "it must be in (0, 0.1] s",
+                });
+            }
+            model.opt_mut().timestep = timestep;
+        }
+        for (what, value) in [("kp scale", self.kp_scale), ("kv scale", self.kv_scale)] {
+            if !(value.is_finite() && value > 0.0 && value <= 100.0) {
+                return Err(SimError::Setting {
+                    what,
+                    value,
+                    why: "it must be in (0, 100]",
+                });
+            }
+        }
+        // A MuJoCo position servo: force = kp * ctrl - kp * q - kv * qdot, with kp in
+        // gainprm[0] and -kp, -kv in biasprm[1..3].
+        if self.kp_scale != 1.0 {
+            #[allow(unsafe_code)]
+            // SAFETY: gainprm is marked unsafe to write because some actuator types read
+            // entries as indices; a position servo reads gainprm[0] only as its gain.
+            let gains = unsafe { model.actuator_gainprm_mut() };
+            for &actuator in &layout.actuator {
+                gains[actuator][0] *= self.kp_scale;
+            }
+        }
+        let bias = model.actuator_biasprm_mut();
+        for &actuator in &layout.actuator {
+            bias[actuator][1] *= self.kp_scale;
+            bias[actuator][2] *= self.kv_scale;
+        }
+        Ok(())
+    }
+}
+
+/// A loaded scene with the arm, stepped by MuJoCo. Cloning copies the MuJoCo state
+/// (`mj_copyData`) and shares the model.
+#[derive(Clone)]
 pub struct ArmSim {
-    model: Rc<MjModel>,
-    data: MjData<Rc<MjModel>>,
+    model: Arc<MjModel>,
+    data: MjData<Arc<MjModel>>,
     layout: ArmLayout,
 }
 
 impl ArmSim {
     /// Loads an MJCF scene and puts the arm at its start keyframe.
     pub fn load(path: &Path) -> Result<Self, SimError> {
-        let model = MjModel::from_xml(path).map_err(|e| SimError::Load {
+        Self::load_tuned(path, &Tuning::default())
+    }
+
+    /// Loads an MJCF scene with changed physics settings and puts the arm at its start
+    /// keyframe.
+    pub fn load_tuned(path: &Path, tuning: &Tuning) -> Result<Self, SimError> {
+        let mut model = MjModel::from_xml(path).map_err(|e| SimError::Load {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
         let layout = ArmLayout::resolve(&model)?;
-        let model = Rc::new(model);
+        if *tuning != Tuning::default() {
+            tuning.apply(&mut model, &layout)?;
+        }
+        let model = Arc::new(model);
         let data = MjData::new(model.clone());
         let mut sim = Self {
             model,
@@ -137,15 +220,15 @@ impl ArmSim {
     }
 
     /// A shared handle to the model, e.g. for a second `MjData` used for kinematics only.
-    pub fn model_handle(&self) -> Rc<MjModel> {
+    pub fn model_handle(&self) -> Arc<MjModel> {
         self.model.clone()
     }
 
-    pub fn data(&self) -> &MjData<Rc<MjModel>> {
+    pub fn data(&self) -> &MjData<Arc<MjModel>> {
         &self.data
     }
 
-    pub fn data_mut(&mut self) -> &mut MjData<Rc<MjModel>> {
+    pub fn data_mut(&mut self) -> &mut MjData<Arc<MjModel>> {
         &mut self.data
     }
 
@@ -176,6 +259,38 @@ impl ArmSim {
     pub fn joint_positions(&self) -> JointVector {
         let qpos = self.data.qpos();
         std::array::from_fn(|i| qpos[self.layout.qpos_adr[i]])
+    }
+
+    pub fn joint_velocities(&self) -> JointVector {
+        let qvel = self.data.qvel();
+        std::array::from_fn(|i| qvel[self.layout.dof_adr[i]])
+    }
+
+    /// MuJoCo's complete integration state (`mj_getState`, `mjSTATE_INTEGRATION`):
+    /// everything stepping on from here depends on, incl. time, controls and warm start.
+    pub fn integration_state(&self) -> Box<[f64]> {
+        self.data.state(MjtState::mjSTATE_INTEGRATION as u32)
+    }
+
+    /// Restores a state from [`ArmSim::integration_state`] of the same scene and
+    /// recomputes the derived quantities (poses, contacts).
+    pub fn set_integration_state(&mut self, state: &[f64]) -> Result<(), SimError> {
+        let spec = MjtState::mjSTATE_INTEGRATION as u32;
+        let needed = self.model.state_size(spec);
+        if state.len() != needed {
+            return Err(SimError::State {
+                got: state.len(),
+                needed,
+            });
+        }
+        self.data
+            .set_state(state, spec)
+            .map_err(|e| SimError::Load {
+                path: "(saved state)".into(),
+                message: e.to_string(),
+            })?;
+        self.data.forward();
+        Ok(())
     }
 
     /// Sets the position servos' references, clamped to the joint ranges.
@@ -230,5 +345,55 @@ impl ArmSim {
             Some(name) => name.to_owned(),
             None => self.body_name(self.model.geom_bodyid()[geom] as usize),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn free_scene() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/scenes/free.xml")
+    }
+
+    fn run(sim: &mut ArmSim, steps: usize) -> JointVector {
+        let mut target = sim.layout().start_posture(sim.model());
+        target[1] += 0.3;
+        sim.set_servo_targets(&target);
+        let mut contacts = Vec::new();
+        for _ in 0..steps {
+            sim.step(&mut contacts);
+        }
+        sim.joint_positions()
+    }
+
+    #[test]
+    fn a_restored_integration_state_steps_on_identically() {
+        let mut sim = ArmSim::load(&free_scene()).unwrap();
+        run(&mut sim, 40);
+        let saved = sim.integration_state();
+        let first = run(&mut sim, 60);
+        let mut other = ArmSim::load(&free_scene()).unwrap();
+        other.set_integration_state(&saved).unwrap();
+        assert_eq!(run(&mut other, 60), first);
+        assert!(other.set_integration_state(&saved[1..]).is_err());
+    }
+
+    #[test]
+    fn tuning_changes_the_servos_and_the_default_changes_nothing() {
+        let plain = run(&mut ArmSim::load(&free_scene()).unwrap(), 50);
+        let default = ArmSim::load_tuned(&free_scene(), &Tuning::default()).unwrap();
+        assert_eq!(run(&mut default.clone(), 50), plain);
+        let soft = Tuning {
+            kp_scale: 0.25,
+            ..Tuning::default()
+        };
+        let soft = run(&mut ArmSim::load_tuned(&free_scene(), &soft).unwrap(), 50);
+        assert!((soft[1] - plain[1]).abs() > 1e-3, "{soft:?} vs {plain:?}");
+        let bad = Tuning {
+            timestep: Some(-1.0),
+            ..Tuning::default()
+        };
+        assert!(ArmSim::load_tuned(&free_scene(), &bad).is_err());
     }
 }

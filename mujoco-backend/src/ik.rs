@@ -4,7 +4,7 @@
 //! Used by the simulated teacher to turn its Cartesian demonstration into joint motion.
 //! It is independent of the FMU's own kinematics, so the two check each other.
 
-use std::rc::Rc;
+use std::sync::Arc;
 
 use mujoco_rs::prelude::*;
 use nalgebra::{Matrix6, SMatrix, SVector, Vector6};
@@ -58,7 +58,7 @@ pub struct IkSolution {
 /// Forward and inverse kinematics of the hand on a private `MjData` (the simulation's
 /// state is never touched).
 pub struct HandKinematics {
-    data: MjData<Rc<MjModel>>,
+    data: MjData<Arc<MjModel>>,
     layout: ArmLayout,
     rest: JointVector,
     settings: IkSettings,
@@ -66,7 +66,7 @@ pub struct HandKinematics {
 
 impl HandKinematics {
     /// `rest` is the posture the redundant degree of freedom is pulled towards.
-    pub fn new(model: Rc<MjModel>, layout: ArmLayout, rest: JointVector) -> Self {
+    pub fn new(model: Arc<MjModel>, layout: ArmLayout, rest: JointVector) -> Self {
         Self {
             data: MjData::new(model),
             layout,

@@ -20,17 +20,17 @@
 //! (final error, contacts, distance from the intended path), [`rehearsal`] (demonstrations
 //! without the FMU), [`render`] (offscreen pictures), [`path`] and [`pose`] (data).
 
+pub use gpdmp_arm_sim::{pose, sim};
+
 pub mod experiments;
 pub mod fmu;
 pub mod ik;
 pub mod learner;
 pub mod metrics;
 pub mod path;
-pub mod pose;
 pub mod rehearsal;
 pub mod render;
 pub mod report;
 pub mod scene;
 pub mod session;
-pub mod sim;
 pub mod teacher;
