@@ -1,9 +1,11 @@
 //! `package-fmu`: builds `target/fmu/GpDmp.fmu` (FMI 2.0 §2.4): the cdylib as
 //! `binaries/linux64/GpDmp.so`, modelDescription.xml from the variable table, and
-//! the arm's URDF in `resources/`.
+//! the arm's URDF in `resources/`; then the arm FMU `MujocoArm.fmu` ([`arm_fmu`]).
 
 #![forbid(unsafe_code)]
 
+mod archive;
+mod arm_fmu;
 mod model_description;
 
 use std::fs;
@@ -98,5 +100,7 @@ fn main() -> Result<()> {
     fs::rename(&partial, &fmu_path)
         .with_context(|| format!("cannot move the FMU to {}", fmu_path.display()))?;
     println!("{}", fmu_path.display());
+    let arm_path = arm_fmu::package(&root, &target, &out_dir)?;
+    println!("{}", arm_path.display());
     Ok(())
 }

@@ -1,0 +1,265 @@
+//! The arm FMU's variable table: the single source of value references, types,
+//! causality, start values and units; modelDescription.xml is written from it and the
+//! GUID is a hash of it.
+
+use fmi2_cs::model::{Causality, Initial, ScalarVariable, Start, ValueType, Variability};
+use gpdmp_models::arm::HOME;
+use sha2::{Digest, Sha256};
+
+/// Joints of the arm.
+pub const N_JOINTS: usize = 7;
+/// The scene the FMU loads unless `scene` says otherwise.
+pub const DEFAULT_SCENE: &str = "free";
+/// The scenes shipped in `resources/scenes/`, selectable by name.
+pub const SCENES: [&str; 3] = ["free", "assembly", "table"];
+/// MuJoCo's physics timestep (s), the MJCF's.
+pub const DEFAULT_TIMESTEP: f64 = 0.002;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Var {
+    Scene,
+    Timestep,
+    KpScale,
+    KvScale,
+    /// `q_ref[i + 1]`
+    QRef(usize),
+    /// `q_meas[i + 1]`
+    QMeas(usize),
+    /// `qd_meas[i + 1]`
+    QdMeas(usize),
+    /// `hand.x/.y/.z` for axis 0, 1, 2.
+    HandPosition(usize),
+    /// `hand.qw/.qx/.qy/.qz` for 0..4.
+    HandOrientation(usize),
+    Contact,
+    ContactForce,
+}
+
+pub type Variable = ScalarVariable<Var>;
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+const QUATERNION: [&str; 4] = ["qw", "qx", "qy", "qz"];
+
+/// Rows in order, value references 0, 1, 2, …
+#[derive(Default)]
+struct Table(Vec<Variable>);
+
+impl Table {
+    fn parameter(
+        &mut self,
+        id: Var,
+        name: &str,
+        start: Start,
+        unit: Option<&'static str>,
+        description: &str,
+    ) {
+        self.push(
+            id,
+            name.into(),
+            Causality::Parameter,
+            Variability::Fixed,
+            Initial::Exact,
+            start,
+            unit,
+            description,
+        );
+    }
+
+    fn output(
+        &mut self,
+        id: Var,
+        name: String,
+        value_type: ValueType,
+        unit: Option<&'static str>,
+        description: String,
+    ) {
+        let variability = match value_type {
+            ValueType::Real => Variability::Continuous,
+            _ => Variability::Discrete,
+        };
+        self.push(
+            id,
+            name,
+            Causality::Output,
+            variability,
+            Initial::Calculated,
+            Start::None(value_type),
+            unit,
+            &description,
+        );
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn push(
+        &mut self,
+        id: Var,
+        name: String,
+        causality: Causality,
+        variability: Variability,
+        initial: Initial,
+        start: Start,
+        unit: Option<&'static str>,
+        description: &str,
+    ) {
+        let value_reference = self.0.len() as u32;
+        self.0.push(ScalarVariable {
+            id,
+            name,
+            value_reference,
+            causality,
+            variability,
+            initial,
+            start,
+            unit,
+            description: description.to_owned(),
+        });
+    }
+}
+
+/// Every variable of the interface; indices are 0-based, names 1-based.
+pub fn table() -> Vec<Variable> {
+    let mut t = Table::default();
+    t.parameter(
+        Var::Scene,
+        "scene",
+        Start::String(DEFAULT_SCENE.into()),
+        None,
+        "MJCF scene: free, assembly or table (shipped in resources/scenes/), or the path of an MJCF file (absolute, or relative to resources/) that includes the arm",
+    );
+    t.parameter(
+        Var::Timestep,
+        "physics.timestep",
+        Start::Real(DEFAULT_TIMESTEP),
+        Some("s"),
+        "MuJoCo timestep; every communication step must be a whole number of them",
+    );
+    t.parameter(
+        Var::KpScale,
+        "servo.kp_scale",
+        Start::Real(1.0),
+        None,
+        "Factor on every position servo's stiffness kp",
+    );
+    t.parameter(
+        Var::KvScale,
+        "servo.kv_scale",
+        Start::Real(1.0),
+        None,
+        "Factor on every position servo's damping kv",
+    );
+    for (i, home) in HOME.iter().enumerate() {
+        t.push(
+            Var::QRef(i),
+            format!("q_ref[{}]", i + 1),
+            Causality::Input,
+            Variability::Continuous,
+            Initial::Exact,
+            Start::Real(*home),
+            Some("rad"),
+            "Position servo reference of the joint, clamped to its range; a reference not set during initialisation is the scene's start posture",
+        );
+    }
+    for i in 0..N_JOINTS {
+        t.output(
+            Var::QMeas(i),
+            format!("q_meas[{}]", i + 1),
+            ValueType::Real,
+            Some("rad"),
+            format!("Measured position of joint {}", i + 1),
+        );
+    }
+    for i in 0..N_JOINTS {
+        t.output(
+            Var::QdMeas(i),
+            format!("qd_meas[{}]", i + 1),
+            ValueType::Real,
+            Some("rad/s"),
+            format!("Measured velocity of joint {}", i + 1),
+        );
+    }
+    for (k, axis) in AXES.iter().enumerate() {
+        t.output(
+            Var::HandPosition(k),
+            format!("hand.{axis}"),
+            ValueType::Real,
+            Some("m"),
+            format!("Hand (tool frame) position, {axis}, world frame"),
+        );
+    }
+    for (k, part) in QUATERNION.iter().enumerate() {
+        t.output(
+            Var::HandOrientation(k),
+            format!("hand.{part}"),
+            ValueType::Real,
+            None,
+            format!("Hand orientation quaternion, {part}, world frame"),
+        );
+    }
+    t.output(
+        Var::Contact,
+        "contact".into(),
+        ValueType::Boolean,
+        None,
+        "The arm touched something other than itself during the last communication step".into(),
+    );
+    t.output(
+        Var::ContactForce,
+        "contact_force".into(),
+        ValueType::Real,
+        Some("N"),
+        "Largest normal force of an arm contact during the last communication step".into(),
+    );
+    t.0
+}
+
+/// The GUID: a hash of the interface (names, value references, types, causality,
+/// variability), so any change of the interface changes it.
+pub fn guid(table: &[Variable]) -> String {
+    let mut hash = Sha256::new();
+    hash.update(b"MujocoArm/FMI2-CS\n");
+    for v in table {
+        hash.update(format!(
+            "{}|{}|{:?}|{:?}|{:?}\n",
+            v.value_reference,
+            v.name,
+            v.value_type(),
+            v.causality,
+            v.variability
+        ));
+    }
+    let h = hash.finalize();
+    let hex: String = h.iter().take(16).map(|b| format!("{b:02x}")).collect();
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &hex[0..8],
+        &hex[8..12],
+        &hex[12..16],
+        &hex[16..20],
+        &hex[20..32]
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_references_are_indices_and_names_unique() {
+        let table = table();
+        let mut names = std::collections::HashSet::new();
+        for (i, v) in table.iter().enumerate() {
+            assert_eq!(v.value_reference as usize, i);
+            assert!(names.insert(v.name.clone()), "{}", v.name);
+        }
+        assert_eq!(table.len(), 4 + 3 * N_JOINTS + 3 + 4 + 2);
+    }
+
+    #[test]
+    fn guid_follows_the_interface() {
+        let mut table = table();
+        let before = guid(&table);
+        assert_eq!(before, guid(&super::table()));
+        table[5].name = "q_ref[x]".into();
+        assert_ne!(before, guid(&table));
+    }
+}

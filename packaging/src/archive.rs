@@ -1,0 +1,80 @@
+//! What packaging the arm FMU and the SSP share: a release build of one crate, and a
+//! zip archive written beside its final name and renamed into place when complete.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context, Result, bail};
+use zip::CompressionMethod;
+use zip::write::{SimpleFileOptions, ZipWriter};
+
+/// `cargo build --release -p <package>` with the cargo that runs us (`CARGO`).
+pub fn cargo_build_release(root: &Path, package: &str) -> Result<()> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let status = Command::new(&cargo)
+        .current_dir(root)
+        .args(["build", "--release", "-p", package])
+        .status()
+        .with_context(|| format!("cannot run {}", cargo.to_string_lossy()))?;
+    if !status.success() {
+        bail!("cargo build --release -p {package} failed ({status})");
+    }
+    Ok(())
+}
+
+/// A zip archive being written to `<name>.partial`; [`Archive::finish`] renames it,
+/// so a failed packaging never leaves a half-written archive under the final name.
+pub struct Archive {
+    zip: ZipWriter<fs::File>,
+    partial: PathBuf,
+    path: PathBuf,
+}
+
+impl Archive {
+    pub fn create(out_dir: &Path, name: &str) -> Result<Self> {
+        fs::create_dir_all(out_dir)
+            .with_context(|| format!("cannot create {}", out_dir.display()))?;
+        let path = out_dir.join(name);
+        let partial = out_dir.join(format!("{name}.partial"));
+        let file = fs::File::create(&partial)
+            .with_context(|| format!("cannot create {}", partial.display()))?;
+        Ok(Self {
+            zip: ZipWriter::new(file),
+            partial,
+            path,
+        })
+    }
+
+    fn add_with(&mut self, name: &str, bytes: &[u8], options: SimpleFileOptions) -> Result<()> {
+        self.zip
+            .start_file(name, options)
+            .with_context(|| format!("cannot add {name} to {}", self.path.display()))?;
+        self.zip
+            .write_all(bytes)
+            .with_context(|| format!("cannot write {name} into {}", self.path.display()))
+    }
+
+    fn deflated() -> SimpleFileOptions {
+        SimpleFileOptions::default().compression_method(CompressionMethod::Deflated)
+    }
+
+    pub fn add(&mut self, name: &str, bytes: &[u8]) -> Result<()> {
+        self.add_with(name, bytes, Self::deflated())
+    }
+
+    pub fn add_executable(&mut self, name: &str, bytes: &[u8]) -> Result<()> {
+        self.add_with(name, bytes, Self::deflated().unix_permissions(0o755))
+    }
+
+    /// Completes the archive and moves it to its final name; returns that path.
+    pub fn finish(self) -> Result<PathBuf> {
+        self.zip
+            .finish()
+            .with_context(|| format!("cannot finish {}", self.partial.display()))?;
+        fs::rename(&self.partial, &self.path)
+            .with_context(|| format!("cannot move the archive to {}", self.path.display()))?;
+        Ok(self.path)
+    }
+}
