@@ -16,18 +16,20 @@ pub use ik::{IkSettings, IkSolution, IkSolver};
 
 use std::path::PathBuf;
 
+use crate::limits::{FileError, LimitError};
+
 /// Why a URDF could not be turned into a kinematic chain.
 #[derive(Debug, thiserror::Error)]
 pub enum KinematicsError {
-    /// The URDF file could not be read.
-    #[error("cannot read the URDF file {path}: {source}")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
-    },
+    /// The URDF file could not be read, is not a regular file or is too large.
+    #[error("URDF file: {0}")]
+    File(#[from] FileError),
+    /// The URDF file is not UTF-8 text.
+    #[error("the URDF file {0} is not UTF-8 text")]
+    NotUtf8(PathBuf),
+    /// The text nests too deeply to be parsed safely.
+    #[error("invalid URDF: {0}")]
+    Limit(#[from] LimitError),
     /// The text is not a valid URDF.
     #[error("invalid URDF: {0}")]
     Parse(#[source] urdf_rs::UrdfError),

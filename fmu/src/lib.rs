@@ -17,6 +17,7 @@ pub mod gp;
 pub mod kinematics;
 pub mod learner;
 pub mod library;
+pub mod limits;
 pub mod policy;
 pub mod uncertainty;
 pub mod variables;

@@ -37,14 +37,38 @@
 //!   hand's unit quaternion at the end as `[w, x, y, z]`.
 //!
 //! Every number must be finite. Unknown fields are errors (a typo must not silently
-//! fall back to a default). Saving is atomic: the bytes go to a temporary file in the
-//! same directory, which is fsynced, renamed over the target, and the directory is
-//! fsynced — a crash leaves either the old or the new library, never a mix.
+//! fall back to a default). The sizes are bounded ([`crate::limits`]): at most
+//! [`MAX_LIBRARY_BYTES`] are read, only from a regular file, and D · N is bounded
+//! before anything is built from it.
+//!
+//! # Saving: atomic, shared, never weakening the file
+//!
+//! - **Atomic.** The bytes go to a temporary file `.NAME.tmp-PID-K` in the target's
+//!   directory, which is fsynced, renamed over the target, and the directory is
+//!   fsynced — a crash leaves either the old or the new library, never a mix.
+//! - **Shared.** Several instances or processes may teach into one file. A writer
+//!   holds an advisory lock (`flock`) on the target's directory while it reads what
+//!   is on disk, merges it with its own demonstrations and renames the result into
+//!   place, so no update is lost: the file ends up with every demonstration any writer
+//!   saved, and [`Library::save`] returns those the caller did not have so it can adopt
+//!   them. Demonstrations are the same when their numbers are bit-identical. A writer
+//!   that cannot get the lock within [`LOCK_TIMEOUT`] fails with an error instead of
+//!   waiting forever.
+//! - **Stale temporaries.** Temporary files exist only while their writer holds the
+//!   lock, so any `.NAME.tmp-*` found under the lock was left by a killed writer and
+//!   is removed (at every save and at [`Library::load`]).
+//! - **Redirection and permissions.** A symlinked library is followed and its target
+//!   is replaced, so the link stays a link. A read-only target is an error, never
+//!   replaced; otherwise the new file keeps the old one's mode and owner (or the save
+//!   fails if the owner cannot be kept).
 
+use std::collections::HashSet;
 use std::fs::{self, File, OpenOptions};
 use std::io::Write;
+use std::os::unix::fs::{MetadataExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -52,6 +76,7 @@ use thiserror::Error;
 
 use crate::demonstration::Demonstration;
 use crate::gp::{GpError, GpSettings, TrajectoryGp, UnitKernel};
+use crate::limits::{self, FileError, LimitError, MAX_LIBRARY_BYTES};
 
 /// The value of the `format` field.
 pub const FORMAT_NAME: &str = "gpdmp-library";
@@ -60,6 +85,10 @@ pub const FORMAT_VERSION: u32 = 1;
 
 /// A quaternion whose norm is further than this from 1 is not an orientation.
 const UNIT_NORM_TOLERANCE: f64 = 1e-6;
+/// How long a save waits for another writer's lock before it fails.
+pub const LOCK_TIMEOUT: Duration = Duration::from_secs(10);
+/// How many symlinks a library path may pass through (Linux's own limit).
+const MAX_SYMLINKS: usize = 40;
 
 /// What is wrong with a library or its file.
 #[derive(Debug, Error)]
@@ -93,6 +122,30 @@ pub enum LibraryError {
     },
     #[error("cannot build the GP from the library: {0}")]
     Gp(#[from] GpError),
+    #[error(transparent)]
+    File(#[from] FileError),
+    #[error("{0}")]
+    Limit(#[from] LimitError),
+    #[error("{path} is read-only; it was not replaced")]
+    ReadOnly { path: PathBuf },
+    #[error(
+        "{path} belongs to user {uid} and group {gid}; replacing it would change its owner, so it was not replaced"
+    )]
+    Owner { path: PathBuf, uid: u32, gid: u32 },
+    #[error(
+        "another writer has held the lock on {dir} for {LOCK_TIMEOUT:?}; {path} was not written"
+    )]
+    Locked { dir: PathBuf, path: PathBuf },
+    #[error("the library on disk cannot be merged with this one: {0}")]
+    Merge(String),
+}
+
+/// What a save found on disk.
+#[derive(Debug, Default)]
+pub struct Saved {
+    /// Demonstrations another writer had saved that the saved library lacked; they
+    /// are in the file now, after those already on disk.
+    pub from_disk: Vec<Demonstration>,
 }
 
 /// The demonstrations and the settings that reproduce the GP's predictions.
@@ -257,6 +310,7 @@ impl Library {
                 format!("must be at least 2, got {}", record.n_samples),
             ));
         }
+        limits::check_library_size(record.demonstrations.len(), record.n_samples)?;
         record
             .gp
             .validate()
@@ -315,29 +369,246 @@ impl Library {
         })
     }
 
-    /// Reads and validates a library file; the file is only read.
+    /// Reads and validates a library file (at most [`MAX_LIBRARY_BYTES`], a regular
+    /// file or a symlink to one). The file is only read; stale temporary files of
+    /// killed writers next to it are removed (see the module doc).
     pub fn load(path: &Path) -> Result<Library, LibraryError> {
-        let bytes = fs::read(path).map_err(|source| LibraryError::Io {
-            action: "read library",
+        let bytes = limits::read_regular_file(path, MAX_LIBRARY_BYTES)?;
+        let library = Self::from_bytes(&bytes).map_err(|e| LibraryError::InFile {
             path: path.to_owned(),
-            source,
+            source: Box::new(e),
         })?;
+        // Best effort, and only when no writer is busy: a later save cleans up too.
+        if let Ok(target) = resolve_symlinks(path)
+            && let Ok(Some(lock)) = DirectoryLock::acquire(&target, false)
+        {
+            lock.remove_stale_temporaries(&target);
+        }
+        Ok(library)
+    }
+
+    /// Saves the library into `path`, merged with what another writer saved there
+    /// (see the module doc): atomic, under the directory lock, following symlinks,
+    /// refusing a read-only target. Returns the demonstrations found on disk that this
+    /// library lacked.
+    pub fn save(&self, path: &Path) -> Result<Saved, LibraryError> {
+        let target = resolve_symlinks(path)?;
+        let lock = DirectoryLock::acquire(&target, true)?.ok_or_else(|| LibraryError::Locked {
+            dir: parent_dir(&target),
+            path: target.clone(),
+        })?;
+        lock.remove_stale_temporaries(&target);
+        let existing = match fs::metadata(&target) {
+            Ok(meta) => Some(meta),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            Err(source) => {
+                return Err(LibraryError::Io {
+                    action: "inspect",
+                    path: target,
+                    source,
+                });
+            }
+        };
+        let mut merged = self.clone();
+        let mut saved = Saved::default();
+        if let Some(meta) = &existing {
+            check_replaceable(&target, meta)?;
+            let on_disk = Library::load_unlocked(&target)?;
+            saved.from_disk = merged.merge_from(on_disk)?;
+        }
+        atomic_write(&target, &merged.to_bytes(), existing.as_ref())?;
+        drop(lock);
+        Ok(saved)
+    }
+
+    fn load_unlocked(path: &Path) -> Result<Library, LibraryError> {
+        let bytes = limits::read_regular_file(path, MAX_LIBRARY_BYTES)?;
         Self::from_bytes(&bytes).map_err(|e| LibraryError::InFile {
             path: path.to_owned(),
             source: Box::new(e),
         })
     }
 
-    /// Writes the library atomically (see the module doc).
-    pub fn save(&self, path: &Path) -> Result<(), LibraryError> {
-        atomic_write(path, &self.to_bytes())
+    /// The library on disk first, then this one's demonstrations that are not on
+    /// disk; returns the disk's demonstrations this one lacked.
+    fn merge_from(&mut self, on_disk: Library) -> Result<Vec<Demonstration>, LibraryError> {
+        if on_disk.n_samples != self.n_samples {
+            return Err(LibraryError::Merge(format!(
+                "it holds demonstrations of {} samples, this library {}",
+                on_disk.n_samples, self.n_samples
+            )));
+        }
+        let ours: HashSet<Vec<u64>> = self.demonstrations.iter().map(fingerprint).collect();
+        let theirs: HashSet<Vec<u64>> = on_disk.demonstrations.iter().map(fingerprint).collect();
+        let from_disk: Vec<Demonstration> = on_disk
+            .demonstrations
+            .iter()
+            .filter(|d| !ours.contains(&fingerprint(d)))
+            .cloned()
+            .collect();
+        let mut demonstrations = on_disk.demonstrations;
+        demonstrations.extend(
+            self.demonstrations
+                .drain(..)
+                .filter(|d| !theirs.contains(&fingerprint(d))),
+        );
+        limits::check_library_size(demonstrations.len(), self.n_samples)?;
+        self.demonstrations = demonstrations;
+        Ok(from_disk)
     }
+}
+
+/// The bits of a demonstration's numbers: equal exactly when it is the same one.
+fn fingerprint(demo: &Demonstration) -> Vec<u64> {
+    let q = demo.final_orientation();
+    demo.positions()
+        .iter()
+        .flat_map(|p| [p.x, p.y, p.z])
+        .chain([q.w, q.i, q.j, q.k])
+        .map(f64::to_bits)
+        .collect()
+}
+
+/// The path a symlinked library finally points to (relative links resolved against
+/// the link's directory); a dangling link gives the path its target would have.
+fn resolve_symlinks(path: &Path) -> Result<PathBuf, LibraryError> {
+    let mut current = path.to_owned();
+    for _ in 0..MAX_SYMLINKS {
+        match fs::symlink_metadata(&current) {
+            Ok(meta) if meta.file_type().is_symlink() => {
+                let link = fs::read_link(&current).map_err(|source| LibraryError::Io {
+                    action: "read the symlink",
+                    path: current.clone(),
+                    source,
+                })?;
+                current = match current.parent() {
+                    Some(dir) => dir.join(link),
+                    None => link,
+                };
+            }
+            _ => return Ok(current),
+        }
+    }
+    Err(invalid(
+        path.display().to_string(),
+        format!("passes through more than {MAX_SYMLINKS} symlinks"),
+    ))
+}
+
+/// A file may be replaced when it is a regular file and writable; replacing it keeps
+/// its mode and owner.
+fn check_replaceable(path: &Path, meta: &fs::Metadata) -> Result<(), LibraryError> {
+    if !meta.file_type().is_file() {
+        return Err(FileError::NotRegular {
+            path: path.to_owned(),
+            kind: "not a regular file",
+        }
+        .into());
+    }
+    if meta.permissions().readonly() {
+        return Err(LibraryError::ReadOnly {
+            path: path.to_owned(),
+        });
+    }
+    // Write permission as the file system judges it for this process (owner, group,
+    // ACLs), without modifying the file.
+    match OpenOptions::new().write(true).open(path) {
+        Ok(_) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied => Err(LibraryError::ReadOnly {
+            path: path.to_owned(),
+        }),
+        Err(source) => Err(LibraryError::Io {
+            action: "open for writing",
+            path: path.to_owned(),
+            source,
+        }),
+    }
+}
+
+fn parent_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// The advisory lock on a library's directory, released on drop. The directory
+/// rather than the file is locked: the file is replaced by every save, and a lock file
+/// beside it would be litter.
+struct DirectoryLock {
+    dir: PathBuf,
+    _handle: File,
+}
+
+impl DirectoryLock {
+    /// The lock, waiting up to [`LOCK_TIMEOUT`] for it if `wait`; `None` if another
+    /// writer holds it.
+    fn acquire(target: &Path, wait: bool) -> Result<Option<DirectoryLock>, LibraryError> {
+        let dir = parent_dir(target);
+        let handle = File::open(&dir).map_err(|source| LibraryError::Io {
+            action: "open the directory of",
+            path: target.to_owned(),
+            source,
+        })?;
+        let started = Instant::now();
+        loop {
+            match handle.try_lock() {
+                Ok(()) => {
+                    return Ok(Some(DirectoryLock {
+                        dir,
+                        _handle: handle,
+                    }));
+                }
+                Err(fs::TryLockError::WouldBlock) if wait && started.elapsed() < LOCK_TIMEOUT => {
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                Err(fs::TryLockError::WouldBlock) => return Ok(None),
+                Err(fs::TryLockError::Error(source)) => {
+                    return Err(LibraryError::Io {
+                        action: "lock the directory of",
+                        path: target.to_owned(),
+                        source,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Removes `.NAME.tmp-*` beside `target`: under the lock, no writer is using one.
+    fn remove_stale_temporaries(&self, target: &Path) {
+        let Some(name) = target.file_name() else {
+            return;
+        };
+        let prefix = temporary_prefix(name);
+        let Ok(entries) = fs::read_dir(&self.dir) else {
+            return;
+        };
+        for entry in entries.flatten() {
+            let is_ours = entry
+                .file_name()
+                .to_str()
+                .is_some_and(|n| n.starts_with(&prefix));
+            if is_ours && entry.file_type().is_ok_and(|t| t.is_file()) {
+                // Best effort: a leftover that cannot be removed harms nothing.
+                let _ = fs::remove_file(entry.path());
+            }
+        }
+    }
+}
+
+fn temporary_prefix(name: &std::ffi::OsStr) -> String {
+    format!(".{}.tmp-", name.to_string_lossy())
 }
 
 /// Temporary file in the target's directory, fsync, rename over the target, fsync
 /// the directory so the rename itself is durable. Hand-written (a dozen lines) rather
-/// than pulling `tempfile` into the FMU's runtime dependencies.
-fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), LibraryError> {
+/// than pulling `tempfile` into the FMU's runtime dependencies. The new file gets the
+/// mode and owner of the one it replaces.
+fn atomic_write(
+    path: &Path,
+    bytes: &[u8],
+    replaced: Option<&fs::Metadata>,
+) -> Result<(), LibraryError> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let io = |action: &'static str, path: &Path| {
         let path = path.to_owned();
@@ -347,16 +618,13 @@ fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), LibraryError> {
             source,
         }
     };
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
-        _ => PathBuf::from("."),
-    };
+    let dir = parent_dir(path);
     let name = path
         .file_name()
         .ok_or_else(|| invalid(path.display().to_string(), "is not a file path"))?;
     let tmp = dir.join(format!(
-        ".{}.tmp-{}-{}",
-        name.to_string_lossy(),
+        "{}{}-{}",
+        temporary_prefix(name),
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
     ));
@@ -366,6 +634,20 @@ fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), LibraryError> {
             .create_new(true)
             .open(&tmp)
             .map_err(io("create temporary file", &tmp))?;
+        if let Some(meta) = replaced {
+            file.set_permissions(fs::Permissions::from_mode(meta.mode() & 0o7777))
+                .map_err(io("set the mode of", &tmp))?;
+            let created = file.metadata().map_err(io("inspect", &tmp))?;
+            if (created.uid(), created.gid()) != (meta.uid(), meta.gid())
+                && std::os::unix::fs::fchown(&file, Some(meta.uid()), Some(meta.gid())).is_err()
+            {
+                return Err(LibraryError::Owner {
+                    path: path.to_owned(),
+                    uid: meta.uid(),
+                    gid: meta.gid(),
+                });
+            }
+        }
         file.write_all(bytes).map_err(io("write", &tmp))?;
         file.sync_all().map_err(io("fsync", &tmp))?;
         fs::rename(&tmp, path).map_err(io("rename temporary file onto", path))?;
@@ -618,6 +900,134 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let err = Library::load(&dir.path().join("absent.json")).unwrap_err();
         assert!(err.to_string().contains("absent.json"));
+    }
+
+    fn mode(path: &Path) -> u32 {
+        fs::metadata(path).unwrap().permissions().mode() & 0o7777
+    }
+
+    #[test]
+    fn a_symlinked_library_is_written_through_the_link() {
+        let dir = tempfile::tempdir().unwrap();
+        fs::create_dir(dir.path().join("real")).unwrap();
+        let target = dir.path().join("real/skills.json");
+        Library::new(12, GpSettings::default())
+            .unwrap()
+            .save(&target)
+            .unwrap();
+        let link = dir.path().join("link.json");
+        std::os::unix::fs::symlink("real/skills.json", &link).unwrap();
+        library().save(&link).unwrap();
+        assert!(
+            fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(Library::load(&target).unwrap().demonstrations().len(), 3);
+        // A dangling link is created at its target.
+        let dangling = dir.path().join("dangling.json");
+        std::os::unix::fs::symlink("real/new.json", &dangling).unwrap();
+        library().save(&dangling).unwrap();
+        assert!(
+            fs::symlink_metadata(&dangling)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert!(dir.path().join("real/new.json").is_file());
+    }
+
+    #[test]
+    fn a_read_only_library_is_refused_and_left_as_it_was() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("skills.json");
+        Library::new(12, GpSettings::default())
+            .unwrap()
+            .save(&path)
+            .unwrap();
+        fs::set_permissions(&path, fs::Permissions::from_mode(0o444)).unwrap();
+        let before = fs::read(&path).unwrap();
+        let err = library().save(&path).unwrap_err();
+        assert!(matches!(err, LibraryError::ReadOnly { .. }), "{err}");
+        assert!(err.to_string().contains("read-only"), "{err}");
+        assert_eq!(fs::read(&path).unwrap(), before);
+        assert_eq!(mode(&path), 0o444);
+    }
+
+    #[test]
+    fn replacing_a_library_keeps_its_mode() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("skills.json");
+        Library::new(12, GpSettings::default())
+            .unwrap()
+            .save(&path)
+            .unwrap();
+        fs::set_permissions(&path, fs::Permissions::from_mode(0o640)).unwrap();
+        library().save(&path).unwrap();
+        assert_eq!(mode(&path), 0o640);
+    }
+
+    #[test]
+    fn stale_temporaries_are_removed_at_load_and_others_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("skills.json");
+        library().save(&path).unwrap();
+        let stale = dir.path().join(".skills.json.tmp-4242-7");
+        let unrelated = dir.path().join(".other.json.tmp-4242-7");
+        fs::write(&stale, b"half a library").unwrap();
+        fs::write(&unrelated, b"not ours").unwrap();
+        Library::load(&path).unwrap();
+        assert!(!stale.exists());
+        assert!(unrelated.exists());
+    }
+
+    #[test]
+    fn two_writers_on_one_file_lose_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("skills.json");
+        let base = library();
+        base.save(&path).unwrap();
+        let (mut a, mut b) = (base.clone(), base.clone());
+        a.push(demo(Vector3::new(0.4, 0.4, 0.2), 12)).unwrap();
+        b.push(demo(Vector3::new(0.4, -0.4, 0.3), 12)).unwrap();
+        assert!(a.save(&path).unwrap().from_disk.is_empty());
+        let saved = b.save(&path).unwrap();
+        assert_eq!(saved.from_disk, vec![a.demonstrations()[3].clone()]);
+        let on_disk = Library::load(&path).unwrap();
+        assert_eq!(on_disk.demonstrations().len(), 5);
+        assert_eq!(&on_disk.demonstrations()[..4], a.demonstrations());
+        assert_eq!(on_disk.demonstrations()[4], b.demonstrations()[3]);
+        // Saving again what is already there changes nothing.
+        assert!(a.save(&path).unwrap().from_disk.len() == 1);
+        assert_eq!(Library::load(&path).unwrap(), on_disk);
+    }
+
+    #[test]
+    fn special_and_oversized_files_are_refused() {
+        let err = Library::load(Path::new("/dev/zero")).unwrap_err();
+        assert!(err.to_string().contains("not a regular file"), "{err}");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("huge.json");
+        // Sparse: nothing is written, the size alone is over the bound.
+        File::create(&path)
+            .unwrap()
+            .set_len(MAX_LIBRARY_BYTES + 1)
+            .unwrap();
+        let err = Library::load(&path).unwrap_err();
+        assert!(err.to_string().contains("larger than"), "{err}");
+    }
+
+    #[test]
+    fn sizes_beyond_the_limits_are_refused_before_allocation() {
+        for n in ["1000000000000", "2000000000000000000"] {
+            let text =
+                String::from_utf8(Library::new(12, GpSettings::default()).unwrap().to_bytes())
+                    .unwrap()
+                    .replace("\"n_samples\": 12", &format!("\"n_samples\": {n}"));
+            let err = Library::from_bytes(text.as_bytes()).unwrap_err();
+            assert!(err.to_string().contains("n_samples is"), "{err}");
+        }
     }
 
     #[test]

@@ -36,7 +36,7 @@ fn a_valid_two_link_robot_loads() {
 #[test]
 fn unreadable_file() {
     let error = Arm::from_urdf_file("/nonexistent/arm.urdf", "tool").unwrap_err();
-    assert!(matches!(error, KinematicsError::Read { .. }), "{error:?}");
+    assert!(matches!(error, KinematicsError::File(_)), "{error:?}");
     assert!(error.to_string().contains("/nonexistent/arm.urdf"));
 }
 
@@ -212,4 +212,31 @@ fn chain_without_joints_or_with_too_many() {
         "{error:?}"
     );
     assert!(error.to_string().contains("1 to 7"));
+}
+
+#[test]
+fn deeply_nested_xml_is_refused_before_the_parser_recurses() {
+    // 15 000 nested elements (0.1 MB) overflowed urdf-rs's recursive parser's stack.
+    let depth = 15_000;
+    let nested = format!(
+        "{}{}",
+        "<link name=\"x\">".repeat(depth),
+        "</link>".repeat(depth)
+    );
+    let urdf = robot(&["a", "b"], &format!("{}{nested}", revolute("j", "a", "b")));
+    let error = load(&urdf, "b");
+    assert!(matches!(error, KinematicsError::Limit(_)), "{error:?}");
+    assert!(error.to_string().contains("deeper than"), "{error}");
+}
+
+#[test]
+fn special_files_are_refused_without_blocking() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("arm.urdf");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    assert!(made.unwrap().success());
+    for path in [fifo.as_path(), std::path::Path::new("/dev/zero")] {
+        let error = Arm::from_urdf_file(path, "tool").unwrap_err();
+        assert!(error.to_string().contains("not a regular file"), "{error}");
+    }
 }

@@ -5,7 +5,7 @@ use std::path::Path;
 use nalgebra::{Isometry3, Matrix6xX, SMatrix, Unit, UnitQuaternion, Vector3};
 
 use super::KinematicsError;
-use super::urdf_chain::chain_to;
+use super::urdf_chain::{chain_to, parse_urdf, read_urdf_file};
 
 /// The most revolute joints a chain may have: the inverse kinematics works on
 /// fixed-size (stack) matrices of this many columns.
@@ -34,8 +34,7 @@ pub struct Arm {
 impl Arm {
     /// Reads the chain from the URDF's root link to `tip_link`.
     pub fn from_urdf_str(urdf: &str, tip_link: &str) -> Result<Arm, KinematicsError> {
-        let robot = urdf_rs::read_from_string(urdf).map_err(KinematicsError::Parse)?;
-        let chain = chain_to(&robot, tip_link)?;
+        let chain = chain_to(&parse_urdf(urdf)?, tip_link)?;
 
         let mut arm = Arm {
             root_link: chain.root,
@@ -70,14 +69,10 @@ impl Arm {
         Ok(arm)
     }
 
-    /// Reads the URDF file at `path` and the chain from its root link to `tip_link`.
+    /// Reads the URDF file at `path` (a regular file of at most
+    /// [`crate::limits::MAX_URDF_BYTES`]) and the chain from its root link to `tip_link`.
     pub fn from_urdf_file(path: impl AsRef<Path>, tip_link: &str) -> Result<Arm, KinematicsError> {
-        let path = path.as_ref();
-        let urdf = std::fs::read_to_string(path).map_err(|source| KinematicsError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
-        Arm::from_urdf_str(&urdf, tip_link)
+        Arm::from_urdf_str(&read_urdf_file(path.as_ref())?, tip_link)
     }
 
     /// Number of revolute joints.

@@ -1,11 +1,29 @@
-//! Extracts the serial chain of joints from the root link to a tip link of a URDF.
+//! Reads a URDF within bounds and extracts the serial chain of joints from its root
+//! link to a tip link.
 
 use std::collections::HashMap;
+use std::path::Path;
 
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use urdf_rs::{JointType, Robot};
 
 use super::KinematicsError;
+use crate::limits::{self, MAX_URDF_BYTES};
+
+/// The text of a URDF file: a regular file (not a FIFO or device) of at most
+/// [`MAX_URDF_BYTES`], in UTF-8.
+pub(super) fn read_urdf_file(path: &Path) -> Result<String, KinematicsError> {
+    let bytes = limits::read_regular_file(path, MAX_URDF_BYTES)?;
+    String::from_utf8(bytes).map_err(|_| KinematicsError::NotUtf8(path.to_owned()))
+}
+
+/// Parses a URDF. `urdf-rs`'s XML parser recurses once per nesting level, so the
+/// nesting depth is bounded ([`limits::MAX_XML_DEPTH`]) by a streaming pass first: a
+/// deeply nested file is an error, not a stack overflow.
+pub(super) fn parse_urdf(urdf: &str) -> Result<Robot, KinematicsError> {
+    limits::check_xml_depth(urdf)?;
+    urdf_rs::read_from_string(urdf).map_err(KinematicsError::Parse)
+}
 
 /// One joint of the chain, from the root towards the tip.
 #[derive(Debug, Clone)]

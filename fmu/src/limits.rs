@@ -1,0 +1,271 @@
+//! The bounds on everything that enters the learner, and the checks that enforce them.
+//!
+//! Every way data reaches an instance — the library file, a deserialised FMU state
+//! (FMI 2.0 §2.1.8, `fmi2DeSerializeFMUstate`), the parameters set by the importer and
+//! the URDF — goes through the checks here, so a crafted input is refused with a
+//! clear error before anything is allocated from it or computed with it:
+//!
+//! | what                              | bound                          |
+//! |-----------------------------------|--------------------------------|
+//! | library file size                 | [`MAX_LIBRARY_BYTES`]          |
+//! | URDF file size                    | [`MAX_URDF_BYTES`]             |
+//! | URDF element nesting depth        | [`MAX_XML_DEPTH`]              |
+//! | samples per demonstration N       | [`MIN_N_SAMPLES`] ..= [`MAX_N_SAMPLES`] |
+//! | demonstrations D                  | ≤ [`MAX_DEMONSTRATIONS`]       |
+//! | D · N (stored points)             | ≤ [`MAX_LIBRARY_POINTS`]       |
+//! | DMP basis functions               | 1 ..= [`MAX_N_BASIS`]          |
+//! | GP fit steps                      | 2 ..= [`MAX_N_SAMPLES`]        |
+//!
+//! Files are only read when they are regular files: a FIFO, a device (`/dev/zero`), a
+//! socket or a directory is refused without blocking on it, and no more than the
+//! bound is ever read.
+
+use std::fs::{File, OpenOptions};
+use std::io::Read;
+use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+/// Largest library file read (bytes): 10 000 demonstrations of 100 samples written
+/// by [`crate::library::Library::to_bytes`] take about 90 MB.
+pub const MAX_LIBRARY_BYTES: u64 = 256 << 20;
+/// Largest URDF file read (bytes); the shipped arm's is 8 kB.
+pub const MAX_URDF_BYTES: u64 = 16 << 20;
+/// Deepest element nesting accepted in a URDF. A URDF nests about 4 deep; the XML
+/// parser behind `urdf-rs` recurses per level and overflows the stack at about 15 000.
+pub const MAX_XML_DEPTH: usize = 64;
+/// Fewest samples per demonstration: below this the DMP fitted on the GP mean ends
+/// measurably short of its goal (see `tests/fmu/test_hardening.py`).
+pub const MIN_N_SAMPLES: usize = 2;
+/// Most samples per demonstration.
+pub const MAX_N_SAMPLES: usize = 10_000;
+/// Most demonstrations a library holds.
+pub const MAX_DEMONSTRATIONS: usize = 10_000;
+/// Most stored points D · N: 10 000 demonstrations of 100 samples. It bounds the
+/// memory of the GP's D × 3N whitened targets (24 MB at the bound).
+pub const MAX_LIBRARY_POINTS: usize = 1_000_000;
+/// Most DMP basis functions.
+pub const MAX_N_BASIS: usize = 1_000;
+
+/// Why a file was not read.
+#[derive(Debug, Error)]
+pub enum FileError {
+    #[error("cannot {action} {path}: {source}")]
+    Io {
+        action: &'static str,
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path} is {kind}, not a regular file")]
+    NotRegular { path: PathBuf, kind: &'static str },
+    #[error("{path} is larger than the {limit} bytes this FMU reads")]
+    TooLarge { path: PathBuf, limit: u64 },
+}
+
+/// What is out of bounds.
+#[derive(Debug, Error, PartialEq)]
+pub enum LimitError {
+    #[error("{what} is {value}, outside [{min}, {max}]")]
+    OutOfRange {
+        what: &'static str,
+        value: String,
+        min: String,
+        max: String,
+    },
+    #[error(
+        "{demonstrations} demonstrations of {n_samples} samples exceed the {MAX_LIBRARY_POINTS} stored points a library may hold"
+    )]
+    TooManyPoints {
+        demonstrations: usize,
+        n_samples: usize,
+    },
+    #[error("the XML nests elements deeper than {MAX_XML_DEPTH} levels (at byte {position})")]
+    TooDeep { position: u64 },
+}
+
+/// The kind of a non-regular file, for the error message.
+fn kind_of(file_type: std::fs::FileType) -> &'static str {
+    if file_type.is_dir() {
+        "a directory"
+    } else if file_type.is_fifo() {
+        "a FIFO"
+    } else if file_type.is_char_device() {
+        "a character device"
+    } else if file_type.is_block_device() {
+        "a block device"
+    } else if file_type.is_socket() {
+        "a socket"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Reads a regular file of at most `max_bytes`. The file is opened non-blocking, so a
+/// FIFO without a writer is refused instead of blocking, and its type is checked on
+/// the open descriptor (no window between the check and the read).
+pub fn read_regular_file(path: &Path, max_bytes: u64) -> Result<Vec<u8>, FileError> {
+    let io = |action| {
+        move |source| FileError::Io {
+            action,
+            path: path.to_owned(),
+            source,
+        }
+    };
+    let file: File = OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK | libc::O_NOCTTY)
+        .open(path)
+        .map_err(io("open"))?;
+    let meta = file.metadata().map_err(io("inspect"))?;
+    if !meta.file_type().is_file() {
+        return Err(FileError::NotRegular {
+            path: path.to_owned(),
+            kind: kind_of(meta.file_type()),
+        });
+    }
+    let too_large = || FileError::TooLarge {
+        path: path.to_owned(),
+        limit: max_bytes,
+    };
+    if meta.len() > max_bytes {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    // The file may grow between the stat and the read: never read past the bound.
+    file.take(max_bytes + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io("read"))?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_large());
+    }
+    Ok(bytes)
+}
+
+/// Checks that no element of `xml` nests deeper than [`MAX_XML_DEPTH`], with a
+/// streaming (non-recursive) reader, before a recursive parser sees the text. Text
+/// that is not well-formed passes up to its first error: the parser reports it.
+pub fn check_xml_depth(xml: &str) -> Result<(), LimitError> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let mut depth = 0usize;
+    loop {
+        match reader.read_event() {
+            Ok(Event::Start(_)) => {
+                depth += 1;
+                if depth > MAX_XML_DEPTH {
+                    return Err(LimitError::TooDeep {
+                        position: reader.buffer_position(),
+                    });
+                }
+            }
+            Ok(Event::End(_)) => depth = depth.saturating_sub(1),
+            Ok(Event::Eof) | Err(_) => return Ok(()),
+            Ok(_) => {}
+        }
+    }
+}
+
+/// `value` within `min..=max`.
+pub fn check_range(
+    what: &'static str,
+    value: usize,
+    min: usize,
+    max: usize,
+) -> Result<(), LimitError> {
+    if (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(LimitError::OutOfRange {
+            what,
+            value: value.to_string(),
+            min: min.to_string(),
+            max: max.to_string(),
+        })
+    }
+}
+
+/// The size of a library: N within its bounds, D ≤ [`MAX_DEMONSTRATIONS`] and
+/// D · N ≤ [`MAX_LIBRARY_POINTS`].
+pub fn check_library_size(demonstrations: usize, n_samples: usize) -> Result<(), LimitError> {
+    check_range("n_samples", n_samples, MIN_N_SAMPLES, MAX_N_SAMPLES)?;
+    check_range(
+        "the number of demonstrations",
+        demonstrations,
+        0,
+        MAX_DEMONSTRATIONS,
+    )?;
+    if demonstrations.saturating_mul(n_samples) > MAX_LIBRARY_POINTS {
+        return Err(LimitError::TooManyPoints {
+            demonstrations,
+            n_samples,
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fifo_is_refused_without_blocking() {
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("pipe");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        assert!(made.unwrap().success());
+        let err = read_regular_file(&fifo, 1000).unwrap_err();
+        assert!(err.to_string().contains("is a FIFO"), "{err}");
+    }
+
+    #[test]
+    fn devices_and_directories_are_refused() {
+        let err = read_regular_file(Path::new("/dev/zero"), 1000).unwrap_err();
+        assert!(err.to_string().contains("a character device"), "{err}");
+        let dir = tempfile::tempdir().unwrap();
+        let err = read_regular_file(dir.path(), 1000).unwrap_err();
+        assert!(err.to_string().contains("a directory"), "{err}");
+    }
+
+    #[test]
+    fn a_file_over_the_bound_is_refused_and_one_at_it_is_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f");
+        std::fs::write(&path, [7u8; 100]).unwrap();
+        assert_eq!(read_regular_file(&path, 100).unwrap().len(), 100);
+        let err = read_regular_file(&path, 99).unwrap_err();
+        assert!(
+            matches!(err, FileError::TooLarge { limit: 99, .. }),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn nesting_is_bounded_before_parsing() {
+        let nested = |depth: usize| format!("{}{}", "<a>".repeat(depth), "</a>".repeat(depth));
+        assert_eq!(check_xml_depth(&nested(MAX_XML_DEPTH)), Ok(()));
+        assert!(matches!(
+            check_xml_depth(&nested(MAX_XML_DEPTH + 1)),
+            Err(LimitError::TooDeep { .. })
+        ));
+        // Self-closing elements do not nest.
+        assert_eq!(check_xml_depth(&"<a/>".repeat(100_000)), Ok(()));
+        assert!(matches!(
+            check_xml_depth(&nested(15_000)),
+            Err(LimitError::TooDeep { .. })
+        ));
+    }
+
+    #[test]
+    fn library_sizes_are_bounded() {
+        assert_eq!(check_library_size(MAX_DEMONSTRATIONS, 100), Ok(()));
+        assert!(check_library_size(MAX_DEMONSTRATIONS + 1, 100).is_err());
+        assert!(check_library_size(0, MAX_N_SAMPLES + 1).is_err());
+        assert!(check_library_size(0, MIN_N_SAMPLES - 1).is_err());
+        assert!(matches!(
+            check_library_size(1_000, 1_001),
+            Err(LimitError::TooManyPoints { .. })
+        ));
+    }
+}
