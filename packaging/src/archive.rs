@@ -64,6 +64,16 @@ impl Archive {
         self.add_with(name, bytes, Self::deflated())
     }
 
+    /// Stored uncompressed: for archives inside the archive (FMUs in an SSP), which
+    /// are compressed already and which a tool may read in place.
+    pub fn add_stored(&mut self, name: &str, bytes: &[u8]) -> Result<()> {
+        self.add_with(
+            name,
+            bytes,
+            SimpleFileOptions::default().compression_method(CompressionMethod::Stored),
+        )
+    }
+
     pub fn add_executable(&mut self, name: &str, bytes: &[u8]) -> Result<()> {
         self.add_with(name, bytes, Self::deflated().unix_permissions(0o755))
     }

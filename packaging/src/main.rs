@@ -1,12 +1,14 @@
 //! `package-fmu`: builds `target/fmu/GpDmp.fmu` (FMI 2.0 §2.4): the cdylib as
 //! `binaries/linux64/GpDmp.so`, modelDescription.xml from the variable table, and
-//! the arm's URDF in `resources/`; then the arm FMU `MujocoArm.fmu` ([`arm_fmu`]).
+//! the arm's URDF in `resources/`; then the arm FMU `MujocoArm.fmu` ([`arm_fmu`]) and
+//! the SSP of the loop of both, `GpDmpArmLoop.ssp` ([`ssp`]).
 
 #![forbid(unsafe_code)]
 
 mod archive;
 mod arm_fmu;
 mod model_description;
+mod ssp;
 
 use std::fs;
 use std::io::Write;
@@ -102,5 +104,9 @@ fn main() -> Result<()> {
     println!("{}", fmu_path.display());
     let arm_path = arm_fmu::package(&root, &target, &out_dir)?;
     println!("{}", arm_path.display());
+    println!(
+        "{}",
+        ssp::package(&out_dir, &fmu_path, &arm_path)?.display()
+    );
     Ok(())
 }

@@ -14,7 +14,7 @@ def test_the_arm_fmu_validates_clean():
 def test_a_goal_3cm_from_a_taught_demonstration_is_reached_within_1mm_without_contact(tmp_path):
     goal, hand, loop = scenario(tmp_path)
     try:
-        n_demos = loop.gpdmp.slave.getInteger([loop.gpdmp.vr["n_demos"]])[0]
+        n_demos = loop.gpdmp_integer("n_demos")
         assert n_demos == 1, "the demonstration taught through the arm's physics was added"
         assert loop.executed, "GpDmp was confident and executed the goal"
         error = np.linalg.norm(hand - goal)

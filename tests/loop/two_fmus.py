@@ -79,34 +79,27 @@ HAND = ["hand.x", "hand.y", "hand.z"]
 HAND_QUAT = ["hand.qw", "hand.qx", "hand.qy", "hand.qz"]
 
 
-class Loop:
-    """GpDmp and the arm coupled at 100 Hz; the arm's references come from the
-    teacher (a joint path) or from GpDmp."""
+class Scenario:
+    """The scenario's moves on any master; a master supplies `step(teacher_q_ref)`,
+    `arm_real(names)`, `arm_boolean(name)`, `gpdmp_boolean(name)`,
+    `gpdmp_integer(name)`, `set_gpdmp_real(names, values)` and
+    `set_gpdmp_boolean(name, value)`. With `teacher_q_ref`, the arm's references come
+    from the teacher instead of GpDmp."""
 
-    def __init__(self, tmp):
-        self.gpdmp = Fmu(GPDMP, "gpdmp", Path(tmp) / "gpdmp")
-        self.arm = Fmu(ARM, "arm", Path(tmp) / "arm")
-        self.contact = False
-        self.largest_force = 0.0
+    contact = False
+    largest_force = 0.0
 
-    def step(self, teacher_q_ref=None):
-        """One communication step: exchange the outputs at t, then step both to t + H."""
-        q_meas = self.arm.get(Q_MEAS)
-        q_ref = self.gpdmp.get(Q_REF) if teacher_q_ref is None else teacher_q_ref
-        self.gpdmp.set(Q_MEAS, q_meas)
-        self.arm.set(Q_REF, q_ref)
-        self.gpdmp.step()
-        self.arm.step()
-        self.contact |= self.arm.boolean("contact")
-        self.largest_force = max(self.largest_force, self.arm.get(["contact_force"])[0])
+    def record_contact(self):
+        self.contact |= self.arm_boolean("contact")
+        self.largest_force = max(self.largest_force, self.arm_real(["contact_force"])[0])
 
     def teach(self, q_from, q_to, seconds):
         """The teacher drives the arm's servos along a joint path while teach is high."""
-        self.gpdmp.set_boolean("teach", True)
+        self.set_gpdmp_boolean("teach", True)
         n = int(round(seconds / H))
         for k in range(n + 1):
             self.step(q_from + (q_to - q_from) * smooth(k / n))
-        self.gpdmp.set_boolean("teach", False)
+        self.set_gpdmp_boolean("teach", False)
         self.step(q_to)
 
     def move_teacher(self, q_from, q_to, seconds):
@@ -117,19 +110,69 @@ class Loop:
     def execute(self, goal, goal_quat, settle=0.5, timeout=10.0):
         """Sets the goal, raises execute for one step, lets GpDmp drive the arm until
         the movement ends, then holds GpDmp's last reference for `settle` seconds."""
-        self.gpdmp.set(["goal.x", "goal.y", "goal.z"], goal)
-        self.gpdmp.set(["goal.qw", "goal.qx", "goal.qy", "goal.qz"], goal_quat)
-        self.gpdmp.set_boolean("execute", True)
+        self.set_gpdmp_real(["goal.x", "goal.y", "goal.z"], goal)
+        self.set_gpdmp_real(["goal.qw", "goal.qx", "goal.qy", "goal.qz"], goal_quat)
+        self.set_gpdmp_boolean("execute", True)
         self.step()
-        self.gpdmp.set_boolean("execute", False)
-        started = self.gpdmp.boolean("executing")
+        self.set_gpdmp_boolean("execute", False)
+        started = self.gpdmp_boolean("executing")
         t = 0.0
-        while self.gpdmp.boolean("executing") and t < timeout:
+        while self.gpdmp_boolean("executing") and t < timeout:
             self.step()
             t += H
         for _ in range(int(round(settle / H))):
             self.step()
         return started
+
+    def run(self):
+        """Teach one demonstration through the arm, return to the start, execute a goal
+        3 cm from the demonstration's end. Returns (goal, final hand position)."""
+        start = self.arm_real(Q_MEAS)
+        self.move_teacher(start, start, 0.2)
+        self.teach(start, Q_REACH, TEACH_SECONDS)
+        end = self.arm_real(HAND)
+        end_quat = self.arm_real(HAND_QUAT)
+        self.move_teacher(Q_REACH, start, 1.5)
+        self.move_teacher(start, start, 0.3)
+        goal = end + GOAL_OFFSET
+        self.executed = self.execute(goal, end_quat)
+        return goal, self.arm_real(HAND)
+
+
+class Loop(Scenario):
+    """GpDmp and the arm coupled at 100 Hz by this module's own fmpy master."""
+
+    def __init__(self, tmp):
+        self.gpdmp = Fmu(GPDMP, "gpdmp", Path(tmp) / "gpdmp")
+        self.arm = Fmu(ARM, "arm", Path(tmp) / "arm")
+
+    def step(self, teacher_q_ref=None):
+        """One communication step: exchange the outputs at t, then step both to t + H."""
+        q_meas = self.arm.get(Q_MEAS)
+        q_ref = self.gpdmp.get(Q_REF) if teacher_q_ref is None else teacher_q_ref
+        self.gpdmp.set(Q_MEAS, q_meas)
+        self.arm.set(Q_REF, q_ref)
+        self.gpdmp.step()
+        self.arm.step()
+        self.record_contact()
+
+    def arm_real(self, names):
+        return self.arm.get(names)
+
+    def arm_boolean(self, name):
+        return self.arm.boolean(name)
+
+    def gpdmp_boolean(self, name):
+        return self.gpdmp.boolean(name)
+
+    def gpdmp_integer(self, name):
+        return self.gpdmp.slave.getInteger([self.gpdmp.vr[name]])[0]
+
+    def set_gpdmp_real(self, names, values):
+        self.gpdmp.set(names, values)
+
+    def set_gpdmp_boolean(self, name, value):
+        self.gpdmp.set_boolean(name, value)
 
     def free(self):
         self.gpdmp.free()
@@ -137,16 +180,7 @@ class Loop:
 
 
 def scenario(tmp):
-    """Teach one demonstration through the arm, return to the start, execute a goal 3 cm
-    from the demonstration's end. Returns (goal, final hand position, loop)."""
+    """The scenario in the fmpy master: (goal, final hand position, loop)."""
     loop = Loop(tmp)
-    start = loop.arm.get(Q_MEAS)
-    loop.move_teacher(start, start, 0.2)
-    loop.teach(start, Q_REACH, TEACH_SECONDS)
-    end = loop.arm.get(HAND)
-    end_quat = loop.arm.get(HAND_QUAT)
-    loop.move_teacher(Q_REACH, start, 1.5)
-    loop.move_teacher(start, start, 0.3)
-    goal = end + GOAL_OFFSET
-    loop.executed = loop.execute(goal, end_quat)
-    return goal, loop.arm.get(HAND), loop
+    goal, hand = loop.run()
+    return goal, hand, loop
