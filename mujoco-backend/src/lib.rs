@@ -34,3 +34,4 @@ pub mod report;
 pub mod scene;
 pub mod session;
 pub mod teacher;
+pub mod two_fmus;

@@ -52,6 +52,22 @@ enum Command {
     Bench(BenchArgs),
     /// Run the paper's experiments and the analyses beyond it; write a report folder.
     Report(gpdmp_host::experiments::cli::ReportArgs),
+    /// Run the loop with the arm as an FMU too (MujocoArm.fmu, as an SSP tool runs it): teach
+    /// a demonstration through the arm's physics, then execute a goal 3 cm from its end.
+    TwoFmus(TwoFmusArgs),
+}
+
+#[derive(Args)]
+struct TwoFmusArgs {
+    /// The packaged learner.
+    #[arg(long, default_value = DEFAULT_FMU)]
+    fmu: PathBuf,
+    /// The packaged arm.
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../target/fmu/MujocoArm.fmu"))]
+    arm: PathBuf,
+    /// Print the outcome as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args, Clone)]
@@ -164,7 +180,29 @@ fn main() -> Result<()> {
         Command::Goals(args) => run_goals(args),
         Command::Bench(args) => run_bench(args),
         Command::Report(args) => gpdmp_host::experiments::cli::run(&args).map(drop),
+        Command::TwoFmus(args) => run_two_fmus(&args),
     }
+}
+
+fn run_two_fmus(args: &TwoFmusArgs) -> Result<()> {
+    let outcome = gpdmp_host::two_fmus::run_scenario(&args.fmu, &args.arm)
+        .context("the two-FMU scenario failed")?;
+    if args.json {
+        println!("{}", serde_json::to_string(&outcome)?);
+    } else {
+        println!(
+            "demonstrations {}, executed {}, goal {:?}, hand {:?}: {:.4} mm; contact {} (largest {:.3} N); {:.2} s simulated",
+            outcome.n_demos,
+            outcome.executed,
+            outcome.goal,
+            outcome.hand,
+            outcome.error * 1e3,
+            outcome.contact,
+            outcome.largest_contact_force,
+            outcome.simulated
+        );
+    }
+    Ok(())
 }
 
 /// The default script of each shipped scene: (taught, tried).

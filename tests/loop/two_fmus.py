@@ -184,3 +184,14 @@ def scenario(tmp):
     loop = Loop(tmp)
     goal, hand = loop.run()
     return goal, hand, loop
+
+
+if __name__ == "__main__":
+    # The scenario's outcome as JSON, for the Rust host's comparison test.
+    import json
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        goal, hand, loop = scenario(tmp)
+        print(json.dumps({"goal": list(goal), "hand": list(hand), "contact": bool(loop.contact)}))
+        loop.free()

@@ -1,0 +1,48 @@
+//! The host's two-FMU loop (GpDmp.fmu and MujocoArm.fmu through the `fmi` importer)
+//! reaches a goal 3 cm from a demonstration taught through the arm within 1 mm, without
+//! contact, and ends within 1 mm of the fmpy master's loop (tests/loop/two_fmus.py).
+//! Build both FMUs first with `package-fmu`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use gpdmp_host::two_fmus::run_scenario;
+use nalgebra::Vector3;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn fmu(name: &str) -> PathBuf {
+    let path = root().join("target/fmu").join(name);
+    assert!(
+        path.exists(),
+        "{} is missing: run `cargo run --release -p gpdmp-packaging --bin package-fmu` first",
+        path.display()
+    );
+    path
+}
+
+#[test]
+fn the_host_loop_through_the_arm_fmu_matches_the_fmpy_master() {
+    let outcome = run_scenario(&fmu("GpDmp.fmu"), &fmu("MujocoArm.fmu")).unwrap();
+    assert_eq!(outcome.n_demos, 1);
+    assert!(outcome.executed);
+    assert!(outcome.error < 1e-3, "{outcome:?}");
+    assert!(!outcome.contact, "{outcome:?}");
+
+    let python = root().join(".venv/bin/python");
+    let output = Command::new(&python)
+        .arg(root().join("tests/loop/two_fmus.py"))
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {}: {e}", python.display()));
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let fmpy: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let hand: Vec<f64> = serde_json::from_value(fmpy["hand"].clone()).unwrap();
+    let difference = (Vector3::from(outcome.hand) - Vector3::from_column_slice(&hand)).norm();
+    assert!(difference < 1e-3, "host {:?}, fmpy {hand:?}", outcome.hand);
+}
