@@ -32,10 +32,37 @@
 //! the position at time t does not depend on how the caller stepped to t (only on
 //! rounding, ~1e-12 m). After `duration` the forcing is zero and the spring-damper
 //! holds the goal.
+//!
+//! **The end of a movement.** The attractor reaches its goal only asymptotically, and
+//! the forcing term fades with the phase (to `exp(−α_z)` ≈ 2 % at `duration`). When
+//! the fitted trajectory still moves at its end — a GP mean of demonstrations whose
+//! recording stopped before the hand came to rest — the forcing its end would need
+//! cannot be produced and the spring lags: at `duration` the DMP is millimetres
+//! short of the goal and still moving. A movement of finite duration must meet its
+//! terminal condition `y(T) = g`, `ẏ(T) = 0`, `ÿ(T) = 0`. The rollout's terminal
+//! state is known when it starts (the same exact integration, run to `T`), so over
+//! the last [`END_BLEND`] of the duration a quintic correction is added whose value,
+//! slope and curvature are zero where it begins and cancel the terminal error,
+//! velocity and acceleration at `T`; from `T` on the goal is held. The correction is
+//! the DMP's own terminal error spread smoothly (C²) over the end: a trajectory that
+//! ends at rest is changed only by its sub-millimetre reproduction error, and since
+//! the correction is a function of time alone it does not depend on the caller's
+//! step.
 
 use nalgebra::{DMatrix, Matrix4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
+
+/// The quintic smoothstep `10s³ − 15s⁴ + 6s⁵` on [0, 1], clamped outside.
+pub fn smoothstep(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
+/// Fraction of the duration over which a rollout's terminal error is corrected (see
+/// the module doc): long enough that a few millimetres are closed with small
+/// accelerations, short enough to leave the shape of the movement alone.
+pub const END_BLEND: f64 = 0.1;
 
 /// The DMP's constants (Eq. 6).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -301,7 +328,7 @@ impl CartesianDmp {
         }
         let step = duration / (self.forcing.len() - 1) as f64;
         let system = augmented_system(&self.settings, duration);
-        Ok(DmpRollout {
+        let mut rollout = DmpRollout {
             goal,
             duration,
             step,
@@ -313,7 +340,10 @@ impl CartesianDmp {
             scaled_velocity: Vector3::zeros(),
             time: 0.0,
             position: start,
-        })
+            end_correction: [Vector3::zeros(); 3],
+        };
+        rollout.end_correction = rollout.terminal_correction();
+        Ok(rollout)
     }
 }
 
@@ -358,9 +388,56 @@ pub struct DmpRollout {
     scaled_velocity: Vector3<f64>,
     time: f64,
     position: Vector3<f64>,
+    /// Coefficients of the end correction's Hermite basis (see [`end_basis`]): the
+    /// terminal position error, velocity error · W and acceleration error · W², with
+    /// W the correction window.
+    end_correction: [Vector3<f64>; 3],
+}
+
+/// The quintic Hermite basis on σ ∈ [0, 1] that is zero with zero first and second
+/// derivatives at σ = 0 and has, at σ = 1, value, first and second derivative
+/// (1, 0, 0), (0, 1, 0) and (0, 0, 1) respectively.
+fn end_basis(sigma: f64) -> [f64; 3] {
+    let s3 = sigma.powi(3);
+    [
+        smoothstep(sigma),
+        s3 * (-4.0 + 7.0 * sigma - 3.0 * sigma * sigma),
+        s3 * (0.5 - sigma + 0.5 * sigma * sigma),
+    ]
 }
 
 impl DmpRollout {
+    /// The uncorrected state `(y − g, τẏ)` at `duration`, integrated grid point by
+    /// grid point from the start, and from it the end correction's coefficients.
+    fn terminal_correction(&self) -> [Vector3<f64>; 3] {
+        let (mut e, mut z) = (self.offset, self.scaled_velocity);
+        let last = self.forcing.len() - 1;
+        for k in 0..last {
+            (e, z) = self.propagate(&self.grid_transition, k, e, z);
+        }
+        let (a, b, tau) = (self.system[(1, 0)], self.system[(1, 1)], self.duration);
+        // ẏ = z/τ; ÿ = ż/τ with the forcing's value at the end (its left limit).
+        let velocity = z / tau;
+        let acceleration = (e * a + z * b + self.forcing[last] / tau) / tau;
+        let window = END_BLEND * self.duration;
+        [-e, -velocity * window, -acceleration * window * window]
+    }
+
+    /// The end correction at time `t`: zero before the window, and at `duration` the
+    /// negative of the uncorrected terminal error, velocity and acceleration.
+    fn correction(&self, t: f64) -> Vector3<f64> {
+        let window = END_BLEND * self.duration;
+        let sigma = (t - (self.duration - window)) / window;
+        if sigma <= 0.0 {
+            return Vector3::zeros();
+        }
+        let basis = end_basis(sigma.min(1.0));
+        self.end_correction
+            .iter()
+            .zip(basis)
+            .fold(Vector3::zeros(), |acc, (c, h)| acc + c * h)
+    }
+
     /// The forcing value at grid point k and its slope over the interval [k, k+1]:
     /// linear between the samples up to `duration`, zero after it.
     fn input(&self, k: usize) -> (Vector3<f64>, Vector3<f64>) {
@@ -430,7 +507,12 @@ impl DmpRollout {
             self.offset
         };
         self.time = t;
-        self.position = self.goal + offset;
+        // From `duration` on the corrected movement rests on the goal.
+        self.position = if t >= self.duration {
+            self.goal
+        } else {
+            self.goal + offset + self.correction(t)
+        };
         self.position
     }
 
@@ -520,6 +602,42 @@ mod tests {
             .map(|(a, b)| (a - b).norm())
             .fold(0.0, f64::max);
         assert!(worst < 2e-3, "worst deviation {worst} m");
+    }
+
+    #[test]
+    fn a_trajectory_that_ends_in_motion_still_ends_at_rest_on_the_goal() {
+        let n = 100;
+        // The first 70 % of a reach: the recording stops while the hand moves fast.
+        let full = reach(
+            start(),
+            Vector3::new(0.65, 0.25, 0.1),
+            Vector3::zeros(),
+            1000,
+        );
+        let demo: Vec<Vector3<f64>> = (0..n).map(|k| full[k * 700 / (n - 1)]).collect();
+        let goal = demo[n - 1];
+        let dmp = CartesianDmp::fit(&demo, DmpSettings::default()).unwrap();
+        let duration = 3.0;
+        let mut rollout = dmp.rollout(start(), goal, duration).unwrap();
+        let dt = 1e-4;
+        let before = rollout.advance_to(duration - 2.0 * dt);
+        let just_before = rollout.advance_to(duration - dt);
+        let end = rollout.advance_to(duration);
+        assert!(
+            (end - goal).norm() < 1e-12,
+            "{} m from the goal",
+            (end - goal).norm()
+        );
+        let speed = (end - just_before).norm() / dt;
+        assert!(speed < 1e-4, "still moving at {speed} m/s");
+        assert!((just_before - before).norm() / dt < 1e-4);
+        assert_eq!(rollout.advance_to(duration + 1.0), goal);
+        // Uncorrected, the DMP would miss the goal by more than the 0.05 mm a movement
+        // must end within, and still move.
+        let lag = rollout.end_correction[0].norm();
+        assert!(lag > 1e-4, "terminal lag {lag} m");
+        let window = END_BLEND * duration;
+        assert!(rollout.end_correction[1].norm() / window > 1e-2);
     }
 
     #[test]

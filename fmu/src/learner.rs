@@ -14,6 +14,19 @@
 //!   kinematics; otherwise `request_demo` is raised and the arm held (line 8);
 //! - keeps `uncertainty`, `confident`, `candidate_u[k]`, `next_request` and
 //!   `all_confident` current whenever the goal, the candidates or the library change.
+//!
+//! Outputs change only inside `fmi2DoStep` (no output depends directly on an input),
+//! except in Initialization Mode, where every read computes them from the parameters
+//! and inputs set so far: `q_ref = q_meas`, `x_ref` its forward kinematics, the
+//! uncertainty outputs of the loaded library — the values they will have at
+//! `fmi2ExitInitializationMode` (FMI 2.0 §2.2.8, InitialUnknowns).
+//!
+//! A refused command or a rejected demonstration does not fail the step: it is an
+//! [`Event`] (the `event` and `event_count` outputs) and a logged warning.
+//!
+//! A movement ends when the communication point reaches the rising edge's plus
+//! `duration`, within [`END_TOLERANCE`] of `duration`, so neither summed step sizes
+//! nor the step size decide how many steps it takes.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -23,8 +36,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::demonstration::Demonstration;
-use crate::dmp::{CartesianDmp, DmpRollout, DmpSettings};
+use crate::demonstration::{Demonstration, DemonstrationError};
+use crate::dmp::{CartesianDmp, DmpRollout, DmpSettings, smoothstep};
+use crate::event::Event;
 use crate::fmi2::model::{Failure, Model, Notes, ScalarVariable};
 use crate::gp::{AmplitudeTreatment, GpSettings, TrajectoryGp};
 use crate::kinematics::{Arm, IkSettings, IkSolver};
@@ -45,6 +59,9 @@ pub const MAX_JOINT_SPEED: f64 = 1.9;
 /// After the DMP's duration, the IK gets this long (s) to settle on the goal pose
 /// (when the joint speed bound made it lag) before the movement ends regardless.
 pub const SETTLE_TIME: f64 = 1.0;
+/// A movement has reached its end when its elapsed time is within this fraction of
+/// `duration` of it: far below any step, far above the rounding of summed steps.
+pub const END_TOLERANCE: f64 = 1e-9;
 
 /// The parameters of DESIGN.md §3, with the start values of modelDescription.xml.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -108,6 +125,10 @@ impl Default for Inputs {
 /// The outputs; before initialisation all zero.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Outputs {
+    /// Code of the latest [`Event`], [`crate::event::NO_EVENT`] before the first.
+    pub event: i32,
+    /// Events so far.
+    pub event_count: i32,
     pub q_ref: [f64; N_JOINTS],
     pub x_ref_position: [f64; 3],
     pub x_ref_orientation: [f64; 4],
@@ -154,7 +175,9 @@ struct MovementPlan {
     goal_orientation: [f64; 4],
     /// The null-space target of the IK: `q_meas` at the rising edge of `execute`.
     rest: [f64; N_JOINTS],
-    /// Time since the rising edge.
+    /// The communication point of the step that saw the rising edge.
+    start_time: f64,
+    /// Time since the rising edge at the end of the last step.
     elapsed: f64,
 }
 
@@ -183,6 +206,11 @@ pub struct Learner {
     stale: bool,
     /// The candidates, library or policy changed since `next_request` was chosen.
     request_stale: bool,
+    /// A parameter the session is built from (URDF, library, GP settings) changed
+    /// since it was built.
+    session_stale: bool,
+    /// Something was set in Initialization Mode since the outputs were computed.
+    initial_stale: bool,
 }
 
 /// Everything [`Model::to_bytes`] writes. The GPs are rebuilt from the library with
@@ -196,6 +224,8 @@ struct Snapshot {
     last_teach: bool,
     stale: bool,
     request_stale: bool,
+    session_stale: bool,
+    initial_stale: bool,
     recording: Option<Recording>,
     /// `None` before initialisation.
     session: Option<SessionSnapshot>,
@@ -333,6 +363,52 @@ impl Learner {
         Vector3::from(self.inputs.goal_position)
     }
 
+    /// Builds the arm, the library's GPs and the policy's random stream from the
+    /// parameters, unless they are unchanged since the last build.
+    fn build_session(&mut self, notes: &mut Notes) -> Result<(), Failure> {
+        if !self.session_stale && self.session.is_some() {
+            return Ok(());
+        }
+        let arm = self.load_arm()?;
+        let library = self.load_library()?;
+        let gp = self.gp_of(library.as_ref(), notes)?;
+        if let Some(library) = &library {
+            notes.event(format!(
+                "library {} loaded: {} demonstrations",
+                self.parameters.library_path,
+                library.demonstrations().len()
+            ));
+        }
+        self.outputs.n_demos = gp.n_demos() as i32;
+        self.session = Some(Session {
+            arm: Arc::new(arm),
+            reach_ik: IkSolver::new(IkSettings::default()),
+            gp,
+            rng: ChaCha8Rng::seed_from_u64(self.parameters.seed as u64),
+        });
+        self.session_stale = false;
+        Ok(())
+    }
+
+    /// The outputs at the end of initialisation, from the parameters and inputs set so
+    /// far: the arm held at `q_meas`, the uncertainty outputs of the library, the
+    /// policy's first request from a freshly seeded stream (so every read in
+    /// Initialization Mode and the exit agree).
+    fn compute_initial_outputs(&mut self, notes: &mut Notes) -> Result<(), Failure> {
+        self.build_session(notes)?;
+        let Some(session) = self.session.as_mut() else {
+            return Err(Failure::error("the learner has no session"));
+        };
+        session.rng = ChaCha8Rng::seed_from_u64(self.parameters.seed as u64);
+        let hand = session.arm.forward(&self.inputs.q_meas);
+        self.set_reference(self.inputs.q_meas, &hand);
+        self.stale = true;
+        self.request_stale = true;
+        self.refresh();
+        self.initial_stale = false;
+        Ok(())
+    }
+
     /// Recomputes the uncertainty outputs (Eq. 5) and the policy's next request.
     fn refresh(&mut self) {
         let Some(session) = self.session.as_mut() else {
@@ -351,7 +427,8 @@ impl Learner {
         self.outputs.confident = u[0] < u_trig;
         self.outputs.candidate_u = u[1..].to_vec();
         self.outputs.candidate_u.resize(MAX_CANDIDATES, 0.0);
-        self.outputs.all_confident = u[1..].iter().all(|u| *u < u_trig);
+        // With no candidates nothing is known to be learned: false, not vacuously true.
+        self.outputs.all_confident = n > 0 && u[1..].iter().all(|u| *u < u_trig);
         // The goal does not enter the policy's choice: a random policy draws again only
         // when what it chooses from changed.
         if self.request_stale {
@@ -396,7 +473,18 @@ impl Learner {
         ) {
             Ok(demo) => demo,
             Err(e) => {
-                notes.warn(format!("demonstration rejected, nothing added: {e}"));
+                let event = match e {
+                    DemonstrationError::TooFewSamples(_) => Event::DemonstrationTooShort,
+                    DemonstrationError::HandDidNotMove { .. } => Event::DemonstrationNotMoving,
+                    DemonstrationError::NonFinite { .. }
+                    | DemonstrationError::NonFiniteOrientation => Event::DemonstrationNonFinite,
+                    _ => Event::DemonstrationNotAdded,
+                };
+                self.raise(
+                    event,
+                    format!("demonstration rejected, nothing added: {e}"),
+                    notes,
+                );
                 return;
             }
         };
@@ -410,18 +498,24 @@ impl Learner {
             gp.add(&demo)
         };
         if let Err(e) = added {
-            notes.warn(format!("demonstration rejected, nothing added: {e}"));
+            self.raise(
+                Event::DemonstrationNotAdded,
+                format!("demonstration rejected, nothing added: {e}"),
+                notes,
+            );
             return;
         }
         let path = Path::new(&self.parameters.library_path);
-        if !self.parameters.library_path.is_empty()
-            && let Err(e) = Library::from_gp(&gp).save(path)
-        {
-            notes.warn(format!(
-                "demonstration added in memory, but saving the library {} failed: {e}",
-                path.display()
-            ));
-        }
+        let save_failure = if self.parameters.library_path.is_empty() {
+            None
+        } else {
+            Library::from_gp(&gp).save(path).err().map(|e| {
+                format!(
+                    "demonstration added in memory, but saving the library {} failed: {e}",
+                    path.display()
+                )
+            })
+        };
         session.gp = gp;
         let context = demo.context();
         self.outputs.n_demos = session.gp.n_demos() as i32;
@@ -436,10 +530,25 @@ impl Learner {
             context.y,
             context.z
         ));
+        if let Some(message) = save_failure {
+            self.raise(Event::LibrarySaveFailed, message, notes);
+        }
     }
 
-    /// The rising edge of `execute` (Algorithm 1, lines 4-8).
-    fn start_movement(&mut self, hand: &Isometry3<f64>, notes: &mut Notes) -> Result<(), Failure> {
+    /// Records an event in the `event`/`event_count` outputs and logs it as a warning.
+    fn raise(&mut self, event: Event, message: String, notes: &mut Notes) {
+        self.outputs.event = event.code();
+        self.outputs.event_count = self.outputs.event_count.wrapping_add(1);
+        notes.warn(format!(
+            "event {} ({}): {message}",
+            event.code(),
+            event.name()
+        ));
+    }
+
+    /// The rising edge of `execute` at communication point `time` (Algorithm 1,
+    /// lines 4-8). A command that cannot be carried out is an [`Event`]; the arm is held.
+    fn start_movement(&mut self, time: f64, hand: &Isometry3<f64>, notes: &mut Notes) {
         let goal = self.goal();
         if !self.outputs.confident {
             self.outputs.request_demo = true;
@@ -449,28 +558,32 @@ impl Learner {
                 "uncertainty {:.4} m of goal ({:.3}, {:.3}, {:.3}) is not below u_trig {} m: demonstration requested",
                 self.outputs.uncertainty, goal.x, goal.y, goal.z, self.parameters.u_trig
             ));
-            return Ok(());
+            return;
         }
         let [w, x, y, z] = self.inputs.goal_orientation;
         let quaternion = Quaternion::new(w, x, y, z);
         if quaternion.norm().is_nan() || quaternion.norm() <= 1e-6 {
-            return Err(Failure::discard(format!(
+            let message = format!(
                 "goal orientation ({w}, {x}, {y}, {z}) is not a rotation quaternion; movement not started"
-            )));
+            );
+            self.raise(Event::InvalidGoalOrientation, message, notes);
+            return;
         }
         let goal_orientation = UnitQuaternion::from_quaternion(quaternion);
         let Some(session) = self.session.as_mut() else {
-            return Ok(());
+            return;
         };
         let rest = self.inputs.q_meas;
         let target = Isometry3::from_parts(Translation3::from(goal), goal_orientation);
         let reach = session.reach_ik.solve(&session.arm, &target, &rest, &rest);
         if !reach.converged {
-            return Err(Failure::discard(format!(
+            let message = format!(
                 "goal ({:.3}, {:.3}, {:.3}) m with the given orientation is out of reach \
                  (IK error {:.4} m, {:.4} rad); arm held",
                 goal.x, goal.y, goal.z, reach.position_error, reach.orientation_error
-            )));
+            );
+            self.raise(Event::GoalOutOfReach, message, notes);
+            return;
         }
         let plan = MovementPlan {
             start: hand.translation.vector.into(),
@@ -479,9 +592,16 @@ impl Learner {
             start_orientation: quaternion_components(&hand.rotation),
             goal_orientation: quaternion_components(&goal_orientation),
             rest,
+            start_time: time,
             elapsed: 0.0,
         };
-        let rollout = Self::rollout(&session.gp, &self.parameters.dmp, &plan)?;
+        let rollout = match Self::rollout(&session.gp, &self.parameters.dmp, &plan) {
+            Ok(rollout) => rollout,
+            Err(failure) => {
+                self.raise(Event::MovementNotGenerated, failure.message, notes);
+                return;
+            }
+        };
         notes.event(format!(
             "uncertainty {:.4} m below u_trig: moving to ({:.3}, {:.3}, {:.3}) m in {} s",
             self.outputs.uncertainty, goal.x, goal.y, goal.z, plan.duration
@@ -495,7 +615,6 @@ impl Learner {
             rollout,
             ik_warned: false,
         });
-        Ok(())
     }
 
     /// The DMP on the GP mean for the goal (Eq. 3), started at the plan's start.
@@ -509,38 +628,44 @@ impl Learner {
         CartesianDmp::fit(&prediction.mean, *settings)
             .and_then(|dmp| dmp.rollout(Vector3::from(plan.start), goal, plan.duration))
             .map_err(|e| {
-                Failure::discard(format!(
+                Failure::error(format!(
                     "cannot generate the movement from the GP mean: {e}"
                 ))
             })
     }
 
-    /// Advances the running movement to `elapsed` and solves its IK, seeded with the
-    /// previous `q_ref` and no joint faster than [`MAX_JOINT_SPEED`] over the step, so
-    /// `q_ref` is continuous.
-    fn advance_movement(&mut self, elapsed: f64, step: f64, notes: &mut Notes) {
+    /// Advances the running movement to the communication point `end` (the end of the
+    /// step) and solves its IK, seeded with the previous `q_ref` and no joint faster
+    /// than [`MAX_JOINT_SPEED`] over the step, so `q_ref` is continuous. The elapsed
+    /// time is measured from the rising edge's communication point, and within
+    /// [`END_TOLERANCE`] of `duration` it is `duration`.
+    fn advance_movement(&mut self, end: f64, step: f64, notes: &mut Notes) {
         let (Some(movement), Some(session)) = (self.movement.as_mut(), self.session.as_mut())
         else {
             return;
         };
         let plan = &mut movement.plan;
+        let mut elapsed = end - plan.start_time;
+        if (elapsed - plan.duration).abs() <= END_TOLERANCE * plan.duration {
+            elapsed = plan.duration;
+        }
         plan.elapsed = elapsed;
         let position = movement.rollout.advance_to(elapsed);
         let tau = (elapsed / plan.duration).clamp(0.0, 1.0);
         // Smoothstep time scaling: the slerp starts and ends at rest (zero angular velocity).
-        let s = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau);
+        let s = smoothstep(tau);
         let orientation = unit_quaternion(plan.start_orientation)
             .slerp(&unit_quaternion(plan.goal_orientation), s);
         let target = Isometry3::from_parts(Translation3::from(position), orientation);
         let tracking = IkSolver::new(IkSettings::tracking(MAX_JOINT_SPEED * step));
         let solution = tracking.solve(&session.arm, &target, &self.outputs.q_ref, &plan.rest);
-        if !solution.converged && !movement.ik_warned {
+        let ik_missed = (!solution.converged && !movement.ik_warned).then(|| {
             movement.ik_warned = true;
-            notes.warn(format!(
+            format!(
                 "IK did not converge at phase {tau:.3}: position error {:.4} m, orientation error {:.4} rad",
                 solution.position_error, solution.orientation_error
-            ));
-        }
+            )
+        });
         let settled = solution.converged || elapsed >= plan.duration + SETTLE_TIME;
         let finished = tau >= 1.0 && movement.rollout.finished() && settled;
         let q: [f64; N_JOINTS] = solution
@@ -551,6 +676,9 @@ impl Learner {
         self.outputs.ik_residual = solution.position_error;
         self.outputs.phase = tau;
         self.set_reference(q, &target);
+        if let Some(message) = ik_missed {
+            self.raise(Event::IkNotConverged, message, notes);
+        }
         if finished {
             self.movement = None;
             self.outputs.executing = false;
@@ -590,6 +718,8 @@ impl Model for Learner {
             last_teach: false,
             stale: true,
             request_stale: true,
+            session_stale: true,
+            initial_stale: true,
         })
     }
 
@@ -600,30 +730,17 @@ impl Model for Learner {
         Ok(())
     }
 
-    fn exit_initialization(&mut self, notes: &mut Notes) -> Result<(), Failure> {
-        let arm = self.load_arm()?;
-        let library = self.load_library()?;
-        let gp = self.gp_of(library.as_ref(), notes)?;
-        let reach_ik = IkSolver::new(IkSettings::default());
-        let hand = arm.forward(&self.inputs.q_meas);
-        if let Some(library) = &library {
-            notes.event(format!(
-                "library {} loaded: {} demonstrations",
-                self.parameters.library_path,
-                library.demonstrations().len()
-            ));
+    fn update_initial_outputs(&mut self, notes: &mut Notes) -> Result<(), Failure> {
+        if self.initial_stale {
+            self.compute_initial_outputs(notes)?;
         }
-        self.outputs.n_demos = gp.n_demos() as i32;
-        self.session = Some(Session {
-            arm: Arc::new(arm),
-            reach_ik,
-            gp,
-            rng: ChaCha8Rng::seed_from_u64(self.parameters.seed as u64),
-        });
-        self.set_reference(self.inputs.q_meas, &hand);
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, notes: &mut Notes) -> Result<(), Failure> {
+        self.compute_initial_outputs(notes)?;
         self.last_execute = self.inputs.execute;
         self.last_teach = self.inputs.teach;
-        self.refresh();
         Ok(())
     }
 
@@ -636,7 +753,6 @@ impl Model for Learner {
             self.refresh();
         }
         let (teach, execute) = (self.inputs.teach, self.inputs.execute);
-        let mut result = Ok(());
         if teach {
             if !self.last_teach && self.movement.take().is_some() {
                 self.outputs.executing = false;
@@ -651,20 +767,20 @@ impl Model for Learner {
         }
         if execute && !self.last_execute {
             if teach {
-                notes.warn("execute ignored while teach is high");
+                let message = "execute ignored while teach is high".to_owned();
+                self.raise(Event::ExecuteWhileTeaching, message, notes);
             } else {
-                result = self.start_movement(&hand, notes);
+                self.start_movement(time, &hand, notes);
             }
         }
         self.last_teach = teach;
         self.last_execute = execute;
         if teach {
             self.set_reference(self.inputs.q_meas, &hand);
-        } else if let Some(movement) = &self.movement {
-            let elapsed = movement.plan.elapsed + step;
-            self.advance_movement(elapsed, step, notes);
+        } else if self.movement.is_some() {
+            self.advance_movement(time + step, step, notes);
         }
-        result
+        Ok(())
     }
 
     fn get_real(&self, id: Var) -> f64 {
@@ -703,6 +819,8 @@ impl Model for Learner {
             Var::CandidatesN => self.parameters.candidates_n as i32,
             Var::NDemos => self.outputs.n_demos,
             Var::NextRequest => self.outputs.next_request,
+            Var::Event => self.outputs.event,
+            Var::EventCount => self.outputs.event_count,
             _ => 0,
         }
     }
@@ -760,12 +878,18 @@ impl Model for Learner {
                     )));
                 }
                 self.inputs.q_meas[j] = value;
+                self.initial_stale = true;
                 return Ok(());
             }
             _ => return Err(Failure::error("not a settable Real")),
         }
         self.stale = true;
+        self.initial_stale = true;
         self.request_stale |= matches!(id, Var::Candidate(..) | Var::UTrig);
+        self.session_stale |= matches!(
+            id,
+            Var::GpLengthScale(_) | Var::GpSignalStd | Var::GpNoiseStd
+        );
         Ok(())
     }
 
@@ -796,12 +920,18 @@ impl Model for Learner {
         }
         self.stale = true;
         self.request_stale = true;
+        self.initial_stale = true;
+        self.session_stale |= matches!(id, Var::NSamples | Var::GpTreatment);
         Ok(())
     }
 
     fn set_boolean(&mut self, id: Var, value: bool) -> Result<(), Failure> {
         match id {
-            Var::GpOptimize => self.parameters.gp.optimize = value,
+            Var::GpOptimize => {
+                self.parameters.gp.optimize = value;
+                self.session_stale = true;
+                self.initial_stale = true;
+            }
             Var::Execute => self.inputs.execute = value,
             Var::Teach => self.inputs.teach = value,
             _ => return Err(Failure::error("not a settable Boolean")),
@@ -815,6 +945,8 @@ impl Model for Learner {
             Var::RobotDescription => self.parameters.robot_description = value.to_owned(),
             _ => return Err(Failure::error("not a settable String")),
         }
+        self.session_stale = true;
+        self.initial_stale = true;
         Ok(())
     }
 
@@ -832,6 +964,8 @@ impl Model for Learner {
             last_teach: self.last_teach,
             stale: self.stale,
             request_stale: self.request_stale,
+            session_stale: self.session_stale,
+            initial_stale: self.initial_stale,
             recording: self.recording.clone(),
             session,
             movement: self.movement.as_ref().map(|m| m.plan.clone()),
@@ -856,6 +990,8 @@ impl Model for Learner {
             last_teach: snapshot.last_teach,
             stale: snapshot.stale,
             request_stale: snapshot.request_stale,
+            session_stale: snapshot.session_stale,
+            initial_stale: snapshot.initial_stale,
         };
         if let Some(saved) = snapshot.session {
             let gp = Library::from_bytes(&saved.library)
@@ -950,6 +1086,11 @@ mod tests {
         let (mut learner, mut time) = initialised();
         let notes = teach(&mut learner, &mut time, &Q_HOME);
         assert_eq!(learner.get_integer(Var::NDemos), 0);
+        assert_eq!(
+            learner.get_integer(Var::Event),
+            Event::DemonstrationNotMoving.code()
+        );
+        assert_eq!(learner.get_integer(Var::EventCount), 1);
         assert!(
             notes.warnings.iter().any(|w| w.contains("rejected")),
             "{notes:?}"
@@ -1011,6 +1152,136 @@ mod tests {
             learner.get_real(Var::Duration),
             Parameters::default().duration
         );
+    }
+
+    #[test]
+    fn outputs_in_initialization_mode_are_those_of_the_exit() {
+        let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
+        let mut learner = Learner::instantiate(Some(&resources)).unwrap();
+        learner.set_integer(Var::CandidatesN, 2).unwrap();
+        learner.set_real(Var::Candidate(1, 0), 0.4).unwrap();
+        for (j, q) in Q_HOME.iter().enumerate() {
+            learner.set_real(Var::QMeas(j), *q).unwrap();
+        }
+        let mut notes = Notes::default();
+        learner.update_initial_outputs(&mut notes).unwrap();
+        let during = learner.outputs.clone();
+        assert_eq!(during.q_ref, Q_HOME);
+        let q = during.x_ref_orientation;
+        let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+        assert!((norm - 1.0).abs() < 1e-12, "unit quaternion, got {q:?}");
+        assert!(during.uncertainty > 0.09 && !during.confident);
+        assert!(during.candidate_u[..2].iter().all(|u| *u > 0.09));
+        assert!(during.next_request == 1 || during.next_request == 2);
+        learner.exit_initialization(&mut notes).unwrap();
+        assert_eq!(learner.outputs, during);
+    }
+
+    #[test]
+    fn all_confident_is_false_without_candidates() {
+        let (mut learner, mut time) = initialised();
+        learner.set_real(Var::UTrig, 100.0).unwrap();
+        step(&mut learner, &mut time);
+        assert!(learner.get_boolean(Var::Confident));
+        assert!(!learner.get_boolean(Var::AllConfident));
+        learner.set_integer(Var::CandidatesN, 1).unwrap();
+        step(&mut learner, &mut time);
+        assert!(learner.get_boolean(Var::AllConfident));
+    }
+
+    /// Teaches the linear joint move of [`teach`] (it ends while the hand still moves),
+    /// sets the goal to the demonstration's end and the arm back to `Q_HOME`.
+    fn taught_and_aimed() -> (Learner, Isometry3<f64>) {
+        let (mut learner, mut time) = initialised();
+        teach(&mut learner, &mut time, &Q_REACH);
+        learner.set_real(Var::UTrig, 10.0).unwrap();
+        let arm = Arc::clone(&learner.session.as_ref().unwrap().arm);
+        let goal = arm.forward(&Q_REACH);
+        let position: [f64; 3] = goal.translation.vector.into();
+        let orientation = quaternion_components(&goal.rotation);
+        for a in 0..3 {
+            learner.set_real(Var::GoalPosition(a), position[a]).unwrap();
+        }
+        for c in 0..4 {
+            learner
+                .set_real(Var::GoalOrientation(c), orientation[c])
+                .unwrap();
+        }
+        for (j, q) in Q_HOME.iter().enumerate() {
+            learner.set_real(Var::QMeas(j), *q).unwrap();
+        }
+        (learner, goal)
+    }
+
+    #[test]
+    fn a_movement_ends_at_duration_on_the_goal_whatever_the_step_and_clock() {
+        let (taught, goal) = taught_and_aimed();
+        let duration = taught.parameters.duration;
+        for h in [0.001, 0.002, 0.005, 0.01, 0.02, 0.05] {
+            for accumulated in [false, true] {
+                let mut learner = taught.clone();
+                let t0 = 7.3;
+                let mut t = t0;
+                let mut k = 0;
+                let mut notes = Notes::default();
+                learner.set_boolean(Var::Execute, true).unwrap();
+                loop {
+                    let time = if accumulated { t } else { t0 + k as f64 * h };
+                    learner.do_step(time, h, &mut notes).unwrap();
+                    (t, k) = (t + h, k + 1);
+                    if !learner.get_boolean(Var::Executing) {
+                        break;
+                    }
+                    let q = learner.outputs.q_ref;
+                    for (j, q) in q.iter().enumerate() {
+                        learner.set_real(Var::QMeas(j), *q).unwrap();
+                    }
+                    assert!(k < 10_000, "the movement never ends");
+                }
+                assert_eq!(
+                    k,
+                    (duration / h).round() as usize,
+                    "h = {h}, accumulated = {accumulated}: steps of the movement"
+                );
+                let x_ref = Vector3::from(learner.outputs.x_ref_position);
+                let error = (x_ref - goal.translation.vector).norm();
+                assert!(
+                    error < 5e-5,
+                    "h = {h}, accumulated = {accumulated}: final x_ref {error} m from the goal"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_refused_command_completes_the_step_and_raises_an_event() {
+        let (mut learner, _) = taught_and_aimed();
+        learner.set_real(Var::GoalPosition(0), 3.0).unwrap();
+        let mut notes = Notes::default();
+        learner.set_boolean(Var::Execute, true).unwrap();
+        learner.do_step(5.0, H, &mut notes).unwrap();
+        assert_eq!(
+            learner.get_integer(Var::Event),
+            Event::GoalOutOfReach.code()
+        );
+        assert_eq!(learner.get_integer(Var::EventCount), 1);
+        assert!(!learner.get_boolean(Var::Executing));
+        assert!(
+            notes.warnings.iter().any(|w| w.contains("out of reach")),
+            "{notes:?}"
+        );
+        learner.set_boolean(Var::Execute, false).unwrap();
+        for c in 0..4 {
+            learner.set_real(Var::GoalOrientation(c), 0.0).unwrap();
+        }
+        learner.do_step(5.0 + H, H, &mut notes).unwrap();
+        learner.set_boolean(Var::Execute, true).unwrap();
+        learner.do_step(5.0 + 2.0 * H, H, &mut notes).unwrap();
+        assert_eq!(
+            learner.get_integer(Var::Event),
+            Event::InvalidGoalOrientation.code()
+        );
+        assert_eq!(learner.get_integer(Var::EventCount), 2);
     }
 
     #[test]

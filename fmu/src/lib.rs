@@ -12,6 +12,7 @@
 
 pub mod demonstration;
 pub mod dmp;
+pub mod event;
 pub mod fmi2;
 pub mod gp;
 pub mod kinematics;

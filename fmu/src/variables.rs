@@ -5,6 +5,7 @@
 
 use sha2::{Digest, Sha256};
 
+use crate::event::{Event, NO_EVENT};
 use crate::fmi2::model::{Causality, Initial, ScalarVariable, Start, ValueType, Variability};
 use crate::learner::Parameters;
 
@@ -61,6 +62,9 @@ pub enum Var {
     NextRequest,
     AllConfident,
     IkResidual,
+    /// Code of the latest [`Event`].
+    Event,
+    EventCount,
 }
 
 pub type Variable = ScalarVariable<Var>;
@@ -468,7 +472,7 @@ pub fn table() -> Vec<Variable> {
         "all_confident".into(),
         ValueType::Boolean,
         None,
-        "Every candidate is below u_trig".into(),
+        "At least one candidate is set (candidates.n > 0) and every candidate is below u_trig; false with no candidates".into(),
     );
     t.output(
         Var::IkResidual,
@@ -477,7 +481,91 @@ pub fn table() -> Vec<Variable> {
         m,
         "Position error of the inverse-kinematics solution".into(),
     );
+    t.output(
+        Var::Event,
+        "event".into(),
+        ValueType::Integer,
+        None,
+        event_description(),
+    );
+    t.output(
+        Var::EventCount,
+        "event_count".into(),
+        ValueType::Integer,
+        None,
+        "Events so far: rises by one with every refused command or rejected demonstration".into(),
+    );
     t.0
+}
+
+/// The `event` output's description: the code table of [`Event`].
+fn event_description() -> String {
+    let codes: Vec<String> = Event::ALL
+        .iter()
+        .map(|e| format!("{} {}", e.code(), e.name()))
+        .collect();
+    format!(
+        "Code of the latest refused command or rejected demonstration ({NO_EVENT} = none yet): {}",
+        codes.join(", ")
+    )
+}
+
+/// The parameters a session is built from: the library, its GP settings and N.
+const LIBRARY_KNOWNS: [Var; 9] = [
+    Var::NSamples,
+    Var::GpOptimize,
+    Var::GpTreatment,
+    Var::GpLengthScale(0),
+    Var::GpLengthScale(1),
+    Var::GpLengthScale(2),
+    Var::GpSignalStd,
+    Var::GpNoiseStd,
+    Var::LibraryPath,
+];
+
+fn all_candidates() -> impl Iterator<Item = Var> {
+    (0..MAX_CANDIDATES).flat_map(|k| (0..3).map(move |a| Var::Candidate(k, a)))
+}
+
+/// The inputs and `initial = exact` parameters an output's value at the end of
+/// Initialization Mode depends on (FMI 2.0 §2.2.8, `InitialUnknowns`
+/// `dependencies`). After initialisation no output depends directly on an input:
+/// outputs change only in `fmi2DoStep`.
+pub fn initial_dependencies(output: Var) -> Vec<Var> {
+    let mut knowns = Vec::new();
+    match output {
+        // q_ref = q_meas
+        Var::QRef(j) => knowns.push(Var::QMeas(j)),
+        // x_ref = FK(q_meas) of the arm in robot_description
+        Var::XRefPosition(_) | Var::XRefOrientation(_) => {
+            knowns.extend((0..N_JOINTS).map(Var::QMeas));
+            knowns.push(Var::RobotDescription);
+        }
+        Var::Uncertainty | Var::Confident => {
+            knowns.extend((0..3).map(Var::GoalPosition));
+            knowns.extend(LIBRARY_KNOWNS);
+            if output == Var::Confident {
+                knowns.push(Var::UTrig);
+            }
+        }
+        Var::CandidateU(k) => {
+            knowns.extend((0..3).map(|a| Var::Candidate(k, a)));
+            knowns.push(Var::CandidatesN);
+            knowns.extend(LIBRARY_KNOWNS);
+        }
+        Var::NextRequest | Var::AllConfident => {
+            knowns.extend(all_candidates());
+            knowns.extend([Var::CandidatesN, Var::UTrig]);
+            knowns.extend(LIBRARY_KNOWNS);
+            if output == Var::NextRequest {
+                knowns.extend([Var::Policy, Var::Seed]);
+            }
+        }
+        Var::NDemos => knowns.push(Var::LibraryPath),
+        // request_demo, executing, phase, ik_residual, event, event_count start at zero.
+        _ => {}
+    }
+    knowns
 }
 
 /// The GUID: a SHA-256 of every attribute of the table (descriptions included), in

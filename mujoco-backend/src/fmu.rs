@@ -200,15 +200,6 @@ impl Fmu {
         Ok(())
     }
 
-    /// fmi2GetRealStatus(fmi2LastSuccessfulTime): where the FMU's time stands after a
-    /// discarded step.
-    pub fn last_successful_time(&mut self) -> Result<f64, FmuError> {
-        call(
-            "fmi2GetRealStatus(fmi2LastSuccessfulTime)",
-            self.instance.last_successful_time(),
-        )
-    }
-
     pub fn terminate(&mut self) -> Result<(), FmuError> {
         call("fmi2Terminate", FmiInstance::terminate(&mut self.instance))?;
         Ok(())

@@ -29,6 +29,11 @@ pub struct LearnerOutputs {
     pub next_request: i32,
     pub all_confident: bool,
     pub ik_residual: f64,
+    /// Code of the FMU's latest event (a refused command or a rejected demonstration;
+    /// `gpdmp::event::Event`), 0 before the first.
+    pub event: i32,
+    /// Events so far: a rise since the last step means the step refused something.
+    pub event_count: i32,
 }
 
 struct Ports {
@@ -41,7 +46,7 @@ struct Ports {
     real_outputs: Vec<u32>,
     /// confident, request_demo, executing, all_confident
     boolean_outputs: Vec<u32>,
-    /// n_demos, next_request
+    /// n_demos, next_request, event, event_count
     integer_outputs: Vec<u32>,
     candidate_u: Vec<u32>,
 }
@@ -100,8 +105,10 @@ impl Learner {
                 ),
                 Boolean,
             )?,
-            integer_outputs: fmu
-                .value_references(&names("", &["n_demos", "next_request"]), Integer)?,
+            integer_outputs: fmu.value_references(
+                &names("", &["n_demos", "next_request", "event", "event_count"]),
+                Integer,
+            )?,
             candidate_u: fmu.value_references(&indexed("candidate_u", MAX_CANDIDATES, ""), Real)?,
         };
         fmu.enter_initialization(start_time)?;
@@ -181,7 +188,7 @@ impl Learner {
         let mut booleans = [false; 4];
         self.fmu
             .get_booleans(&self.ports.boolean_outputs, &mut booleans)?;
-        let mut integers = [0; 2];
+        let mut integers = [0; 4];
         self.fmu
             .get_integers(&self.ports.integer_outputs, &mut integers)?;
         let x_ref = quaternion_from_wxyz([reals[6], reals[7], reals[8], reals[9]])
@@ -198,6 +205,8 @@ impl Learner {
             all_confident: booleans[3],
             n_demos: integers[0],
             next_request: integers[1],
+            event: integers[2],
+            event_count: integers[3],
         })
     }
 

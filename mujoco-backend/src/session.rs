@@ -16,6 +16,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use thiserror::Error;
 
+use gpdmp::event::Event;
+
 use crate::fmu::{FmuError, Value};
 use crate::ik::HandKinematics;
 use crate::learner::{Learner, LearnerOutputs};
@@ -100,7 +102,8 @@ pub struct AttemptRecord {
     pub u_trig: f64,
     pub confident: bool,
     pub requested_demo: bool,
-    /// The FMU found no joint posture for the goal pose (fmi2Discard) and held the arm.
+    /// The FMU found no joint posture for the goal pose (its `goal_out_of_reach` event)
+    /// and held the arm.
     pub out_of_reach: bool,
     pub execution: Option<ExecutionRecord>,
 }
@@ -131,8 +134,6 @@ pub struct Session {
     time: f64,
     /// Contacts since the current movement began.
     contacts: Vec<ArmContact>,
-    /// Whether a step since the flag was cleared was discarded by the FMU.
-    discarded: bool,
 }
 
 impl Session {
@@ -161,7 +162,6 @@ impl Session {
             config,
             time: 0.0,
             contacts: Vec::new(),
-            discarded: false,
         })
     }
 
@@ -215,20 +215,7 @@ impl Session {
         self.learner
             .set_measured_joints(&self.sim.joint_positions())?;
         let h = self.config.control_period;
-        let (h, discarded) = match self.learner.do_step(self.time, h) {
-            Ok(()) => (h, false),
-            // fmi2Discard: the FMU refused the step's request (a goal out of reach) and
-            // holds the arm; it says how far its time got.
-            Err(FmuError::Call {
-                source: fmi::fmi2::Fmi2Error::Discard,
-                ..
-            }) => {
-                let reached = self.learner.fmu().last_successful_time()?;
-                ((reached - self.time).clamp(0.0, h), true)
-            }
-            Err(e) => return Err(e.into()),
-        };
-        self.discarded |= discarded;
+        self.learner.do_step(self.time, h)?;
         let outputs = self.learner.outputs()?;
         match command {
             Some(q) => self.sim.set_servo_targets(q),
@@ -348,13 +335,14 @@ impl Session {
         self.learner.set_goal(&goal.pose)?;
         self.learner.set_execute(true)?;
         self.contacts.clear();
-        self.discarded = false;
+        let events_before = self.learner.outputs()?.event_count;
         let first = self.control_step(Some(&hold))?;
         self.learner.set_execute(false)?;
         let u_trig = self.learner.fmu().get_real("u_trig")?;
-        // The FMU discards the step of a goal its IK cannot reach and holds the arm: an
-        // outcome to record, not a failure of the session.
-        let out_of_reach = self.discarded;
+        // A goal its IK cannot reach is an event of the step, and the FMU holds the arm:
+        // an outcome to record, not a failure of the session.
+        let out_of_reach =
+            first.event_count != events_before && first.event == Event::GoalOutOfReach.code();
         let mut record = AttemptRecord {
             goal: goal.name.clone(),
             goal_position: goal.pose.position.into(),

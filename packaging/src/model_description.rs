@@ -3,7 +3,7 @@
 use std::io;
 
 use gpdmp::fmi2::model::{Causality, Initial, LogCategory, Start, Variability};
-use gpdmp::variables::Variable;
+use gpdmp::variables::{Variable, initial_dependencies};
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, Event};
 
@@ -107,29 +107,66 @@ pub fn model_description(
                 Ok(())
             })?;
             w.create_element("ModelStructure").write_inner_content(|w| {
-                let outputs: Vec<String> = table
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, v)| v.causality == Causality::Output)
-                    .map(|(i, _)| (i + 1).to_string())
-                    .collect();
-                // No `dependencies` attribute: every output may depend on every input
-                // and parameter (FMI 2.0 §2.2.8).
-                for element in ["Outputs", "InitialUnknowns"] {
-                    w.create_element(element).write_inner_content(|w| {
-                        for index in &outputs {
-                            w.create_element("Unknown").with_attribute(("index", index.as_str())).write_empty()?;
-                        }
-                        Ok(())
-                    })?;
-                }
-                Ok(())
+                write_model_structure(w, table)
             })?;
             Ok(())
         })?;
     let mut xml = String::from_utf8(w.into_inner()).map_err(io::Error::other)?;
     xml.push('\n');
     Ok(xml)
+}
+
+/// `ModelStructure` (FMI 2.0 §2.2.8). Outputs change only in `fmi2DoStep`, so none
+/// depends directly on an input: `dependencies=""`. `InitialUnknowns` lists every
+/// output with the knowns (inputs, `initial = exact` parameters) its value at the end
+/// of Initialization Mode is computed from, as ascending 1-based indices.
+fn write_model_structure(w: &mut Writer<Vec<u8>>, table: &[Variable]) -> io::Result<()> {
+    let outputs: Vec<(usize, &Variable)> = table
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, v)| (i + 1, v))
+        .collect();
+    w.create_element("Outputs").write_inner_content(|w| {
+        for (index, _) in &outputs {
+            w.create_element("Unknown")
+                .with_attributes([("index", index.to_string().as_str()), ("dependencies", "")])
+                .write_empty()?;
+        }
+        Ok(())
+    })?;
+    w.create_element("InitialUnknowns")
+        .write_inner_content(|w| {
+            for (index, v) in &outputs {
+                let mut knowns: Vec<usize> = initial_dependencies(v.id)
+                    .into_iter()
+                    .map(|known| {
+                        table
+                            .iter()
+                            .position(|row| row.id == known)
+                            .map(|i| i + 1)
+                            .ok_or_else(|| {
+                                io::Error::other(format!("{known:?} is not in the table"))
+                            })
+                    })
+                    .collect::<io::Result<_>>()?;
+                knowns.sort_unstable();
+                knowns.dedup();
+                let dependencies = knowns
+                    .iter()
+                    .map(usize::to_string)
+                    .collect::<Vec<_>>()
+                    .join(" ");
+                w.create_element("Unknown")
+                    .with_attributes([
+                        ("index", index.to_string().as_str()),
+                        ("dependencies", dependencies.as_str()),
+                    ])
+                    .write_empty()?;
+            }
+            Ok(())
+        })?;
+    Ok(())
 }
 
 fn write_variable(w: &mut Writer<Vec<u8>>, v: &Variable) -> io::Result<()> {
@@ -197,8 +234,25 @@ mod tests {
             .filter(|v| v.causality == Causality::Output)
             .count();
         assert_eq!(xml.matches("<Unknown index=").count(), 2 * n_outputs);
-        let uncertainty = table.iter().position(|v| v.name == "uncertainty").unwrap();
-        assert!(xml.contains(&format!("<Unknown index=\"{}\"/>", uncertainty + 1)));
+        let outputs = xml
+            .split("<Outputs>")
+            .nth(1)
+            .unwrap()
+            .split("</Outputs>")
+            .next()
+            .unwrap();
+        assert_eq!(outputs.matches("dependencies=\"\"").count(), n_outputs);
+        let index = |name: &str| table.iter().position(|v| v.name == name).unwrap() + 1;
+        let initial = xml.split("<InitialUnknowns>").nth(1).unwrap();
+        assert!(initial.contains(&format!(
+            "<Unknown index=\"{}\" dependencies=\"{}\"/>",
+            index("q_ref[3]"),
+            index("q_meas[3]")
+        )));
+        assert!(initial.contains(&format!(
+            "<Unknown index=\"{}\" dependencies=\"\"/>",
+            index("executing")
+        )));
         let q_ref = xml
             .split("name=\"q_ref[1]\"")
             .nth(1)

@@ -129,8 +129,9 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Logs the notes of a model call; `fmi2Warning` if it warned.
-    fn report(&self, function: &str, notes: Notes) -> fmi2Status {
+    /// Logs the notes of a model call. Warnings do not change the call's status (see
+    /// [`Notes`]).
+    fn report(&self, function: &str, notes: Notes) {
         for event in &notes.events {
             self.logger
                 .log(fmi2OK, LogCategory::Events, &format!("{function}: {event}"));
@@ -141,11 +142,6 @@ impl<M: Model> Instance<M> {
                 LogCategory::StatusWarning,
                 &format!("{function}: {warning}"),
             );
-        }
-        if notes.warnings.is_empty() {
-            fmi2OK
-        } else {
-            fmi2Warning
         }
     }
 
@@ -195,7 +191,8 @@ impl<M: Model> Instance<M> {
         match self.model.exit_initialization(&mut notes) {
             Ok(()) => {
                 self.phase = Phase::StepComplete;
-                self.report(F, notes)
+                self.report(F, notes);
+                fmi2OK
             }
             Err(failure) => {
                 self.report(F, notes);
@@ -231,15 +228,14 @@ impl<M: Model> Instance<M> {
         match self.model.do_step(self.time, step, &mut notes) {
             Ok(()) => {
                 self.time = current_time + step;
-                self.report(F, notes)
+                self.report(F, notes);
+                fmi2OK
             }
             Err(failure) => {
+                // The time stays at the step's start: fmi2Discard from fmi2DoStep means
+                // the step was not (fully) computed (FMI 2.0 §4.2.3), and
+                // fmi2LastSuccessfulTime says so.
                 self.report(F, notes);
-                // A discarded step refuses what the inputs asked for but completes the
-                // step with the arm held: the master decides how to go on (FMI 2.0 §2.1.3).
-                if failure.severity == Severity::Discard {
-                    self.time = current_time + step;
-                }
                 self.fail(F, &failure, true)
             }
         }
@@ -312,6 +308,14 @@ impl<M: Model> Instance<M> {
         read: impl Fn(&M, M::Id) -> T,
     ) -> Result<Vec<T>, fmi2Status> {
         self.check_phase(function, GET_PHASES)?;
+        if self.phase == Phase::InitializationMode {
+            let mut notes = Notes::default();
+            let updated = self.model.update_initial_outputs(&mut notes);
+            self.report(function, notes);
+            if let Err(failure) = updated {
+                return Err(self.fail(function, &failure, false));
+            }
+        }
         let mut values = Vec::with_capacity(vrs.len());
         for &vr in vrs {
             match self.variable(vr, value_type) {

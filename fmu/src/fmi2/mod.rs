@@ -15,11 +15,14 @@
 //! - a failure that leaves the model without what it needs (URDF, library at
 //!   `fmi2ExitInitializationMode`): `fmi2Error` and the error state, from which
 //!   `fmi2Reset` (or `fmi2SetFMUstate`) recovers;
-//! - a step that cannot do what its inputs ask (goal out of reach, no rotation
-//!   quaternion): `fmi2Discard` — the step is completed with the arm held, and the
-//!   master decides how to go on (FMI 2.0 §2.1.3);
-//! - a panic: caught, `fmi2Fatal`, the instance in the error state;
-//! - warnings (a demonstration rejected, IK not converged): `fmi2Warning`.
+//! - a step that completed returns `fmi2OK`, also when the model refused what its
+//!   inputs asked (goal out of reach, a rejected demonstration): the model logs it
+//!   as a warning (status `fmi2Warning`, category `logStatusWarning`) and reports it
+//!   in its outputs. `fmi2Discard` from `fmi2DoStep` would mean that only part of
+//!   the step was computed (FMI 2.0 §4.2.3); the time then stays at the step's start;
+//! - in Initialization Mode every `fmi2Get*` first lets the model compute its
+//!   outputs from what was set so far ([`model::Model::update_initial_outputs`]);
+//! - a panic: caught, `fmi2Fatal`, the instance in the error state.
 
 pub mod exports;
 pub mod ffi;

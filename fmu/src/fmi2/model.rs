@@ -120,7 +120,7 @@ impl Failure {
 pub enum LogCategory {
     /// Calls answered with `fmi2Error` or `fmi2Discard`.
     StatusError,
-    /// Calls answered with `fmi2Warning`.
+    /// Problems reported without failing the call, logged with status `fmi2Warning`.
     StatusWarning,
     /// What the model did: demonstrations added, movements started and finished.
     Events,
@@ -144,10 +144,10 @@ impl LogCategory {
     pub fn description(self) -> &'static str {
         match self {
             LogCategory::StatusError => {
-                "Calls that return fmi2Error or fmi2Discard, with the reason"
+                "Calls that return fmi2Error, fmi2Discard or fmi2Fatal, with the reason"
             }
             LogCategory::StatusWarning => {
-                "Calls that return fmi2Warning, e.g. a rejected demonstration"
+                "Problems that do not fail the call (it returns fmi2OK), e.g. a refused command or a rejected demonstration"
             }
             LogCategory::Events => {
                 "Demonstrations added, requests raised, movements started and finished"
@@ -156,8 +156,10 @@ impl LogCategory {
     }
 }
 
-/// Messages a model call emits besides its result: warnings (the call then returns
-/// `fmi2Warning`) and events.
+/// Messages a model call emits besides its result: warnings and events. Warnings are
+/// logged with status `fmi2Warning`, but a call that completed still returns `fmi2OK`:
+/// engines treat `fmi2Warning` from `fmi2DoStep` as a failed step, and FMI 2.0 §2.1.3
+/// leaves the logged status free of the returned one.
 #[derive(Debug, Default)]
 pub struct Notes {
     pub warnings: Vec<String>,
@@ -194,6 +196,11 @@ pub trait Model: Sized + Send + Clone {
 
     /// Back to start values (`fmi2Reset`), keeping the resource folder.
     fn reset(&mut self) -> Result<(), Failure>;
+
+    /// Called before every `fmi2Get*` in Initialization Mode, so the outputs read there
+    /// are the values they will have at `fmi2ExitInitializationMode`, computed from the
+    /// parameters and inputs set so far (FMI 2.0 §2.2.8, InitialUnknowns; §4.2.4).
+    fn update_initial_outputs(&mut self, notes: &mut Notes) -> Result<(), Failure>;
 
     /// Called by `fmi2ExitInitializationMode`: parameters are final.
     fn exit_initialization(&mut self, notes: &mut Notes) -> Result<(), Failure>;
