@@ -1,7 +1,9 @@
 //! `package-fmu`: builds `target/fmu/GpDmp.fmu` (FMI 2.0 §2.4): the cdylib as
-//! `binaries/linux64/GpDmp.so`, modelDescription.xml from the variable table, and
+//! `binaries/linux64/GpDmp.so` (linked for glibc 2.17, without debug info),
+//! modelDescription.xml and `documentation/index.html` from the variable table, and
 //! the arm's URDF in `resources/`.
 
+mod documentation;
 mod model_description;
 
 use std::fs;
@@ -13,6 +15,7 @@ use anyhow::{Context, Result, bail};
 use zip::CompressionMethod;
 use zip::write::{SimpleFileOptions, ZipWriter};
 
+use documentation::documentation;
 use model_description::{MODEL_IDENTIFIER, model_description};
 
 /// The workspace root: this crate lives in `<root>/packaging`.
@@ -27,18 +30,46 @@ fn target_dir(root: &Path) -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from)
 }
 
-/// `cargo build --release -p gpdmp --lib` with the cargo that runs us (`CARGO`).
-fn build_library(root: &Path) -> Result<()> {
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let status = Command::new(&cargo)
+/// The target of the shipped library: x86-64 Linux linked against the glibc 2.17
+/// baseline (manylinux2014), so the FMU loads on any distribution from RHEL 7 and
+/// Ubuntu 14.04 on, whatever glibc the build machine has. cargo-zigbuild takes the
+/// glibc version as a suffix of the triple.
+const TRIPLE: &str = "x86_64-unknown-linux-gnu";
+const GLIBC: &str = "2.17";
+/// The cargo profile of the shipped library, `dist`: release without debug info (see the
+/// workspace Cargo.toml).
+const PROFILE: &str = "dist";
+
+/// `cargo zigbuild --profile fmu -p gpdmp --lib --target x86_64-unknown-linux-gnu.2.17`:
+/// cargo-zigbuild and zig (the `ziglang` wheel, run as `python -m ziglang`) come from
+/// the project venv that packaging/setup.sh installs. Returns the library's path.
+fn build_library(root: &Path, target_dir: &Path) -> Result<PathBuf> {
+    let venv = root.join(".venv/bin");
+    let zigbuild = venv.join("cargo-zigbuild");
+    let status = Command::new(&zigbuild)
         .current_dir(root)
-        .args(["build", "--release", "-p", "gpdmp", "--lib"])
+        .env("CARGO_ZIGBUILD_PYTHON_PATH", venv.join("python"))
+        .args([
+            "zigbuild",
+            "--locked",
+            "--profile",
+            PROFILE,
+            "-p",
+            "gpdmp",
+            "--lib",
+        ])
+        .args(["--target", &format!("{TRIPLE}.{GLIBC}")])
         .status()
-        .with_context(|| format!("cannot run {}", cargo.to_string_lossy()))?;
+        .with_context(|| {
+            format!(
+                "cannot run {} (run `bash packaging/setup.sh` first)",
+                zigbuild.display()
+            )
+        })?;
     if !status.success() {
-        bail!("cargo build --release -p gpdmp --lib failed ({status})");
+        bail!("cargo zigbuild of the gpdmp library for {TRIPLE} (glibc {GLIBC}) failed ({status})");
     }
-    Ok(())
+    Ok(target_dir.join(TRIPLE).join(PROFILE).join("libgpdmp.so"))
 }
 
 fn add_file(
@@ -56,9 +87,8 @@ fn add_file(
 
 fn main() -> Result<()> {
     let root = workspace_root();
-    build_library(&root)?;
     let target = target_dir(&root);
-    let library_path = target.join("release").join("libgpdmp.so");
+    let library_path = build_library(&root, &target)?;
     let library = fs::read(&library_path)
         .with_context(|| format!("cannot read {}", library_path.display()))?;
     let urdf_path = root.join("models/arm/lwr.urdf");
@@ -80,6 +110,13 @@ fn main() -> Result<()> {
     let mut zip = ZipWriter::new(file);
     let deflate = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
     add_file(&mut zip, "modelDescription.xml", xml.as_bytes(), deflate)?;
+    let html = documentation(&table, &guid);
+    add_file(
+        &mut zip,
+        "documentation/index.html",
+        html.as_bytes(),
+        deflate,
+    )?;
     add_file(
         &mut zip,
         &format!("binaries/linux64/{MODEL_IDENTIFIER}.so"),

@@ -10,6 +10,7 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, Instance};
 use fmi::traits::{FmiImport, FmiStatus};
 use fmi::{CS, fmi2::Fmi2Error};
+use gpdmp::event::Event;
 use gpdmp::kinematics::Arm;
 use nalgebra::Vector3;
 
@@ -220,6 +221,75 @@ fn request_teach_and_generalise_through_the_fmi_crate() {
         first,
         "the saved state replays the same movement"
     );
+}
+
+/// An engine propagating connections in Initialization Mode: `leader.q_ref` read there
+/// goes into `follower.q_meas`, and neither is ever the zero pose.
+#[test]
+fn an_instance_wired_to_another_gets_the_posture_from_initialization() {
+    let import = import();
+    let mut leader = Driver::new(&import, "leader");
+    let mut follower = Driver::new(&import, "follower");
+    for fmu in [&mut leader, &mut follower] {
+        fmu.instance.setup_experiment(None, 0.0, None).ok().unwrap();
+        fmu.instance.enter_initialization_mode().unwrap();
+    }
+    leader.set_q(&Q_HOME);
+    let q = leader.q_ref();
+    assert_eq!(q, Q_HOME, "q_ref = q_meas in Initialization Mode");
+    follower.set_q(&q);
+    assert_eq!(follower.q_ref(), Q_HOME);
+    for fmu in [&mut leader, &mut follower] {
+        fmu.instance.exit_initialization_mode().unwrap();
+    }
+    for _ in 0..10 {
+        leader.step();
+        let q = leader.q_ref();
+        follower.set_q(&q);
+        follower.step();
+        assert_eq!(follower.q_ref(), Q_HOME);
+    }
+}
+
+/// A refused goal and a rejected demonstration complete their steps, show in `event`
+/// and `event_count`, and a valid command afterwards is carried out.
+#[test]
+fn refusals_complete_the_step_and_show_in_the_event_outputs() {
+    let import = import();
+    let arm = shipped_arm(&import);
+    let mut fmu = Driver::new(&import, "refusals");
+    fmu.initialize(1.0);
+    fmu.set_q(&Q_HOME);
+    fmu.step();
+    fmu.teach(&Q_HOME, &Q_REACH);
+    fmu.set_q(&Q_HOME);
+    fmu.set_real("u_trig", 10.0).unwrap();
+    fmu.set_goal(&arm, Vector3::new(2.5, 0.0, 0.0));
+    fmu.step();
+    fmu.set_bool("execute", true);
+    fmu.step();
+    fmu.set_bool("execute", false);
+    assert_eq!(fmu.integer("event"), Event::GoalOutOfReach.code());
+    assert_eq!(fmu.integer("event_count"), 1);
+    assert!(!fmu.boolean("executing"));
+
+    fmu.set_bool("teach", true);
+    for _ in 0..10 {
+        fmu.step();
+    }
+    fmu.set_bool("teach", false);
+    fmu.step();
+    assert_eq!(fmu.integer("event"), Event::DemonstrationNotMoving.code());
+    assert_eq!(fmu.integer("event_count"), 2);
+    assert_eq!(fmu.integer("n_demos"), 1);
+
+    fmu.set_real("u_trig", 0.09).unwrap();
+    let goal = fmu.set_goal(&arm, Vector3::zeros());
+    fmu.step();
+    let trace = fmu.execute();
+    let reached = arm.forward(trace.last().unwrap()).translation.vector;
+    assert!((reached - goal).norm() < 1e-3);
+    assert_eq!(fmu.integer("event_count"), 2);
 }
 
 #[test]

@@ -2,6 +2,7 @@
 kinematics (MuJoCo's, from the URDF shipped in the FMU), a low-level fmpy slave
 whose log lines are captured, a scripted demonstration."""
 
+import os
 import shutil
 from ctypes import byref
 from pathlib import Path
@@ -19,7 +20,8 @@ from fmpy.logging import addLoggerProxy
 from fmpy import calloc, free
 
 ROOT = Path(__file__).resolve().parents[2]
-FMU = ROOT / "target" / "fmu" / "GpDmp.fmu"
+# The shipped FMU; GPDMP_FMU points the tests at another build (e.g. an older one).
+FMU = Path(os.environ.get("GPDMP_FMU", ROOT / "target" / "fmu" / "GpDmp.fmu"))
 
 # A joint-space reach of the 7-DoF arm, well inside the joint limits.
 Q_HOME = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 0.9, 0.0])

@@ -1,6 +1,6 @@
 """Bad calls and bad values through fmpy's low-level FMU2Slave: each gets fmi2Error
-(or fmi2Discard) and a log line, never a crash, and the instance stays usable where
-it can."""
+and a log line, never a crash, and the instance stays usable where it can. A command
+the learner refuses completes its step (fmi2OK) with an event and a warning line."""
 
 import math
 import os
@@ -11,7 +11,7 @@ from fmpy.fmi1 import FMICallException
 
 from gpdmp_fmu import Q_HOME, Q_REACH, copy_fmu_dir, teach
 
-ERROR, DISCARD = 3, 2
+ERROR, WARNING = 3, 1
 
 
 def refused(call, status=ERROR):
@@ -65,7 +65,11 @@ def test_nan_and_absurd_inputs_are_refused_and_the_old_value_kept(make_slave):
     assert math.isfinite(slave.get("uncertainty"))
 
 
-def test_zero_quaternion_goal_is_discarded_and_the_arm_held(make_slave, arm):
+def warnings(slave):
+    return [m for s, c, m in slave.log if s == WARNING and c == "logStatusWarning"]
+
+
+def test_zero_quaternion_goal_is_refused_and_the_arm_held(make_slave, arm):
     slave = make_slave().instantiate().initialize()
     slave.set_q(Q_HOME)
     slave.step()
@@ -76,15 +80,15 @@ def test_zero_quaternion_goal_is_discarded_and_the_arm_held(make_slave, arm):
     slave.step()
     held = slave.q_ref()
     slave.set(execute=True)
-    refused(slave.step, DISCARD)
-    slave.time += 0.01  # a discarded step still completes, with the arm held
-    assert any("quaternion" in m for m in slave.errors()), slave.log
+    slave.step()
+    assert slave.get("event") == 2 and slave.get("event_count") == 1
+    assert any("quaternion" in m for m in warnings(slave)), slave.log
     assert not slave.get("executing")
     slave.step()
     np.testing.assert_array_equal(slave.q_ref(), held)
 
 
-def test_out_of_reach_goal_is_discarded_and_the_arm_held(make_slave, arm):
+def test_out_of_reach_goal_is_refused_and_the_arm_held(make_slave, arm):
     slave = make_slave().instantiate().initialize(u_trig=10.0)  # confident everywhere
     slave.set_q(Q_HOME)
     slave.step()
@@ -93,9 +97,9 @@ def test_out_of_reach_goal_is_discarded_and_the_arm_held(make_slave, arm):
     slave.step()
     held = slave.q_ref()
     slave.set(execute=True)
-    refused(slave.step, DISCARD)
-    slave.time += 0.01  # a discarded step still completes, with the arm held
-    assert any("out of reach" in m for m in slave.errors()), slave.log
+    slave.step()
+    assert slave.get("event") == 1 and slave.get("event_count") == 1
+    assert any("out of reach" in m for m in warnings(slave)), slave.log
     slave.step()
     np.testing.assert_array_equal(slave.q_ref(), held)
     assert not slave.get("executing")
