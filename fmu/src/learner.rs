@@ -1199,13 +1199,11 @@ mod tests {
         let goal = arm.forward(&Q_REACH);
         let position: [f64; 3] = goal.translation.vector.into();
         let orientation = quaternion_components(&goal.rotation);
-        for a in 0..3 {
-            learner.set_real(Var::GoalPosition(a), position[a]).unwrap();
+        for (a, x) in position.iter().enumerate() {
+            learner.set_real(Var::GoalPosition(a), *x).unwrap();
         }
-        for c in 0..4 {
-            learner
-                .set_real(Var::GoalOrientation(c), orientation[c])
-                .unwrap();
+        for (c, q) in orientation.iter().enumerate() {
+            learner.set_real(Var::GoalOrientation(c), *q).unwrap();
         }
         for (j, q) in Q_HOME.iter().enumerate() {
             learner.set_real(Var::QMeas(j), *q).unwrap();
