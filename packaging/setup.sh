@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# Installs everything gpdmp needs on a fresh Debian machine: apt packages, the
-# project venv (.venv, pinned by packaging/requirements.txt) and the Rust build.
+# Installs everything gpdmp needs on a fresh Debian machine: apt packages (binutils:
+# the tests read the shipped library's symbol versions with objdump), the project venv
+# (.venv, pinned by packaging/requirements.txt: fmpy, libcosimpy, and ziglang with
+# cargo-zigbuild, which link the FMU's library for glibc 2.17) and the Rust build.
 # Idempotent: a second run only checks what is already there.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 
-apt_pkgs=(libclang-dev clang libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libopengl0 libgl1 fonts-dejavu-core libfontconfig1-dev pkg-config)
+apt_pkgs=(binutils libclang-dev clang libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 libopengl0 libgl1 fonts-dejavu-core libfontconfig1-dev pkg-config)
 missing=()
 for p in "${apt_pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -158,8 +158,8 @@ impl LogCategory {
 
 /// Messages a model call emits besides its result: warnings and events. Warnings are
 /// logged with status `fmi2Warning`, but a call that completed still returns `fmi2OK`:
-/// engines treat `fmi2Warning` from `fmi2DoStep` as a failed step, and FMI 2.0 §2.1.3
-/// leaves the logged status free of the returned one.
+/// engines treat `fmi2Warning` from `fmi2DoStep` as a failed step, and every message
+/// carries its own status through the logger callback (FMI 2.0 §2.1.5).
 #[derive(Debug, Default)]
 pub struct Notes {
     pub warnings: Vec<String>,
