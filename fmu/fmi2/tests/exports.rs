@@ -230,7 +230,7 @@ fn refused_values_keep_the_old_value_and_outputs_cannot_be_set() {
 }
 
 #[test]
-fn a_discarded_step_completes_and_a_failed_initialisation_is_an_error() {
+fn a_discarded_step_keeps_its_start_time_and_a_failed_initialisation_is_an_error() {
     let c = instantiate(&Integrator::guid(), fmi2CoSimulation);
     assert_eq!(set_string(c, Var::Label, c"fail"), fmi2OK);
     // SAFETY: `c` is a live instance.
@@ -251,7 +251,8 @@ fn a_discarded_step_completes_and_a_failed_initialisation_is_an_error() {
             fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &mut time),
             fmi2OK
         );
-        assert_eq!(time, 0.25, "the discarded step is completed");
+        // fmi2Discard from fmi2DoStep: the step was not (fully) computed (FMI 2.0 §4.2.3).
+        assert_eq!(time, 0.0, "a discarded step is not completed");
         fmi2FreeInstance(c);
     }
 }
