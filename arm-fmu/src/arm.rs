@@ -198,6 +198,12 @@ impl Model for Arm {
         Ok(())
     }
 
+    /// The outputs in Initialization Mode are those of the loaded scene at rest in its
+    /// start posture, which every setter keeps current: nothing to recompute.
+    fn update_initial_outputs(&mut self, _notes: &mut Notes) -> Result<(), Failure> {
+        Ok(())
+    }
+
     /// The arm starts at rest in the scene's start posture, servos at `q_ref`.
     fn exit_initialization(&mut self, _notes: &mut Notes) -> Result<(), Failure> {
         self.sim.reset();

@@ -13,7 +13,7 @@ use std::process::Command;
 use std::time::Instant;
 
 use gpdmp::demonstration::Demonstration;
-use gpdmp::fmi2::model::{Model, Notes};
+use fmi2_cs::model::{Model, Notes};
 use gpdmp::gp::GpSettings;
 use gpdmp::learner::Learner;
 use gpdmp::library::Library;

@@ -14,6 +14,7 @@
 
 pub mod demonstration;
 pub mod dmp;
+pub mod event;
 pub mod gp;
 pub mod kinematics;
 pub mod learner;

@@ -17,10 +17,14 @@
 //!   value is kept, the instance stays usable;
 //! - a model failure at `fmi2ExitInitializationMode` or in a step: `fmi2Error` and
 //!   the error state, from which `fmi2Reset` (or `fmi2SetFMUstate`) recovers;
-//! - a step the model discards: `fmi2Discard` — the step is completed with what the
-//!   model holds, and the master decides how to go on (FMI 2.0 §2.1.3);
-//! - a panic: caught, `fmi2Fatal`, the instance in the error state;
-//! - a model's warnings: `fmi2Warning`.
+//! - a step that completed returns `fmi2OK`, also when the model refused what its
+//!   inputs asked: the model logs that as a warning (status `fmi2Warning`, category
+//!   `logStatusWarning`) and reports it in its outputs. `fmi2Discard` from
+//!   `fmi2DoStep` means that only part of the step was computed (FMI 2.0 §4.2.3): the
+//!   time then stays at the step's start, as `fmi2LastSuccessfulTime` says;
+//! - in Initialization Mode every `fmi2Get*` first lets the model compute its
+//!   outputs from what was set so far ([`model::Model::update_initial_outputs`]);
+//! - a panic: caught, `fmi2Fatal`, the instance in the error state.
 
 pub mod exports;
 pub mod ffi;

@@ -121,6 +121,11 @@ impl Model for Integrator {
         Ok(())
     }
 
+    /// `y` and `steps` are state, current whatever was set.
+    fn update_initial_outputs(&mut self, _notes: &mut Notes) -> Result<(), Failure> {
+        Ok(())
+    }
+
     fn exit_initialization(&mut self, _notes: &mut Notes) -> Result<(), Failure> {
         if self.label == "fail" {
             return Err(Failure::error("label `fail` fails initialisation"));
