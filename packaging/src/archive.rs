@@ -1,28 +1,13 @@
-//! What packaging the arm FMU and the SSP share: a release build of one crate, and a
-//! zip archive written beside its final name and renamed into place when complete.
+//! The archive the arm FMU and the SSP are written to: a zip file written beside its
+//! final name and renamed into place when complete.
 
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use zip::CompressionMethod;
 use zip::write::{SimpleFileOptions, ZipWriter};
-
-/// `cargo build --release -p <package>` with the cargo that runs us (`CARGO`).
-pub fn cargo_build_release(root: &Path, package: &str) -> Result<()> {
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let status = Command::new(&cargo)
-        .current_dir(root)
-        .args(["build", "--release", "-p", package])
-        .status()
-        .with_context(|| format!("cannot run {}", cargo.to_string_lossy()))?;
-    if !status.success() {
-        bail!("cargo build --release -p {package} failed ({status})");
-    }
-    Ok(())
-}
 
 /// A zip archive being written to `<name>.partial`; [`Archive::finish`] renames it,
 /// so a failed packaging never leaves a half-written archive under the final name.

@@ -1,4 +1,5 @@
-//! `target/fmu/MujocoArm.fmu` (FMI 2.0 §2.4): the arm model's cdylib as
+//! `target/fmu/MujocoArm.fmu` (FMI 2.0 §2.4): the arm model's cdylib, built like
+//! GpDmp's for the glibc 2.17 baseline without debug info, as
 //! `binaries/linux64/MujocoArm.so` with the MuJoCo wheel's `libmujoco.so.3.17.0`
 //! beside it (found through the `$ORIGIN` rpath), modelDescription.xml from the arm's
 //! variable table, the generated MJCF scenes in `resources/`, and the documentation
@@ -11,7 +12,8 @@ use anyhow::{Context, Result};
 use fmi2_cs::model_description::{Description, model_description};
 use mujoco_arm::variables::{SCENES, guid, table};
 
-use crate::archive::{Archive, cargo_build_release};
+use crate::archive::Archive;
+use crate::build_library;
 
 pub const MODEL_IDENTIFIER: &str = "MujocoArm";
 /// The MuJoCo library the arm links, as the pinned wheel ships it.
@@ -70,11 +72,8 @@ fn documentation() -> String {
 
 /// Builds the arm's cdylib and writes `<out_dir>/MujocoArm.fmu`; returns its path.
 pub fn package(root: &Path, target: &Path, out_dir: &Path) -> Result<PathBuf> {
-    cargo_build_release(root, "mujoco-arm-fmu")?;
-    let library = read(
-        &target.join("release/libmujoco_arm_fmu.so"),
-        "the arm's library",
-    )?;
+    let library_path = build_library(root, target, "mujoco-arm-fmu", "libmujoco_arm_fmu.so")?;
+    let library = read(&library_path, "the arm's library")?;
     let mujoco = mujoco_dir(root);
     let mujoco_library = read(&mujoco.join(MUJOCO_LIBRARY), "the MuJoCo library")?;
     let licenses = mujoco

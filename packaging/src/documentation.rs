@@ -5,8 +5,8 @@
 
 use std::fmt::Write;
 
-use gpdmp::event::{Event, NO_EVENT};
 use fmi2_cs::model::{Causality, Start, Variability};
+use gpdmp::event::{Event, NO_EVENT};
 use gpdmp::variables::Variable;
 
 use crate::model_description::MODEL_NAME;

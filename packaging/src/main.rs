@@ -46,10 +46,11 @@ const GLIBC: &str = "2.17";
 /// workspace Cargo.toml).
 const PROFILE: &str = "dist";
 
-/// `cargo zigbuild --profile fmu -p gpdmp --lib --target x86_64-unknown-linux-gnu.2.17`:
+/// `cargo zigbuild --profile dist -p <package> --lib --target x86_64-unknown-linux-gnu.2.17`:
 /// cargo-zigbuild and zig (the `ziglang` wheel, run as `python -m ziglang`) come from
-/// the project venv that packaging/setup.sh installs. Returns the library's path.
-fn build_library(root: &Path, target_dir: &Path) -> Result<PathBuf> {
+/// the project venv that packaging/setup.sh installs. Returns the path of the library
+/// `library` (the file name cargo gives the package's cdylib).
+fn build_library(root: &Path, target_dir: &Path, package: &str, library: &str) -> Result<PathBuf> {
     let venv = root.join(".venv/bin");
     let zigbuild = venv.join("cargo-zigbuild");
     let status = Command::new(&zigbuild)
@@ -61,7 +62,7 @@ fn build_library(root: &Path, target_dir: &Path) -> Result<PathBuf> {
             "--profile",
             PROFILE,
             "-p",
-            "gpdmp",
+            package,
             "--lib",
         ])
         .args(["--target", &format!("{TRIPLE}.{GLIBC}")])
@@ -73,9 +74,11 @@ fn build_library(root: &Path, target_dir: &Path) -> Result<PathBuf> {
             )
         })?;
     if !status.success() {
-        bail!("cargo zigbuild of the gpdmp library for {TRIPLE} (glibc {GLIBC}) failed ({status})");
+        bail!(
+            "cargo zigbuild of the {package} library for {TRIPLE} (glibc {GLIBC}) failed ({status})"
+        );
     }
-    Ok(target_dir.join(TRIPLE).join(PROFILE).join("libgpdmp.so"))
+    Ok(target_dir.join(TRIPLE).join(PROFILE).join(library))
 }
 
 fn add_file(
@@ -94,7 +97,7 @@ fn add_file(
 fn main() -> Result<()> {
     let root = workspace_root();
     let target = target_dir(&root);
-    let library_path = build_library(&root, &target)?;
+    let library_path = build_library(&root, &target, "gpdmp", "libgpdmp.so")?;
     let library = fs::read(&library_path)
         .with_context(|| format!("cannot read {}", library_path.display()))?;
     let urdf_path = root.join("models/arm/lwr.urdf");
