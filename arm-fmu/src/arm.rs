@@ -163,11 +163,17 @@ impl Model for Arm {
 
     /// No output feeds through from an input: `q_ref` acts in the next step, so the
     /// loop with a controller has no algebraic loop.
-    fn output_dependencies(
-        _table: &[ScalarVariable<Var>],
-        _output: &ScalarVariable<Var>,
-    ) -> Option<Vec<usize>> {
+    fn output_dependencies(_output: Var) -> Option<Vec<Var>> {
         Some(Vec::new())
+    }
+
+    /// At the end of Initialization Mode the arm rests in the scene's start posture and
+    /// touches nothing.
+    fn initial_dependencies(output: Var) -> Option<Vec<Var>> {
+        Some(match output {
+            Var::Contact | Var::ContactForce => Vec::new(),
+            _ => vec![Var::Scene],
+        })
     }
 
     fn variables(&self) -> &[ScalarVariable<Var>] {

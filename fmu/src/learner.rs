@@ -699,6 +699,15 @@ impl Model for Learner {
         variables::guid(&variables::table())
     }
 
+    /// Outputs change only in `fmi2DoStep`: none depends directly on an input.
+    fn output_dependencies(_output: Var) -> Option<Vec<Var>> {
+        Some(Vec::new())
+    }
+
+    fn initial_dependencies(output: Var) -> Option<Vec<Var>> {
+        Some(variables::initial_dependencies(output))
+    }
+
     fn log_category_description(category: LogCategory) -> &'static str {
         match category {
             LogCategory::StatusWarning => {

@@ -182,7 +182,7 @@ impl Notes {
 /// validates values.
 pub trait Model: Sized + Send + Clone {
     /// The model's own name for a variable.
-    type Id: Copy;
+    type Id: Copy + PartialEq + std::fmt::Debug;
 
     /// The GUID written into modelDescription.xml and checked by `fmi2Instantiate`.
     fn guid() -> String;
@@ -196,12 +196,17 @@ pub trait Model: Sized + Send + Clone {
         category.description()
     }
 
-    /// The 1-based indices (into `table`) of the inputs an output depends on directly
-    /// within a step, for `ModelStructure` (FMI 2.0 §2.2.8); `None`: every input.
-    fn output_dependencies(
-        _table: &[ScalarVariable<Self::Id>],
-        _output: &ScalarVariable<Self::Id>,
-    ) -> Option<Vec<usize>> {
+    /// `ModelStructure/Outputs` (FMI 2.0 §2.2.8): the inputs an output depends on
+    /// directly, at the same communication point; `None` leaves `dependencies` out
+    /// (it may depend on every input).
+    fn output_dependencies(_output: Self::Id) -> Option<Vec<Self::Id>> {
+        None
+    }
+
+    /// `ModelStructure/InitialUnknowns` (FMI 2.0 §2.2.8): the inputs and exact
+    /// parameters an output's value at the end of Initialization Mode is computed
+    /// from; `None` leaves `dependencies` out (it may depend on every known).
+    fn initial_dependencies(_output: Self::Id) -> Option<Vec<Self::Id>> {
         None
     }
 

@@ -65,10 +65,6 @@ fn type_element(start: &Start) -> (&'static str, Option<String>) {
 }
 
 /// The XML text of modelDescription.xml for model `M` with `table` and `guid`.
-///
-/// Outputs are listed in `ModelStructure` with the `dependencies` that
-/// [`Model::output_dependencies`] gives (FMI 2.0 §2.2.8): `None` leaves the attribute
-/// out (the output may depend on every input), an empty list declares none.
 pub fn model_description<M: Model>(
     info: &Description,
     table: &[ScalarVariable<M::Id>],
@@ -141,41 +137,64 @@ pub fn model_description<M: Model>(
                     Ok(())
                 })?;
             w.create_element("ModelStructure")
-                .write_inner_content(|w| {
-                    let outputs: Vec<(String, Option<String>)> = table
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, v)| v.causality == Causality::Output)
-                        .map(|(i, v)| {
-                            let dependencies = M::output_dependencies(table, v).map(|indices| {
-                                let list: Vec<String> =
-                                    indices.iter().map(|i| i.to_string()).collect();
-                                list.join(" ")
-                            });
-                            ((i + 1).to_string(), dependencies)
-                        })
-                        .collect();
-                    for element in ["Outputs", "InitialUnknowns"] {
-                        w.create_element(element).write_inner_content(|w| {
-                            for (index, dependencies) in &outputs {
-                                let mut attributes = vec![("index", index.as_str())];
-                                if let Some(dependencies) = dependencies {
-                                    attributes.push(("dependencies", dependencies.as_str()));
-                                }
-                                w.create_element("Unknown")
-                                    .with_attributes(attributes)
-                                    .write_empty()?;
-                            }
-                            Ok(())
-                        })?;
-                    }
-                    Ok(())
-                })?;
+                .write_inner_content(|w| write_model_structure::<M>(w, table))?;
             Ok(())
         })?;
     let mut xml = String::from_utf8(w.into_inner()).map_err(io::Error::other)?;
     xml.push('\n');
     Ok(xml)
+}
+
+/// What a model declares an output depends on; see [`Model::output_dependencies`].
+type Dependencies<Id> = fn(Id) -> Option<Vec<Id>>;
+
+/// `ModelStructure` (FMI 2.0 §2.2.8): every output under `Outputs` and under
+/// `InitialUnknowns`, with the dependencies the model declares as ascending 1-based
+/// indices into the table.
+fn write_model_structure<M: Model>(
+    w: &mut Writer<Vec<u8>>,
+    table: &[ScalarVariable<M::Id>],
+) -> io::Result<()> {
+    let index = |id: M::Id| {
+        table
+            .iter()
+            .position(|v| v.id == id)
+            .map(|i| i + 1)
+            .ok_or_else(|| io::Error::other(format!("{id:?} is not in the table")))
+    };
+    let list = |ids: Option<Vec<M::Id>>| -> io::Result<Option<String>> {
+        let Some(ids) = ids else { return Ok(None) };
+        let mut indices = ids.into_iter().map(index).collect::<io::Result<Vec<_>>>()?;
+        indices.sort_unstable();
+        indices.dedup();
+        let text: Vec<String> = indices.iter().map(usize::to_string).collect();
+        Ok(Some(text.join(" ")))
+    };
+    let outputs: Vec<&ScalarVariable<M::Id>> = table
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .collect();
+    let declared: [(&str, Dependencies<M::Id>); 2] = [
+        ("Outputs", M::output_dependencies),
+        ("InitialUnknowns", M::initial_dependencies),
+    ];
+    for (element, dependencies) in declared {
+        w.create_element(element).write_inner_content(|w| {
+            for v in &outputs {
+                let position = index(v.id)?.to_string();
+                let listed = list(dependencies(v.id))?;
+                let mut attributes = vec![("index", position.as_str())];
+                if let Some(listed) = &listed {
+                    attributes.push(("dependencies", listed.as_str()));
+                }
+                w.create_element("Unknown")
+                    .with_attributes(attributes)
+                    .write_empty()?;
+            }
+            Ok(())
+        })?;
+    }
+    Ok(())
 }
 
 fn write_variable<Id>(w: &mut Writer<Vec<u8>>, v: &ScalarVariable<Id>) -> io::Result<()> {
