@@ -23,9 +23,10 @@ fn escape(text: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// Inline Markdown code spans (`` `x` ``) as `<code>` in escaped text.
+/// Inline Markdown code spans (`` `x` ``) as `<code>` in escaped text; rustdoc's
+/// link brackets around them are dropped.
 fn inline(text: &str) -> String {
-    escape(text)
+    escape(&text.replace("[`", "`").replace("`]", "`"))
         .split('`')
         .enumerate()
         .map(|(i, part)| {
@@ -246,6 +247,7 @@ mod tests {
         assert!(html.contains("<pre>{\n  &quot;format&quot;: &quot;gpdmp-library&quot;"));
         assert!(html.contains("<li><code>format</code>: always"));
         assert!(html.contains("never a mix.</p>"));
+        assert!(html.contains("<li><code>version</code>: <code>FORMAT_VERSION</code>;"));
     }
 
     /// The README's event table is the event enum's, row for row.
