@@ -3,6 +3,8 @@
 //! modelDescription.xml and `documentation/index.html` from the variable table, and
 //! the arm's URDF in `resources/`.
 
+#![forbid(unsafe_code)]
+
 mod documentation;
 mod model_description;
 

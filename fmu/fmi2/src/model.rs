@@ -122,7 +122,7 @@ pub enum LogCategory {
     StatusError,
     /// Problems reported without failing the call, logged with status `fmi2Warning`.
     StatusWarning,
-    /// What the model did: demonstrations added, movements started and finished.
+    /// What the model did during a call (the model's own event messages).
     Events,
 }
 
@@ -141,17 +141,17 @@ impl LogCategory {
         }
     }
 
+    /// A description that fits any model; [`Model::log_category_description`] may
+    /// say more.
     pub fn description(self) -> &'static str {
         match self {
             LogCategory::StatusError => {
                 "Calls that return fmi2Error, fmi2Discard or fmi2Fatal, with the reason"
             }
             LogCategory::StatusWarning => {
-                "Problems that do not fail the call (it returns fmi2OK), e.g. a refused command or a rejected demonstration"
+                "Problems that do not fail the call (it returns fmi2OK), with the reason"
             }
-            LogCategory::Events => {
-                "Demonstrations added, requests raised, movements started and finished"
-            }
+            LogCategory::Events => "What the model did during a call",
         }
     }
 }
@@ -187,6 +187,15 @@ pub trait Model: Sized + Send + Clone {
     /// The GUID written into modelDescription.xml and checked by `fmi2Instantiate`.
     fn guid() -> String;
 
+    /// The first 8 bytes of a serialised FMU state (`fmi2SerializeFMUstate`), so that
+    /// bytes from another model are refused before the GUID is even compared.
+    const STATE_MAGIC: [u8; 8];
+
+    /// The description of a log category in modelDescription.xml.
+    fn log_category_description(category: LogCategory) -> &'static str {
+        category.description()
+    }
+
     /// Every variable, with `value_reference` equal to its index.
     fn variables(&self) -> &[ScalarVariable<Self::Id>];
 
@@ -200,7 +209,10 @@ pub trait Model: Sized + Send + Clone {
     /// Called before every `fmi2Get*` in Initialization Mode, so the outputs read there
     /// are the values they will have at `fmi2ExitInitializationMode`, computed from the
     /// parameters and inputs set so far (FMI 2.0 §2.2.8, InitialUnknowns; §4.2.4).
-    fn update_initial_outputs(&mut self, notes: &mut Notes) -> Result<(), Failure>;
+    /// The default does nothing, for a model whose outputs are always current.
+    fn update_initial_outputs(&mut self, _notes: &mut Notes) -> Result<(), Failure> {
+        Ok(())
+    }
 
     /// Called by `fmi2ExitInitializationMode`: parameters are final.
     fn exit_initialization(&mut self, notes: &mut Notes) -> Result<(), Failure>;
