@@ -5,8 +5,8 @@
 
 use std::fmt::Write;
 
-use fmi2_cs::model::{Causality, Start, Variability};
 use gpdmp::event::{Event, NO_EVENT};
+use fmi2_cs::model::{Causality, Start, Variability};
 use gpdmp::variables::Variable;
 
 use crate::model_description::MODEL_NAME;
@@ -23,10 +23,9 @@ fn escape(text: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// Inline Markdown code spans (`` `x` ``) as `<code>` in escaped text; rustdoc's
-/// link brackets around them are dropped.
+/// Inline Markdown code spans (`` `x` ``) as `<code>` in escaped text.
 fn inline(text: &str) -> String {
-    escape(&text.replace("[`", "`").replace("`]", "`"))
+    escape(text)
         .split('`')
         .enumerate()
         .map(|(i, part)| {
@@ -247,7 +246,6 @@ mod tests {
         assert!(html.contains("<pre>{\n  &quot;format&quot;: &quot;gpdmp-library&quot;"));
         assert!(html.contains("<li><code>format</code>: always"));
         assert!(html.contains("never a mix.</p>"));
-        assert!(html.contains("<li><code>version</code>: <code>FORMAT_VERSION</code>;"));
     }
 
     /// The README's event table is the event enum's, row for row.

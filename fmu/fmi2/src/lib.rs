@@ -17,13 +17,11 @@
 //!   value is kept, the instance stays usable;
 //! - a model failure at `fmi2ExitInitializationMode` or in a step: `fmi2Error` and
 //!   the error state, from which `fmi2Reset` (or `fmi2SetFMUstate`) recovers;
-//! - a step that completed returns `fmi2OK`, also when the model warned: warnings
-//!   are logged (status `fmi2Warning`, category `logStatusWarning`) but do not change
-//!   the status, as engines treat `fmi2Warning` from `fmi2DoStep` as a failure; a
-//!   model reports what it refused in its outputs;
-//! - a step the model discards: `fmi2Discard`, which from `fmi2DoStep` means that
-//!   the step was not (fully) computed (FMI 2.0 §4.2.3): the time stays at the
-//!   step's start (`fmi2LastSuccessfulTime`);
+//! - a step that completed returns `fmi2OK`, also when the model refused what its
+//!   inputs asked: the model logs that as a warning (status `fmi2Warning`, category
+//!   `logStatusWarning`) and reports it in its outputs. `fmi2Discard` from
+//!   `fmi2DoStep` means that only part of the step was computed (FMI 2.0 §4.2.3): the
+//!   time then stays at the step's start, as `fmi2LastSuccessfulTime` says;
 //! - in Initialization Mode every `fmi2Get*` first lets the model compute its
 //!   outputs from what was set so far ([`model::Model::update_initial_outputs`]);
 //! - a panic: caught, `fmi2Fatal`, the instance in the error state.

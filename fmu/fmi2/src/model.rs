@@ -149,7 +149,7 @@ impl LogCategory {
                 "Calls that return fmi2Error, fmi2Discard or fmi2Fatal, with the reason"
             }
             LogCategory::StatusWarning => {
-                "Problems that do not fail the call (it returns fmi2OK), with the reason"
+                "Problems that do not fail the call (it returns fmi2OK), logged with status fmi2Warning"
             }
             LogCategory::Events => "What the model did during a call",
         }
@@ -209,10 +209,7 @@ pub trait Model: Sized + Send + Clone {
     /// Called before every `fmi2Get*` in Initialization Mode, so the outputs read there
     /// are the values they will have at `fmi2ExitInitializationMode`, computed from the
     /// parameters and inputs set so far (FMI 2.0 §2.2.8, InitialUnknowns; §4.2.4).
-    /// The default does nothing, for a model whose outputs are always current.
-    fn update_initial_outputs(&mut self, _notes: &mut Notes) -> Result<(), Failure> {
-        Ok(())
-    }
+    fn update_initial_outputs(&mut self, notes: &mut Notes) -> Result<(), Failure>;
 
     /// Called by `fmi2ExitInitializationMode`: parameters are final.
     fn exit_initialization(&mut self, notes: &mut Notes) -> Result<(), Failure>;

@@ -251,10 +251,8 @@ fn a_discarded_step_keeps_its_start_time_and_a_failed_initialisation_is_an_error
             fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &mut time),
             fmi2OK
         );
-        assert_eq!(
-            time, 0.0,
-            "fmi2Discard: the step was not computed (FMI 2.0 §4.2.3)"
-        );
+        // fmi2Discard from fmi2DoStep: the step was not (fully) computed (FMI 2.0 §4.2.3).
+        assert_eq!(time, 0.0, "a discarded step is not completed");
         fmi2FreeInstance(c);
     }
 }
