@@ -12,8 +12,8 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use gpdmp::demonstration::Demonstration;
 use fmi2_cs::model::{Model, Notes};
+use gpdmp::demonstration::Demonstration;
 use gpdmp::gp::GpSettings;
 use gpdmp::learner::Learner;
 use gpdmp::library::Library;

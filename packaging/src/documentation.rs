@@ -5,8 +5,8 @@
 
 use std::fmt::Write;
 
-use gpdmp::event::{Event, NO_EVENT};
 use fmi2_cs::model::{Causality, Start, Variability};
+use gpdmp::event::{Event, NO_EVENT};
 use gpdmp::variables::Variable;
 
 use crate::model_description::MODEL_NAME;
@@ -23,14 +23,13 @@ fn escape(text: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// Inline Markdown code spans (`` `x` ``) as `<code>` in escaped text.
-fn inline(text: &str) -> String {
-    escape(text)
-        .split('`')
+/// Every other piece of `text` between `marker`s wrapped in `<tag>`.
+fn spans(text: &str, marker: &str, tag: &str) -> String {
+    text.split(marker)
         .enumerate()
         .map(|(i, part)| {
             if i % 2 == 1 {
-                format!("<code>{part}</code>")
+                format!("<{tag}>{part}</{tag}>")
             } else {
                 part.to_owned()
             }
@@ -38,8 +37,16 @@ fn inline(text: &str) -> String {
         .collect()
 }
 
-/// The `# File format` section of the library module's doc comment as HTML: its
-/// paragraphs, its bullet list (continuation lines folded in) and its JSON example.
+/// Inline Markdown code spans (`` `x` ``) and bold (`**x**`) as HTML in escaped
+/// text; rustdoc's link brackets around code spans are dropped.
+fn inline(text: &str) -> String {
+    let text = escape(&text.replace("[`", "`").replace("`]", "`"));
+    spans(&spans(&text, "**", "strong"), "`", "code")
+}
+
+/// The library module's doc comment from its `# File format` section on, as HTML:
+/// headings, paragraphs, bullet lists (continuation lines folded in) and the JSON
+/// example.
 fn library_format() -> String {
     let lines: Vec<&str> = LIBRARY_SOURCE
         .lines()
@@ -63,6 +70,9 @@ fn library_format() -> String {
             let _ = writeln!(html, "{}", escape(line));
         } else if line.is_empty() {
             flush(&mut html, &mut blocks);
+        } else if let Some(title) = line.strip_prefix("# ") {
+            flush(&mut html, &mut blocks);
+            let _ = writeln!(html, "<h3>{}</h3>", inline(title));
         } else if let Some(item) = line.strip_prefix("- ") {
             blocks.push(format!("- {item}"));
         } else if let Some(last) = blocks.last_mut() {
@@ -245,7 +255,9 @@ mod tests {
         }
         assert!(html.contains("<pre>{\n  &quot;format&quot;: &quot;gpdmp-library&quot;"));
         assert!(html.contains("<li><code>format</code>: always"));
-        assert!(html.contains("never a mix.</p>"));
+        assert!(html.contains("<li><code>version</code>: <code>FORMAT_VERSION</code>;"));
+        assert!(html.contains("<h3>Saving: atomic, shared, never weakening the file</h3>"));
+        assert!(html.contains("<li><strong>Atomic.</strong> The bytes go to"));
     }
 
     /// The README's event table is the event enum's, row for row.
