@@ -2,10 +2,19 @@
 restored continues bit-identically; the state of another FMU and a wrong GUID are
 refused."""
 
+from ctypes import byref
+
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy.logging import addLoggerProxy
 
 from two_fmus import ARM, GPDMP, H, Q_MEAS, Q_REF
 
@@ -22,6 +31,21 @@ def slave(path, tmp, guid=None):
     return s, vr
 
 
+class Log:
+    """The FMU's log lines, through fmpy's proxy for the variadic logger."""
+
+    def __init__(self):
+        self.lines = []
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(self.log)
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self.callbacks))
+
+    def log(self, env, name, status, category, message):
+        self.lines.append((status, message.decode()))
+
+
 def run(s, vr, t0, n):
     for k in range(n):
         t = t0 + k * H
@@ -32,7 +56,8 @@ def run(s, vr, t0, n):
 
 def test_a_serialised_state_restores_and_steps_on_identically(tmp_path):
     s, vr = slave(ARM, tmp_path / "arm")
-    s.instantiate()
+    log = Log()
+    s.instantiate(callbacks=log.callbacks, loggingOn=True)
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
@@ -46,7 +71,7 @@ def test_a_serialised_state_restores_and_steps_on_identically(tmp_path):
     s.setFMUstate(state)
     assert np.array_equal(run(s, vr, 0.4, 60), first)
     other, _ = slave(GPDMP, tmp_path / "gpdmp")
-    other.instantiate()
+    other.instantiate(callbacks=log.callbacks)
     with pytest.raises(Exception):
         s.deSerializeFMUstate(other.serializeFMUstate(other.getFMUstate()))
     for st in (state, restored):
@@ -58,5 +83,7 @@ def test_a_serialised_state_restores_and_steps_on_identically(tmp_path):
 
 def test_a_wrong_guid_is_refused_at_instantiation(tmp_path):
     s, _ = slave(ARM, tmp_path / "arm", guid="{00000000-0000-0000-0000-000000000000}")
+    log = Log()
     with pytest.raises(Exception):
-        s.instantiate()
+        s.instantiate(callbacks=log.callbacks)
+    assert any("does not match this FMU's GUID" in m for _, m in log.lines), log.lines
