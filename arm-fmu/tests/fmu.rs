@@ -155,6 +155,9 @@ fn the_same_references_give_the_host_loops_joint_positions() {
         let moved = largest_difference(&host[..1], &host[299..]);
         assert!(moved > 0.1, "{scene}: the path moves the arm ({moved} rad)");
         let difference = largest_difference(&host, &fmu);
+        eprintln!(
+            "{scene}: largest |q_meas(FMU) - q_meas(host loop)| over 300 steps: {difference:e} rad"
+        );
         assert!(difference <= 1e-9, "{scene}: {difference} rad");
     }
 }
