@@ -389,7 +389,7 @@ impl TrajectoryGp {
             return Err(GpError::InvalidKernel(kernel));
         }
         let contexts: Vec<_> = demos.iter().map(Demonstration::context).collect();
-        let chol = cholesky(&kernel_matrix(&kernel, &contexts))?;
+        let chol = cholesky(kernel_matrix(&kernel, &contexts))?;
         let mut whitened_targets = target_matrix(&demos, n_samples);
         solve_lower_triangular_in_place(chol.as_ref(), whitened_targets.as_mut(), Par::Seq);
         let mut whitened_ones = Mat::from_fn(demos.len(), 1, |_, _| 1.0);
@@ -453,6 +453,11 @@ impl TrajectoryGp {
             .map(|(a, b)| a * b)
             .sum();
         let new_one = (1.0 - projected_one) / pivot;
+        // Room for the new row (and column) without moving D² numbers at every add.
+        let capacity = capacity_for(d + 1);
+        self.chol.reserve(capacity, capacity);
+        self.whitened_targets.reserve(capacity, m);
+        self.whitened_ones.reserve(capacity, 1);
         self.chol.resize_with(d + 1, d + 1, |i, j| {
             if i == d && j < d {
                 l[j]
@@ -735,10 +740,20 @@ fn clear_upper_simd_state() {
     std::hint::black_box(faer::ColRef::from_slice(&PROBE).squared_norm_l2());
 }
 
-/// `K̃ = k̃(X, X) + ρ² I`.
+/// The rows and columns reserved for a D×D factor: D rounded up to a multiple of
+/// max(64, D/8 rounded to a power of two). Monotone in D, so [`TrajectoryGp::add`]
+/// moves the factor only when D crosses a boundary (amortised O(D) per add) at the
+/// price of at most 1/8 unused rows and columns.
+fn capacity_for(d: usize) -> usize {
+    let block = (d / 8).next_power_of_two().max(64);
+    d.div_ceil(block) * block
+}
+
+/// `K̃ = k̃(X, X) + ρ² I`, with room to grow ([`capacity_for`]).
 fn kernel_matrix(kernel: &UnitKernel, contexts: &[Vector3<f64>]) -> Mat<f64> {
     let d = contexts.len();
-    let mut k = Mat::zeros(d, d);
+    let mut k = Mat::with_capacity(capacity_for(d), capacity_for(d));
+    k.resize_with(d, d, |_, _| 0.0);
     for j in 0..d {
         k[(j, j)] = 1.0 + kernel.noise_ratio * kernel.noise_ratio;
         for i in j + 1..d {
@@ -750,18 +765,40 @@ fn kernel_matrix(kernel: &UnitKernel, contexts: &[Vector3<f64>]) -> Mat<f64> {
     k
 }
 
-fn cholesky(k: &Mat<f64>) -> Result<Mat<f64>, GpError> {
-    let factor = k.llt(Side::Lower);
+/// The lower Cholesky factor of `k`, computed in `k`'s own storage: loading a library
+/// holds one D×D matrix, not three (the matrix, the factorisation's copy and the
+/// returned factor). The strict upper triangle is zeroed.
+fn cholesky(mut k: Mat<f64>) -> Result<Mat<f64>, GpError> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::cholesky::llt::factor::{
+        LltError, LltRegularization, cholesky_in_place, cholesky_in_place_scratch,
+    };
+    let d = k.nrows();
+    let mut scratch = MemBuffer::new(cholesky_in_place_scratch::<f64>(
+        d,
+        Par::Seq,
+        Default::default(),
+    ));
+    let factored = cholesky_in_place(
+        k.as_mut(),
+        LltRegularization::default(),
+        Par::Seq,
+        MemStack::new(&mut scratch),
+        Default::default(),
+    );
     clear_upper_simd_state();
-    match factor {
-        Ok(llt) => Ok(llt.L().to_owned()),
-        Err(_) => {
-            // Name the first demonstration at which the factorisation breaks down.
-            let index = (1..=k.nrows())
-                .find(|&d| k.as_ref().submatrix(0, 0, d, d).llt(Side::Lower).is_err())
-                .map_or(0, |d| d - 1);
-            Err(GpError::NotPositiveDefinite { index })
+    match factored {
+        Ok(_) => {
+            for j in 1..d {
+                for i in 0..j {
+                    k[(i, j)] = 0.0;
+                }
+            }
+            Ok(k)
         }
+        // The first non-positive pivot is the first demonstration at which the
+        // factorisation breaks down.
+        Err(LltError::NonPositivePivot { index }) => Err(GpError::NotPositiveDefinite { index }),
     }
 }
 
