@@ -19,5 +19,6 @@ pub mod learner;
 pub mod library;
 pub mod limits;
 pub mod policy;
+pub mod refit;
 pub mod uncertainty;
 pub mod variables;

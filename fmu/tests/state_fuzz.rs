@@ -185,7 +185,10 @@ fn finite_outputs(learner: &Learner) -> Result<(), String> {
         reals.push((Var::XRefPosition(a), learner.get_real(Var::XRefPosition(a))));
     }
     for c in 0..4 {
-        reals.push((Var::XRefOrientation(c), learner.get_real(Var::XRefOrientation(c))));
+        reals.push((
+            Var::XRefOrientation(c),
+            learner.get_real(Var::XRefOrientation(c)),
+        ));
     }
     for k in 0..MAX_CANDIDATES {
         reals.push((Var::CandidateU(k), learner.get_real(Var::CandidateU(k))));
