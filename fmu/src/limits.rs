@@ -14,7 +14,9 @@
 //! | demonstrations D                  | ≤ [`MAX_DEMONSTRATIONS`]       |
 //! | D · N (stored points)             | ≤ [`MAX_LIBRARY_POINTS`]       |
 //! | DMP basis functions               | 1 ..= [`MAX_N_BASIS`]          |
-//! | GP fit steps                      | 2 ..= [`MAX_N_SAMPLES`]        |
+//! | movement duration                 | [`MIN_DURATION`] ..= [`MAX_DURATION`] s |
+//! | measured joints beyond the limits | ≤ [`JOINT_LIMIT_TOLERANCE`] rad |
+//! | samples of one recording          | ≤ [`MAX_RECORDING_SAMPLES`]    |
 //!
 //! Files are only read when they are regular files: a FIFO, a device (`/dev/zero`), a
 //! socket or a directory is refused without blocking on it, and no more than the
@@ -47,6 +49,18 @@ pub const MAX_DEMONSTRATIONS: usize = 10_000;
 pub const MAX_LIBRARY_POINTS: usize = 1_000_000;
 /// Most DMP basis functions.
 pub const MAX_N_BASIS: usize = 1_000;
+/// Shortest movement duration (s). Far below what the joint-speed bound lets the arm
+/// do anyway; at 1e-300 s the DMP's time constant underflows and the reference
+/// becomes NaN.
+pub const MIN_DURATION: f64 = 0.1;
+/// Longest movement duration (s).
+pub const MAX_DURATION: f64 = 3600.0;
+/// How far (rad) a measured joint may be beyond its URDF limit: a servo that holds a
+/// posture at the limit overshoots it by a little, a posture further out is not one
+/// the arm can have.
+pub const JOINT_LIMIT_TOLERANCE: f64 = 0.05;
+/// Most samples one recording (`teach` high) may hold: 100 minutes at 100 Hz.
+pub const MAX_RECORDING_SAMPLES: usize = 600_000;
 
 /// Why a file was not read.
 #[derive(Debug, Error)]
@@ -175,6 +189,20 @@ pub fn check_range(
     max: usize,
 ) -> Result<(), LimitError> {
     if (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(LimitError::OutOfRange {
+            what,
+            value: value.to_string(),
+            min: min.to_string(),
+            max: max.to_string(),
+        })
+    }
+}
+
+/// `value` finite and within `min..=max`.
+pub fn check_real(what: &'static str, value: f64, min: f64, max: f64) -> Result<(), LimitError> {
+    if value.is_finite() && (min..=max).contains(&value) {
         Ok(())
     } else {
         Err(LimitError::OutOfRange {
