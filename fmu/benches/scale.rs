@@ -12,8 +12,8 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
+use fmi2_cs::model::{Model, Notes};
 use gpdmp::demonstration::Demonstration;
-use gpdmp::fmi2::model::{Model, Notes};
 use gpdmp::gp::GpSettings;
 use gpdmp::learner::Learner;
 use gpdmp::library::Library;

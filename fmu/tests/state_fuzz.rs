@@ -9,7 +9,7 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
-use gpdmp::fmi2::model::{Model, Notes};
+use fmi2_cs::model::{Model, Notes};
 use gpdmp::learner::Learner;
 use gpdmp::library::Library;
 use gpdmp::variables::{MAX_CANDIDATES, N_JOINTS, Var};
