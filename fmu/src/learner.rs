@@ -17,6 +17,7 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
@@ -28,7 +29,9 @@ use crate::dmp::{CartesianDmp, DmpRollout, DmpSettings};
 use crate::gp::{AmplitudeTreatment, GpSettings, TrajectoryGp};
 use crate::kinematics::{Arm, IkSettings, IkSolver};
 use crate::library::Library;
+use crate::limits::{self, JOINT_LIMIT_TOLERANCE, LimitError, MAX_COORDINATE};
 use crate::policy::{RequestPolicy, next_request};
+use crate::refit::{BackgroundRefit, INLINE_REFIT_MAX_DEMOS};
 use crate::variables::{self, MAX_CANDIDATES, N_JOINTS, Var, Variable};
 use fmi2_cs::model::{Failure, LogCategory, Model, Notes, ScalarVariable};
 
@@ -36,9 +39,6 @@ use fmi2_cs::model::{Failure, LogCategory, Model, Notes, ScalarVariable};
 pub const URDF_RESOURCE: &str = "lwr.urdf";
 /// The link whose pose is the hand.
 pub const TIP_LINK: &str = "tool";
-/// Goals and candidates farther than this from the arm's base (metres, per
-/// coordinate) are input errors, not reaching targets.
-pub const MAX_COORDINATE: f64 = 10.0;
 /// Joint speed bound of the tracking IK (rad/s): the slowest joint velocity limit of
 /// the shipped arm (`models/arm/lwr.urdf`), so `q_ref` never asks for more.
 pub const MAX_JOINT_SPEED: f64 = 1.9;
@@ -121,6 +121,8 @@ pub struct Outputs {
     pub next_request: i32,
     pub all_confident: bool,
     pub ik_residual: f64,
+    /// Every demonstration in memory is in `library_path` (or there is none to save to).
+    pub library_saved: bool,
 }
 
 /// What the learner has after initialisation: the arm, the GPs and the policy's
@@ -132,6 +134,8 @@ struct Session {
     reach_ik: IkSolver,
     gp: TrajectoryGp,
     rng: ChaCha8Rng,
+    /// The re-fit running in the background, shared by clones of the learner.
+    refit: Option<Arc<BackgroundRefit>>,
 }
 
 /// The hand recorded while `teach` is high.
@@ -141,6 +145,8 @@ struct Recording {
     positions: Vec<[f64; 3]>,
     /// `w, x, y, z` of the last sample.
     final_orientation: [f64; 4],
+    /// A `q_meas` beyond the joint limits was seen: the demonstration will be refused.
+    out_of_limits: bool,
 }
 
 /// What determines a movement; the rollout is rebuilt from it when a serialized
@@ -202,6 +208,92 @@ struct Snapshot {
     movement: Option<MovementPlan>,
 }
 
+impl Snapshot {
+    /// The bounds of [`crate::limits`] on every part of a state, and the consistency
+    /// between its parts: the library's N is the parameters', `n_demos` its size, the
+    /// recording's arrays of one length, the movement's numbers finite.
+    fn validate(&self, library: Option<&Library>) -> Result<(), LimitError> {
+        let invalid = |what: &'static str, problem: String| LimitError::Invalid { what, problem };
+        limits::check_parameters(&self.parameters)?;
+        limits::check_inputs(&self.inputs)?;
+        limits::check_outputs(&self.outputs)?;
+        if let Some(library) = library {
+            if library.n_samples() != self.parameters.n_samples {
+                return Err(invalid(
+                    "library",
+                    format!(
+                        "holds demonstrations of {} samples, n_samples is {}",
+                        library.n_samples(),
+                        self.parameters.n_samples
+                    ),
+                ));
+            }
+            if library.demonstrations().len() != count(self.outputs.n_demos) {
+                return Err(invalid(
+                    "n_demos",
+                    format!(
+                        "is {}, the library holds {}",
+                        self.outputs.n_demos,
+                        library.demonstrations().len()
+                    ),
+                ));
+            }
+        }
+        if let Some(r) = &self.recording {
+            limits::check_range("recording", r.times.len(), 0, limits::MAX_RECORDING_SAMPLES)?;
+            if r.positions.len() != r.times.len() {
+                return Err(invalid(
+                    "recording",
+                    format!(
+                        "{} positions for {} times",
+                        r.positions.len(),
+                        r.times.len()
+                    ),
+                ));
+            }
+            let numbers = r
+                .times
+                .iter()
+                .chain(r.positions.as_flattened())
+                .chain(&r.final_orientation);
+            for v in numbers {
+                limits::check_real("recording", *v, -f64::MAX, f64::MAX)?;
+            }
+        }
+        if let Some(m) = &self.movement {
+            limits::check_real(
+                "movement duration",
+                m.duration,
+                limits::MIN_DURATION,
+                limits::MAX_DURATION,
+            )?;
+            limits::check_real(
+                "movement elapsed",
+                m.elapsed,
+                0.0,
+                limits::MAX_DURATION + SETTLE_TIME,
+            )?;
+            let positions = m.start.iter().chain(&m.goal);
+            for v in positions {
+                limits::check_real("movement position", *v, -MAX_COORDINATE, MAX_COORDINATE)?;
+            }
+            for v in m.rest {
+                limits::check_real(
+                    "movement rest posture",
+                    v,
+                    -limits::MAX_JOINT_ANGLE,
+                    limits::MAX_JOINT_ANGLE,
+                )?;
+            }
+            for q in [m.start_orientation, m.goal_orientation] {
+                let norm = Quaternion::new(q[0], q[1], q[2], q[3]).norm();
+                limits::check_real("movement orientation norm", norm, 1.0 - 1e-6, 1.0 + 1e-6)?;
+            }
+        }
+        Ok(())
+    }
+}
+
 #[derive(Serialize, Deserialize)]
 struct SessionSnapshot {
     /// The library file format, which carries the kernel in use.
@@ -211,32 +303,28 @@ struct SessionSnapshot {
     rng_word_pos: u128,
 }
 
-fn check_coordinate(value: f64) -> Result<(), Failure> {
-    if value.is_finite() && value.abs() <= MAX_COORDINATE {
-        Ok(())
-    } else {
-        Err(Failure::error(format!(
-            "{value} m is not a finite coordinate within ±{MAX_COORDINATE} m of the base"
-        )))
-    }
+fn refused(error: LimitError) -> Failure {
+    Failure::error(format!("refused: {error}"))
 }
 
-fn check_positive(value: f64) -> Result<(), Failure> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(Failure::error(format!(
-            "{value} must be finite and positive"
-        )))
-    }
+/// A count as set through an Integer variable; a negative one is out of every range.
+fn count(value: i32) -> usize {
+    usize::try_from(value).unwrap_or(usize::MAX)
 }
 
-fn check_count(value: i32, min: i32, max: i32) -> Result<usize, Failure> {
-    if (min..=max).contains(&value) {
-        Ok(value as usize)
-    } else {
-        Err(Failure::error(format!("{value} is outside [{min}, {max}]")))
-    }
+/// The joints of `q` beyond `limits` by more than [`JOINT_LIMIT_TOLERANCE`].
+fn joints_beyond(q: &[f64; N_JOINTS], limits: &[(f64, f64)]) -> Vec<usize> {
+    (0..N_JOINTS)
+        .filter(|&j| {
+            let (lo, hi) = limits[j];
+            !(q[j] >= lo - JOINT_LIMIT_TOLERANCE && q[j] <= hi + JOINT_LIMIT_TOLERANCE)
+        })
+        .collect()
+}
+
+/// `q` inside `limits`.
+fn clamp_to(q: [f64; N_JOINTS], limits: &[(f64, f64)]) -> [f64; N_JOINTS] {
+    std::array::from_fn(|j| q[j].clamp(limits[j].0, limits[j].1))
 }
 
 fn quaternion_components(q: &UnitQuaternion<f64>) -> [f64; 4] {
@@ -370,8 +458,32 @@ impl Learner {
         self.stale = false;
     }
 
-    fn record(&mut self, time: f64, hand: &Isometry3<f64>) {
+    fn record(&mut self, time: f64, hand: &Isometry3<f64>, notes: &mut Notes) {
+        let beyond = self
+            .session
+            .as_ref()
+            .map(|s| joints_beyond(&self.inputs.q_meas, s.arm.limits()))
+            .unwrap_or_default();
         let recording = self.recording.get_or_insert_with(Recording::default);
+        if !beyond.is_empty() {
+            if !recording.out_of_limits {
+                notes.warn(format!(
+                    "q_meas is beyond the limits of joints {beyond:?} (by more than {JOINT_LIMIT_TOLERANCE} rad): this demonstration will be rejected"
+                ));
+            }
+            recording.out_of_limits = true;
+            return;
+        }
+        if recording.times.len() >= limits::MAX_RECORDING_SAMPLES {
+            if !recording.out_of_limits {
+                notes.warn(format!(
+                    "the recording is longer than {} samples: this demonstration will be rejected",
+                    limits::MAX_RECORDING_SAMPLES
+                ));
+            }
+            recording.out_of_limits = true;
+            return;
+        }
         recording.times.push(time);
         recording.positions.push(hand.translation.vector.into());
         recording.final_orientation = quaternion_components(&hand.rotation);
@@ -383,6 +495,12 @@ impl Learner {
         let Some(recording) = self.recording.take() else {
             return;
         };
+        if recording.out_of_limits {
+            notes.warn(
+                "demonstration rejected, nothing added: q_meas left the joint limits while teaching",
+            );
+            return;
+        }
         let positions: Vec<Vector3<f64>> = recording
             .positions
             .iter()
@@ -403,26 +521,18 @@ impl Learner {
         let Some(session) = self.session.as_mut() else {
             return;
         };
-        let mut gp = session.gp.clone();
-        let added = if self.parameters.gp.optimize {
-            gp.add(&demo).and_then(|()| gp.refit())
-        } else {
-            gp.add(&demo)
-        };
-        if let Err(e) = added {
+        // With the hyperparameters in use: O(D²), and the GP is unchanged on an error.
+        if let Err(e) = session.gp.add(&demo) {
             notes.warn(format!("demonstration rejected, nothing added: {e}"));
             return;
         }
-        let path = Path::new(&self.parameters.library_path);
-        if !self.parameters.library_path.is_empty()
-            && let Err(e) = Library::from_gp(&gp).save(path)
-        {
-            notes.warn(format!(
-                "demonstration added in memory, but saving the library {} failed: {e}",
-                path.display()
-            ));
+        if self.parameters.gp.optimize {
+            Self::start_refit(session, notes);
         }
-        session.gp = gp;
+        self.save_library(notes);
+        let Some(session) = self.session.as_mut() else {
+            return;
+        };
         let context = demo.context();
         self.outputs.n_demos = session.gp.n_demos() as i32;
         self.outputs.request_demo = false;
@@ -436,6 +546,110 @@ impl Learner {
             context.y,
             context.z
         ));
+    }
+
+    /// Re-fits the shared hyperparameters after a demonstration was added (see
+    /// [`crate::refit`]): at once for a small library, else on the worker, unless one
+    /// is already running (its result is topped up and re-fitted again when it lands).
+    fn start_refit(session: &mut Session, notes: &mut Notes) {
+        let settings = *session.gp.settings();
+        if session.gp.n_demos() <= INLINE_REFIT_MAX_DEMOS {
+            match crate::refit::refit(
+                session.gp.demonstrations(),
+                settings,
+                &AtomicBool::new(false),
+            ) {
+                Ok(Some(gp)) => session.gp = gp,
+                Ok(None) => {}
+                Err(e) => notes.warn(format!(
+                    "re-fitting the hyperparameters failed, the previous ones are kept: {e}"
+                )),
+            }
+        } else if session.refit.is_none() {
+            let demos = session.gp.demonstrations().to_vec();
+            session.refit = Some(Arc::new(BackgroundRefit::start(demos, settings)));
+        }
+    }
+
+    /// Swaps in a finished background re-fit, adding the demonstrations taught since
+    /// it started with the O(D²) append, and re-fits again if there were any.
+    fn finish_refit(&mut self, notes: &mut Notes) {
+        let Some(session) = self.session.as_mut() else {
+            return;
+        };
+        let Some(job) = &session.refit else {
+            return;
+        };
+        let Some(outcome) = job.try_take() else {
+            return;
+        };
+        let covers = job.covers();
+        session.refit = None;
+        match outcome {
+            Ok(mut gp) => {
+                let newer = session.gp.demonstrations()[covers..].to_vec();
+                for demo in &newer {
+                    if let Err(e) = gp.add(demo) {
+                        notes.warn(format!(
+                            "the re-fitted hyperparameters do not take every demonstration, the previous ones are kept: {e}"
+                        ));
+                        return;
+                    }
+                }
+                session.gp = gp;
+                if !newer.is_empty() {
+                    Self::start_refit(session, notes);
+                }
+                self.stale = true;
+                self.request_stale = true;
+            }
+            Err(e) => notes.warn(format!(
+                "re-fitting the hyperparameters failed, the previous ones are kept: {e}"
+            )),
+        }
+    }
+
+    /// Saves the GPs' library to `library_path` (merged with what other writers saved
+    /// there, whose demonstrations are adopted). A failure keeps every demonstration
+    /// in memory, clears `library_saved` and is retried with the next demonstration.
+    fn save_library(&mut self, notes: &mut Notes) {
+        let Some(session) = self.session.as_mut() else {
+            return;
+        };
+        if self.parameters.library_path.is_empty() {
+            return;
+        }
+        let path = Path::new(&self.parameters.library_path);
+        match Library::from_gp(&session.gp).save(path) {
+            Ok(saved) => {
+                self.outputs.library_saved = true;
+                let adopted = saved.from_disk.len();
+                for demo in saved.from_disk {
+                    if let Err(e) = session.gp.add(&demo) {
+                        notes.warn(format!(
+                            "a demonstration another writer saved to {} is not taken: {e}",
+                            path.display()
+                        ));
+                    }
+                }
+                if adopted > 0 {
+                    notes.event(format!(
+                        "{adopted} demonstrations another writer saved to {} adopted",
+                        path.display()
+                    ));
+                    self.outputs.n_demos = session.gp.n_demos() as i32;
+                    self.stale = true;
+                    self.request_stale = true;
+                }
+            }
+            Err(e) => {
+                self.outputs.library_saved = false;
+                notes.warn(format!(
+                    "demonstration kept in memory, but saving the library {} failed (retried with the next demonstration): {e}",
+                    path.display()
+                ));
+            }
+        }
     }
 
     /// The rising edge of `execute` (Algorithm 1, lines 4-8).
@@ -453,16 +667,24 @@ impl Learner {
         }
         let [w, x, y, z] = self.inputs.goal_orientation;
         let quaternion = Quaternion::new(w, x, y, z);
-        if quaternion.norm().is_nan() || quaternion.norm() <= 1e-6 {
+        // An overflowing norm (a component near f64::MAX) is as unusable as a zero one.
+        let norm = quaternion.norm();
+        if !(norm.is_finite() && norm > 1e-6) {
             return Err(Failure::discard(format!(
-                "goal orientation ({w}, {x}, {y}, {z}) is not a rotation quaternion; movement not started"
+                "goal orientation ({w}, {x}, {y}, {z}) is not a rotation quaternion (norm {norm}); movement not started"
             )));
         }
         let goal_orientation = UnitQuaternion::from_quaternion(quaternion);
         let Some(session) = self.session.as_mut() else {
             return Ok(());
         };
-        let rest = self.inputs.q_meas;
+        let beyond = joints_beyond(&self.inputs.q_meas, session.arm.limits());
+        if !beyond.is_empty() {
+            return Err(Failure::discard(format!(
+                "q_meas is beyond the limits of joints {beyond:?} (by more than {JOINT_LIMIT_TOLERANCE} rad); movement not started, arm held"
+            )));
+        }
+        let rest = clamp_to(self.inputs.q_meas, session.arm.limits());
         let target = Isometry3::from_parts(Translation3::from(goal), goal_orientation);
         let reach = session.reach_ik.solve(&session.arm, &target, &rest, &rest);
         if !reach.converged {
@@ -543,11 +765,13 @@ impl Learner {
         }
         let settled = solution.converged || elapsed >= plan.duration + SETTLE_TIME;
         let finished = tau >= 1.0 && movement.rollout.finished() && settled;
-        let q: [f64; N_JOINTS] = solution
-            .q
-            .as_slice()
-            .try_into()
-            .unwrap_or(self.outputs.q_ref);
+        // The speed bound holds whatever the IK or the inputs did.
+        let cap = MAX_JOINT_SPEED * step;
+        let previous = self.outputs.q_ref;
+        let q: [f64; N_JOINTS] = std::array::from_fn(|j| {
+            let wanted = solution.q.get(j).copied().unwrap_or(previous[j]);
+            previous[j] + (wanted - previous[j]).clamp(-cap, cap)
+        });
         self.outputs.ik_residual = solution.position_error;
         self.outputs.phase = tau;
         self.set_reference(q, &target);
@@ -595,6 +819,7 @@ impl Model for Learner {
             inputs: Inputs::default(),
             outputs: Outputs {
                 candidate_u: vec![0.0; MAX_CANDIDATES],
+                library_saved: true,
                 ..Outputs::default()
             },
             session: None,
@@ -633,6 +858,7 @@ impl Model for Learner {
             reach_ik,
             gp,
             rng: ChaCha8Rng::seed_from_u64(self.parameters.seed as u64),
+            refit: None,
         });
         self.set_reference(self.inputs.q_meas, &hand);
         self.last_execute = self.inputs.execute;
@@ -646,6 +872,8 @@ impl Model for Learner {
             return Err(Failure::error("the learner is not initialised"));
         };
         let hand = session.arm.forward(&self.inputs.q_meas);
+        let held = clamp_to(self.inputs.q_meas, session.arm.limits());
+        self.finish_refit(notes);
         if self.stale {
             self.refresh();
         }
@@ -656,7 +884,7 @@ impl Model for Learner {
                 self.outputs.executing = false;
                 notes.event("teaching started: the running movement is abandoned");
             }
-            self.record(time, &hand);
+            self.record(time, &hand, notes);
         } else if self.last_teach {
             self.finish_recording(notes);
             if self.stale {
@@ -673,7 +901,7 @@ impl Model for Learner {
         self.last_teach = teach;
         self.last_execute = execute;
         if teach {
-            self.set_reference(self.inputs.q_meas, &hand);
+            self.set_reference(held, &hand);
         } else if let Some(movement) = &self.movement {
             let elapsed = movement.plan.elapsed + step;
             self.advance_movement(elapsed, step, notes);
@@ -730,6 +958,7 @@ impl Model for Learner {
             Var::RequestDemo => self.outputs.request_demo,
             Var::Executing => self.outputs.executing,
             Var::AllConfident => self.outputs.all_confident,
+            Var::LibrarySaved => self.outputs.library_saved,
             _ => false,
         }
     }
@@ -742,41 +971,32 @@ impl Model for Learner {
         }
     }
 
+    /// Every value goes through [`limits::check_parameters`] / [`limits::check_inputs`]:
+    /// the values a setter would leave are checked as a whole, and a refused value
+    /// leaves the old one.
     fn set_real(&mut self, id: Var, value: f64) -> Result<(), Failure> {
-        let p = &mut self.parameters;
+        let (mut p, mut i) = (self.parameters.clone(), self.inputs.clone());
         match id {
-            Var::UTrig => check_positive(value).map(|()| p.u_trig = value)?,
-            Var::Duration => check_positive(value).map(|()| p.duration = value)?,
-            Var::DmpAlphaY => check_positive(value).map(|()| p.dmp.alpha_y = value)?,
-            Var::DmpBetaY => check_positive(value).map(|()| p.dmp.beta_y = value)?,
-            Var::DmpAlphaZ => check_positive(value).map(|()| p.dmp.alpha_z = value)?,
-            Var::GpLengthScale(a) => {
-                check_positive(value).map(|()| p.gp.initial.length_scales[a] = value)?
-            }
-            Var::GpSignalStd => check_positive(value).map(|()| p.gp.initial.signal_std = value)?,
-            Var::GpNoiseStd => check_positive(value).map(|()| p.gp.initial.noise_std = value)?,
-            Var::Candidate(k, a) => check_coordinate(value).map(|()| p.candidates[k][a] = value)?,
-            Var::GoalPosition(a) => {
-                check_coordinate(value).map(|()| self.inputs.goal_position[a] = value)?
-            }
-            Var::GoalOrientation(c) => {
-                if !value.is_finite() {
-                    return Err(Failure::error(format!(
-                        "{value} is not a finite quaternion component"
-                    )));
-                }
-                self.inputs.goal_orientation[c] = value;
-            }
-            Var::QMeas(j) => {
-                if !value.is_finite() {
-                    return Err(Failure::error(format!(
-                        "{value} rad is not a finite joint position"
-                    )));
-                }
-                self.inputs.q_meas[j] = value;
-                return Ok(());
-            }
+            Var::UTrig => p.u_trig = value,
+            Var::Duration => p.duration = value,
+            Var::DmpAlphaY => p.dmp.alpha_y = value,
+            Var::DmpBetaY => p.dmp.beta_y = value,
+            Var::DmpAlphaZ => p.dmp.alpha_z = value,
+            Var::GpLengthScale(a) => p.gp.initial.length_scales[a] = value,
+            Var::GpSignalStd => p.gp.initial.signal_std = value,
+            Var::GpNoiseStd => p.gp.initial.noise_std = value,
+            Var::Candidate(k, a) => p.candidates[k][a] = value,
+            Var::GoalPosition(a) => i.goal_position[a] = value,
+            Var::GoalOrientation(c) => i.goal_orientation[c] = value,
+            Var::QMeas(j) => i.q_meas[j] = value,
             _ => return Err(Failure::error("not a settable Real")),
+        }
+        limits::check_parameters(&p)
+            .and_then(|()| limits::check_inputs(&i))
+            .map_err(refused)?;
+        (self.parameters, self.inputs) = (p, i);
+        if matches!(id, Var::QMeas(_)) {
+            return Ok(());
         }
         self.stale = true;
         self.request_stale |= matches!(id, Var::Candidate(..) | Var::UTrig);
@@ -784,10 +1004,10 @@ impl Model for Learner {
     }
 
     fn set_integer(&mut self, id: Var, value: i32) -> Result<(), Failure> {
-        let p = &mut self.parameters;
+        let mut p = self.parameters.clone();
         match id {
-            Var::NSamples => p.n_samples = check_count(value, 2, 10_000)?,
-            Var::DmpNBasis => p.dmp.n_basis = check_count(value, 1, 1_000)?,
+            Var::NSamples => p.n_samples = count(value),
+            Var::DmpNBasis => p.dmp.n_basis = count(value),
             Var::GpTreatment => {
                 p.gp.treatment = AmplitudeTreatment::from_code(value).ok_or_else(|| {
                     Failure::error(format!(
@@ -795,18 +1015,17 @@ impl Model for Learner {
                     ))
                 })?
             }
-            Var::Policy => {
-                RequestPolicy::try_from(value).map_err(|e| Failure::error(e.to_string()))?;
-                p.policy = value;
-            }
-            Var::Seed => {
-                p.seed = value;
-                if let Some(session) = self.session.as_mut() {
-                    session.rng = ChaCha8Rng::seed_from_u64(value as u64);
-                }
-            }
-            Var::CandidatesN => p.candidates_n = check_count(value, 0, MAX_CANDIDATES as i32)?,
+            Var::Policy => p.policy = value,
+            Var::Seed => p.seed = value,
+            Var::CandidatesN => p.candidates_n = count(value),
             _ => return Err(Failure::error("not a settable Integer")),
+        }
+        limits::check_parameters(&p).map_err(refused)?;
+        self.parameters = p;
+        if id == Var::Seed
+            && let Some(session) = self.session.as_mut()
+        {
+            session.rng = ChaCha8Rng::seed_from_u64(value as u64);
         }
         self.stale = true;
         self.request_stale = true;
@@ -825,18 +1044,37 @@ impl Model for Learner {
 
     fn set_string(&mut self, id: Var, value: &str) -> Result<(), Failure> {
         match id {
-            Var::LibraryPath => self.parameters.library_path = value.to_owned(),
-            Var::RobotDescription => self.parameters.robot_description = value.to_owned(),
+            Var::LibraryPath => {
+                limits::check_range("library_path", value.len(), 0, limits::MAX_PATH_BYTES)
+                    .map_err(refused)?;
+                self.parameters.library_path = value.to_owned();
+            }
+            Var::RobotDescription => {
+                limits::check_range("robot_description", value.len(), 0, limits::MAX_PATH_BYTES)
+                    .map_err(refused)?;
+                self.parameters.robot_description = value.to_owned();
+            }
             _ => return Err(Failure::error("not a settable String")),
         }
         Ok(())
     }
 
+    /// A running background re-fit is waited for and its hyperparameters written, so
+    /// the state does not depend on when the worker finishes (the instance swaps the
+    /// same result in at its next step).
     fn to_bytes(&self) -> Result<Vec<u8>, Failure> {
-        let session = self.session.as_ref().map(|s| SessionSnapshot {
-            library: Library::from_gp(&s.gp).to_bytes(),
-            rng_seed: s.rng.get_seed(),
-            rng_word_pos: s.rng.get_word_pos(),
+        let mut refitted = false;
+        let session = self.session.as_ref().map(|s| {
+            let mut library = Library::from_gp(&s.gp);
+            if let Some(kernel) = s.refit.as_ref().and_then(|job| job.wait_for_kernel()) {
+                library = library.with_kernel(kernel);
+                refitted = true;
+            }
+            SessionSnapshot {
+                library: library.to_bytes(),
+                rng_seed: s.rng.get_seed(),
+                rng_word_pos: s.rng.get_word_pos(),
+            }
         });
         let snapshot = Snapshot {
             parameters: self.parameters.clone(),
@@ -844,8 +1082,8 @@ impl Model for Learner {
             outputs: self.outputs.clone(),
             last_execute: self.last_execute,
             last_teach: self.last_teach,
-            stale: self.stale,
-            request_stale: self.request_stale,
+            stale: self.stale || refitted,
+            request_stale: self.request_stale || refitted,
             recording: self.recording.clone(),
             session,
             movement: self.movement.as_ref().map(|m| m.plan.clone()),
@@ -854,9 +1092,20 @@ impl Model for Learner {
             .map_err(|e| Failure::error(format!("cannot serialize the state: {e}")))
     }
 
+    /// The state is validated like a library file and the parameters (see
+    /// [`Snapshot::validate`]) before anything is built from it.
     fn restore(&self, bytes: &[u8]) -> Result<Self, Failure> {
         let snapshot: Snapshot = serde_json::from_slice(bytes)
             .map_err(|e| Failure::error(format!("not a serialized state: {e}")))?;
+        let library = snapshot
+            .session
+            .as_ref()
+            .map(|saved| Library::from_bytes(&saved.library))
+            .transpose()
+            .map_err(|e| Failure::error(format!("the serialized library is unusable: {e}")))?;
+        snapshot
+            .validate(library.as_ref())
+            .map_err(|e| Failure::error(format!("the serialized state is invalid: {e}")))?;
         let mut learner = Self {
             table: Arc::clone(&self.table),
             resources: self.resources.clone(),
@@ -871,9 +1120,9 @@ impl Model for Learner {
             stale: snapshot.stale,
             request_stale: snapshot.request_stale,
         };
-        if let Some(saved) = snapshot.session {
-            let gp = Library::from_bytes(&saved.library)
-                .and_then(|library| library.to_gp())
+        if let (Some(saved), Some(library)) = (snapshot.session, library) {
+            let gp = library
+                .to_gp()
                 .map_err(|e| Failure::error(format!("the serialized library is unusable: {e}")))?;
             let arm = learner.load_arm()?;
             if let Some(plan) = snapshot.movement {
@@ -892,6 +1141,7 @@ impl Model for Learner {
                 reach_ik: IkSolver::new(IkSettings::default()),
                 gp,
                 rng,
+                refit: None,
             });
         }
         Ok(learner)

@@ -218,6 +218,12 @@ impl Library {
         }
     }
 
+    /// The same library carrying other shared hyperparameters (a re-fit's).
+    pub fn with_kernel(mut self, kernel: UnitKernel) -> Library {
+        self.kernel = Some(kernel);
+        self
+    }
+
     /// Rebuilds the GP: with the stored kernel if there is one, else by fitting.
     pub fn to_gp(&self) -> Result<TrajectoryGp, LibraryError> {
         let gp = match (&self.kernel, self.demonstrations.is_empty()) {

@@ -61,6 +61,7 @@ pub enum Var {
     NextRequest,
     AllConfident,
     IkResidual,
+    LibrarySaved,
 }
 
 pub type Variable = ScalarVariable<Var>;
@@ -476,6 +477,13 @@ pub fn table() -> Vec<Variable> {
         ValueType::Real,
         m,
         "Position error of the inverse-kinematics solution".into(),
+    );
+    t.output(
+        Var::LibrarySaved,
+        "library_saved".into(),
+        ValueType::Boolean,
+        None,
+        "Every demonstration in memory is saved in library_path (true when library_path is empty); false after a failed save until the next successful one".into(),
     );
     t.0
 }
