@@ -36,7 +36,8 @@
 //!   normalised time (the last one is the context), and `final_orientation`, the
 //!   hand's unit quaternion at the end as `[w, x, y, z]`.
 //!
-//! Every number must be finite. Unknown fields are errors (a typo must not silently
+//! Every number must be finite, positions within ±10 m of the base and the kernel's
+//! numbers within [1e-6, 1000]. Unknown fields are errors (a typo must not silently
 //! fall back to a default). The sizes are bounded ([`crate::limits`]): at most
 //! [`MAX_LIBRARY_BYTES`] are read, only from a regular file, and D · N is bounded
 //! before anything is built from it.
@@ -76,7 +77,7 @@ use thiserror::Error;
 
 use crate::demonstration::Demonstration;
 use crate::gp::{GpError, GpSettings, TrajectoryGp, UnitKernel};
-use crate::limits::{self, FileError, LimitError, MAX_LIBRARY_BYTES};
+use crate::limits::{self, FileError, KERNEL_RANGE, LimitError, MAX_COORDINATE, MAX_LIBRARY_BYTES};
 
 /// The value of the `format` field.
 pub const FORMAT_NAME: &str = "gpdmp-library";
@@ -321,13 +322,18 @@ impl Library {
             .gp
             .validate()
             .map_err(|e| invalid("gp", e.to_string()))?;
-        if let Some(kernel) = record.kernel
-            && !kernel.is_valid()
-        {
-            return Err(invalid(
-                "kernel",
-                format!("{kernel:?} must be finite and positive"),
-            ));
+        if let Some(kernel) = record.kernel {
+            let (lo, hi) = KERNEL_RANGE;
+            let in_range = |v: f64| (lo..=hi).contains(&v);
+            if !(kernel.is_valid()
+                && kernel.length_scales.iter().all(|l| in_range(*l))
+                && in_range(kernel.noise_ratio))
+            {
+                return Err(invalid(
+                    "kernel",
+                    format!("{kernel:?} must be finite and within [{lo}, {hi}]"),
+                ));
+            }
         }
         let mut demonstrations = Vec::with_capacity(record.demonstrations.len());
         for (index, demo) in record.demonstrations.into_iter().enumerate() {
@@ -345,9 +351,12 @@ impl Library {
             if let Some(k) = demo
                 .positions
                 .iter()
-                .position(|p| !p.iter().all(|v| v.is_finite()))
+                .position(|p| !p.iter().all(|v| v.is_finite() && v.abs() <= MAX_COORDINATE))
             {
-                return Err(invalid(format!("{here}.positions[{k}]"), "not finite"));
+                return Err(invalid(
+                    format!("{here}.positions[{k}]"),
+                    format!("not a finite position within ±{MAX_COORDINATE} m of the base"),
+                ));
             }
             let [w, x, y, z] = demo.final_orientation;
             let q = Quaternion::new(w, x, y, z);

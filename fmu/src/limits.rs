@@ -19,6 +19,7 @@
 //! | samples of one recording          | ≤ [`MAX_RECORDING_SAMPLES`]    |
 //! | DMP gains α_y, β_y; α_z           | (0, [`MAX_DMP_GAIN`]]; (0, [`MAX_PHASE_DECAY`]] |
 //! | GP length scales, σ_f, σ_s        | [[`MIN_GP_SCALE`], [`MAX_GP_SCALE`]] m |
+//! | stored kernel ℓ and ρ             | [`KERNEL_RANGE`]               |
 //! | goals and candidates              | within ±[`MAX_COORDINATE`] m per axis |
 //! | joint positions                   | finite, \|q\| ≤ [`MAX_JOINT_ANGLE`] rad |
 //! | file paths                        | ≤ [`MAX_PATH_BYTES`] bytes     |
@@ -83,6 +84,9 @@ pub const MAX_PHASE_DECAY: f64 = 100.0;
 pub const MIN_GP_SCALE: f64 = 1e-6;
 /// Largest GP length scale, signal and noise standard deviation (m).
 pub const MAX_GP_SCALE: f64 = 100.0;
+/// Bounds on a stored kernel's length scales (m) and noise ratio: wider than the
+/// fit's own bounds (1 mm to 100 m, ratio 1e-3 to 10) and the parameters'.
+pub const KERNEL_RANGE: (f64, f64) = (1e-6, 1e3);
 /// Goals and candidates farther than this from the arm's base (m, per coordinate) are
 /// input errors, not reaching targets.
 pub const MAX_COORDINATE: f64 = 10.0;

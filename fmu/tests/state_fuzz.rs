@@ -229,7 +229,12 @@ fn template() -> &'static Learner {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, failure_persistence: None, ..ProptestConfig::default() })]
+    // 256 cases each by default (seconds); GPDMP_FUZZ_CASES=N for a longer run.
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("GPDMP_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn mutated_states_are_refused_or_work(
