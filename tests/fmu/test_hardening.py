@@ -172,13 +172,14 @@ def test_a_full_disk_is_visible_and_nothing_is_lost(make_slave, tiny_disk):
     teach_one(slave)
     assert slave.get("library_saved") and demos_in(path) == 1
     filler = tiny_disk / "filler"
-    with open(filler, "wb") as f:
-        try:
-            while True:
-                f.write(b"\0" * 4096)
-                f.flush()
-        except OSError:
-            pass
+    fd = os.open(filler, os.O_WRONLY | os.O_CREAT)
+    try:
+        while True:
+            os.write(fd, b"\0" * 512)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
     before = path.read_bytes()
     teach_one(slave, scale=0.6)
     assert slave.get("n_demos") == 2
