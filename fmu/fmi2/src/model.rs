@@ -120,7 +120,7 @@ impl Failure {
 pub enum LogCategory {
     /// Calls answered with `fmi2Error` or `fmi2Discard`.
     StatusError,
-    /// Calls answered with `fmi2Warning`.
+    /// Problems reported without failing the call, logged with status `fmi2Warning`.
     StatusWarning,
     /// What the model did during a call (the model's own event messages).
     Events,
@@ -146,20 +146,32 @@ impl LogCategory {
     pub fn description(self) -> &'static str {
         match self {
             LogCategory::StatusError => {
-                "Calls that return fmi2Error or fmi2Discard, with the reason"
+                "Calls that return fmi2Error, fmi2Discard or fmi2Fatal, with the reason"
             }
-            LogCategory::StatusWarning => "Calls that return fmi2Warning, with the reason",
+            LogCategory::StatusWarning => {
+                "Problems that do not fail the call (it returns fmi2OK), logged with status fmi2Warning"
+            }
             LogCategory::Events => "What the model did during a call",
         }
     }
 }
 
-/// Messages a model call emits besides its result: warnings (the call then returns
-/// `fmi2Warning`) and events.
+/// Messages a model call emits besides its result: warnings and events. Warnings are
+/// logged with status `fmi2Warning`, but a call that completed still returns `fmi2OK`:
+/// engines treat `fmi2Warning` from `fmi2DoStep` as a failed step, and every message
+/// carries its own status through the logger callback (FMI 2.0 §2.1.5).
+///
+/// The one exception is [`Notes::side_effect_failed`]: the step was computed, but
+/// something it had to do besides (saving what was learned) did not happen. That step
+/// returns `fmi2Warning` — "things are not quite right, but the computation can
+/// continue" (FMI 2.0 §2.1.3) — because `fmi2Discard` would claim the step was not
+/// computed and `fmi2Error` would end the instance that holds the unsaved data.
 #[derive(Debug, Default)]
 pub struct Notes {
     pub warnings: Vec<String>,
     pub events: Vec<String>,
+    /// The call completed, but one of its side effects failed: `fmi2Warning`.
+    pub side_effect_failed: bool,
 }
 
 impl Notes {
@@ -201,6 +213,11 @@ pub trait Model: Sized + Send + Clone {
 
     /// Back to start values (`fmi2Reset`), keeping the resource folder.
     fn reset(&mut self) -> Result<(), Failure>;
+
+    /// Called before every `fmi2Get*` in Initialization Mode, so the outputs read there
+    /// are the values they will have at `fmi2ExitInitializationMode`, computed from the
+    /// parameters and inputs set so far (FMI 2.0 §2.2.8, InitialUnknowns; §4.2.4).
+    fn update_initial_outputs(&mut self, notes: &mut Notes) -> Result<(), Failure>;
 
     /// Called by `fmi2ExitInitializationMode`: parameters are final.
     fn exit_initialization(&mut self, notes: &mut Notes) -> Result<(), Failure>;
