@@ -838,7 +838,8 @@ impl Learner {
         self.outputs.request_demo = false;
         self.outputs.executing = true;
         self.outputs.phase = 0.0;
-        self.outputs.q_ref = rest;
+        // q_ref is not reset to the measured posture: the IK starts from the reference
+        // it holds, so q_ref keeps its speed bound even when q_meas moved away from it.
         self.movement = Some(Movement {
             plan,
             rollout,
@@ -1549,6 +1550,164 @@ mod tests {
             Event::InvalidGoalOrientation.code()
         );
         assert_eq!(learner.get_integer(Var::EventCount), 2);
+    }
+
+    /// Teaches one reach with N samples and executes it at its own goal; returns the
+    /// distance (m) between x_ref and the goal when the movement has ended.
+    fn end_error(n_samples: usize) -> f64 {
+        let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
+        let mut learner = Learner::instantiate(Some(&resources)).unwrap();
+        learner
+            .set_integer(Var::NSamples, n_samples as i32)
+            .unwrap();
+        learner.set_real(Var::UTrig, 10.0).unwrap();
+        for (j, q) in Q_HOME.iter().enumerate() {
+            learner.set_real(Var::QMeas(j), *q).unwrap();
+        }
+        learner.exit_initialization(&mut Notes::default()).unwrap();
+        let mut time = 0.0;
+        teach(&mut learner, &mut time, &Q_REACH);
+        let goal = learner.session.as_ref().unwrap().arm.forward(&Q_REACH);
+        for (a, x) in goal.translation.vector.iter().enumerate() {
+            learner.set_real(Var::GoalPosition(a), *x).unwrap();
+        }
+        let q = goal.rotation;
+        for (c, v) in [q.w, q.i, q.j, q.k].iter().enumerate() {
+            learner.set_real(Var::GoalOrientation(c), *v).unwrap();
+        }
+        for (j, q) in Q_HOME.iter().enumerate() {
+            learner.set_real(Var::QMeas(j), *q).unwrap();
+        }
+        learner.set_boolean(Var::Execute, true).unwrap();
+        step(&mut learner, &mut time);
+        assert!(
+            learner.outputs.executing,
+            "N = {n_samples}: the movement started"
+        );
+        for _ in 0..1000 {
+            if !learner.outputs.executing {
+                break;
+            }
+            step(&mut learner, &mut time);
+        }
+        assert!(
+            !learner.outputs.executing,
+            "N = {n_samples}: the movement ended"
+        );
+        (Vector3::from(learner.outputs.x_ref_position) - goal.translation.vector).norm()
+    }
+
+    #[test]
+    fn from_the_minimum_n_samples_a_movement_ends_on_its_goal() {
+        for n in [limits::MIN_N_SAMPLES, 10, 100] {
+            let error = end_error(n);
+            assert!(
+                error < 0.05e-3,
+                "N = {n}: {:.4} mm from the goal",
+                error * 1e3
+            );
+        }
+        let (mut learner, _) = initialised();
+        learner.reset().unwrap();
+        let below = limits::MIN_N_SAMPLES as i32 - 1;
+        assert!(learner.set_integer(Var::NSamples, below).is_err());
+        assert_eq!(
+            learner.get_integer(Var::NSamples),
+            Parameters::default().n_samples as i32
+        );
+    }
+
+    #[test]
+    fn q_meas_beyond_the_limits_is_refused_and_q_ref_keeps_its_speed_bound() {
+        let (mut learner, mut time) = initialised();
+        let limits = learner.session.as_ref().unwrap().arm.limits().to_vec();
+        // A demonstration that passes 0.5 rad beyond joint 1's upper limit is rejected.
+        let mut beyond = Q_REACH;
+        beyond[1] = limits[1].1 + 0.5;
+        teach(&mut learner, &mut time, &beyond);
+        assert_eq!(learner.get_integer(Var::NDemos), 0);
+        assert_eq!(learner.outputs.event, Event::JointsOutOfLimits.code());
+        // Execute from beyond a limit is refused with the arm held.
+        teach(&mut learner, &mut time, &Q_REACH);
+        learner.set_real(Var::UTrig, 10.0).unwrap();
+        learner.set_real(Var::QMeas(1), limits[1].1 + 0.5).unwrap();
+        let count = learner.outputs.event_count;
+        learner.set_boolean(Var::Execute, true).unwrap();
+        step(&mut learner, &mut time);
+        assert!(!learner.outputs.executing);
+        assert_eq!(learner.outputs.event, Event::JointsOutOfLimits.code());
+        assert_eq!(learner.outputs.event_count, count + 1);
+        // Just inside the tolerance the movement starts, and q_ref never moves faster
+        // than the bound, whatever q_meas does meanwhile.
+        learner.set_boolean(Var::Execute, false).unwrap();
+        step(&mut learner, &mut time);
+        learner
+            .set_real(
+                Var::QMeas(1),
+                limits[1].1 + 0.5 * limits::JOINT_LIMIT_TOLERANCE,
+            )
+            .unwrap();
+        learner.set_boolean(Var::Execute, true).unwrap();
+        let held = learner.outputs.q_ref;
+        step(&mut learner, &mut time);
+        assert!(learner.outputs.executing);
+        let mut previous = learner.outputs.q_ref;
+        for j in 0..N_JOINTS {
+            assert!((previous[j] - held[j]).abs() <= MAX_JOINT_SPEED * H + 1e-12);
+        }
+        for k in 0..100 {
+            learner
+                .set_real(Var::QMeas(k % 7), if k % 2 == 0 { 2.0 } else { -2.0 })
+                .unwrap();
+            step(&mut learner, &mut time);
+            let q = learner.outputs.q_ref;
+            for j in 0..N_JOINTS {
+                assert!(
+                    (q[j] - previous[j]).abs() <= MAX_JOINT_SPEED * H + 1e-12,
+                    "joint {j} jumped {} rad",
+                    q[j] - previous[j]
+                );
+            }
+            previous = q;
+        }
+        assert!(learner.set_real(Var::QMeas(0), 1e300).is_err());
+    }
+
+    #[test]
+    fn a_crafted_state_is_refused_before_anything_is_allocated() {
+        let (mut learner, mut time) = initialised();
+        teach(&mut learner, &mut time, &Q_REACH);
+        let bytes = learner.to_bytes().unwrap();
+        let mut state: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+        let mut library: serde_json::Value = serde_json::from_slice(
+            &serde_json::from_value::<Vec<u8>>(state["session"]["library"].clone()).unwrap(),
+        )
+        .unwrap();
+        library["demonstrations"] = serde_json::json!([]);
+        library["n_samples"] = serde_json::json!(2_000_000_000_000_000_000u64);
+        state["session"]["library"] =
+            serde_json::to_value(serde_json::to_vec(&library).unwrap()).unwrap();
+        let Err(err) = learner.restore(&serde_json::to_vec(&state).unwrap()) else {
+            panic!("the crafted state was accepted");
+        };
+        assert!(err.message.contains("n_samples"), "{err:?}");
+        let crafted: [(&str, serde_json::Value); 4] = [
+            (
+                "/parameters/n_samples",
+                serde_json::json!(1_000_000_000_000u64),
+            ),
+            ("/parameters/dmp/n_basis", serde_json::json!(1_000_000_000)),
+            ("/outputs/candidate_u", serde_json::json!([])),
+            ("/parameters/duration", serde_json::json!(1e-300)),
+        ];
+        for (pointer, value) in crafted {
+            let mut state: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+            *state.pointer_mut(pointer).unwrap() = value;
+            let Err(err) = learner.restore(&serde_json::to_vec(&state).unwrap()) else {
+                panic!("{pointer}: the crafted state was accepted");
+            };
+            assert!(err.message.contains("invalid"), "{pointer}: {err:?}");
+        }
     }
 
     #[test]

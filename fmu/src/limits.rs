@@ -51,9 +51,13 @@ pub const MAX_URDF_BYTES: u64 = 16 << 20;
 /// Deepest element nesting accepted in a URDF. A URDF nests about 4 deep; the XML
 /// parser behind `urdf-rs` recurses per level and overflows the stack at about 15 000.
 pub const MAX_XML_DEPTH: usize = 64;
-/// Fewest samples per demonstration: below this the DMP fitted on the GP mean ends
-/// measurably short of its goal (see `tests/fmu/test_hardening.py`).
-pub const MIN_N_SAMPLES: usize = 2;
+/// Fewest samples per demonstration: the DMP's fit needs four (second differences
+/// at both ends), and from four on its terminal correction ends every movement on the
+/// goal (measured: below 0.0001 mm for N = 4 to 100, against 32 mm at N = 4 without
+/// it), so the accuracy no longer depends on N; the learner test
+/// `from_the_minimum_n_samples_a_movement_ends_on_its_goal` holds it to 0.05 mm. With
+/// N = 2 or 3 every execute failed.
+pub const MIN_N_SAMPLES: usize = 4;
 /// Most samples per demonstration.
 pub const MAX_N_SAMPLES: usize = 10_000;
 /// Most demonstrations a library holds.
