@@ -3,7 +3,8 @@
 //! initialising an instance on a library file of D demonstrations (reading it and
 //! rebuilding the GPs with the stored kernel), and the longest `fmi2DoStep` of one
 //! demonstration taught on top of it at 100 Hz — the falling edge of `teach` adds it,
-//! fits the hyperparameters (`gp.optimize`) and saves the library.
+//! fits the hyperparameters (`gp.optimize`: on a worker thread above 50
+//! demonstrations) and saves the library; the save alone is timed again afterwards.
 //!
 //! `cargo bench -p gpdmp --bench scale [-- SIZES...]`. Each size runs in a fresh
 //! process, so the peak resident memory (VmHWM) is that size's alone.
@@ -122,11 +123,17 @@ fn measure(size: usize) {
         step(&mut learner, "after the falling edge");
     }
     assert_eq!(learner.get_integer(Var::NDemos) as usize, size + 1);
+    // The save alone, as the falling edge does it (merge with the file, write, fsync).
+    let library = Library::load(&path).unwrap();
+    let started = Instant::now();
+    library.save(&path).unwrap();
+    let save = started.elapsed();
     println!(
         "D = {size:>6}: file {file_mib:7.1} MiB, initialisation {:8.3} s, peak {load_peak:7.0} MiB; \
-         falling-edge step {:8.4} s, longest step {:8.4} s ({}), peak {:7.0} MiB",
+         falling-edge step {:8.4} s (of which saving {:6.4} s), longest step {:8.4} s ({}), peak {:7.0} MiB",
         load.as_secs_f64(),
         falling.as_secs_f64(),
+        save.as_secs_f64(),
         longest.0,
         longest.1,
         peak_resident_mib()

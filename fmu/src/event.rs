@@ -103,7 +103,7 @@ impl Event {
                 "execute refused: no joint posture reaches the goal pose; the arm is held"
             }
             Event::InvalidGoalOrientation => {
-                "execute refused: the goal quaternion is not a rotation (norm below 1e-6); the arm is held"
+                "execute refused: the goal quaternion is not a rotation (norm below 1e-6, or so large it overflows); the arm is held"
             }
             Event::ExecuteWhileTeaching => "execute ignored: teach is high",
             Event::MovementNotGenerated => {
