@@ -897,7 +897,7 @@ mod tests {
     #[test]
     fn a_demonstration_that_goes_nowhere_is_rejected() {
         let lib = Library {
-            n_samples: 3,
+            n_samples: 4,
             gp: GpSettings::default(),
             kernel: None,
             demonstrations: Vec::new(),
@@ -905,7 +905,7 @@ mod tests {
         let mut text = String::from_utf8(lib.to_bytes()).unwrap();
         text = text.replace(
             "\"demonstrations\": []",
-            "\"demonstrations\": [{\"final_orientation\": [1, 0, 0, 0], \"positions\": [[0, 0, 0], [0, 0, 0], [0.001, 0, 0]]}]",
+            "\"demonstrations\": [{\"final_orientation\": [1, 0, 0, 0], \"positions\": [[0, 0, 0], [0, 0, 0], [0, 0, 0], [0.001, 0, 0]]}]",
         );
         assert_rejected(text.as_bytes(), "demonstrations[0]: the hand moved only");
     }
