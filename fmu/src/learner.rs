@@ -611,6 +611,16 @@ impl Learner {
         let Some(session) = self.session.as_mut() else {
             return;
         };
+        // A library at its documented maximum takes no more: every state and file the
+        // FMU writes must load again.
+        if let Err(e) = limits::check_library_size(session.gp.n_demos() + 1, demo.n_samples()) {
+            self.raise(
+                Event::DemonstrationNotAdded,
+                format!("demonstration rejected, nothing added: the library is full: {e}"),
+                notes,
+            );
+            return;
+        }
         // With the hyperparameters in use: O(D²), and the GP is unchanged on an error.
         if let Err(e) = session.gp.add(&demo) {
             self.raise(
