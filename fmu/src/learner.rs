@@ -945,7 +945,7 @@ impl Model for Learner {
     fn log_category_description(category: LogCategory) -> &'static str {
         match category {
             LogCategory::StatusWarning => {
-                "Calls that return fmi2Warning, e.g. a rejected demonstration"
+                "Refused commands and rejected demonstrations (the step still returns fmi2OK; see the event output)"
             }
             LogCategory::Events => {
                 "Demonstrations added, requests raised, movements started and finished"
