@@ -1722,6 +1722,66 @@ mod tests {
     }
 
     #[test]
+    fn a_state_taken_during_a_background_refit_carries_its_result() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("library.json");
+        let mut library = Library::new(100, GpSettings::default()).unwrap();
+        let start = Vector3::new(0.3, 0.0, 0.4);
+        for k in 0..crate::refit::INLINE_REFIT_MAX_DEMOS + 5 {
+            let goal = Vector3::new(0.35 + 0.006 * k as f64, 0.2 - 0.008 * k as f64, 0.2);
+            let positions = (0..100)
+                .map(|i| start + (goal - start) * (i as f64 / 99.0))
+                .collect();
+            library
+                .push(Demonstration::from_resampled(positions, UnitQuaternion::identity()).unwrap())
+                .unwrap();
+        }
+        library.save(&path).unwrap();
+        let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
+        let mut learner = Learner::instantiate(Some(&resources)).unwrap();
+        learner
+            .set_string(Var::LibraryPath, path.to_str().unwrap())
+            .unwrap();
+        for (j, q) in Q_HOME.iter().enumerate() {
+            learner.set_real(Var::QMeas(j), *q).unwrap();
+        }
+        learner.exit_initialization(&mut Notes::default()).unwrap();
+        let mut time = 0.0;
+        teach(&mut learner, &mut time, &Q_REACH);
+        let session = learner.session.as_ref().unwrap();
+        assert!(
+            session.refit.is_some(),
+            "above the inline bound the re-fit runs on the worker"
+        );
+        let before = session.gp.kernel();
+        let restored = learner.restore(&learner.to_bytes().unwrap()).unwrap();
+        let refitted = restored.session.as_ref().unwrap().gp.kernel();
+        assert_ne!(
+            refitted, before,
+            "the state carries the re-fitted hyperparameters"
+        );
+        for _ in 0..10_000 {
+            step(&mut learner, &mut time);
+            if learner.session.as_ref().unwrap().refit.is_none() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        let session = learner.session.as_ref().unwrap();
+        assert_eq!(
+            session.gp.kernel(),
+            refitted,
+            "the instance swapped the same result in"
+        );
+        let goal = [Vector3::new(0.5, 0.0, 0.3)];
+        let (a, b) = (
+            session.gp.uncertainties(&goal)[0],
+            restored.session.as_ref().unwrap().gp.uncertainties(&goal)[0],
+        );
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
+
+    #[test]
     fn serialized_state_restores_the_library_and_the_outputs() {
         let (mut learner, mut time) = initialised();
         teach(&mut learner, &mut time, &Q_REACH);
