@@ -30,6 +30,7 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
@@ -42,7 +43,9 @@ use crate::event::Event;
 use crate::gp::{AmplitudeTreatment, GpSettings, TrajectoryGp};
 use crate::kinematics::{Arm, IkSettings, IkSolver};
 use crate::library::Library;
+use crate::limits::{self, JOINT_LIMIT_TOLERANCE, LimitError, MAX_COORDINATE};
 use crate::policy::{RequestPolicy, next_request};
+use crate::refit::{BackgroundRefit, INLINE_REFIT_MAX_DEMOS};
 use crate::variables::{self, MAX_CANDIDATES, N_JOINTS, Var, Variable};
 use fmi2_cs::model::{Failure, LogCategory, Model, Notes, ScalarVariable};
 
@@ -50,9 +53,6 @@ use fmi2_cs::model::{Failure, LogCategory, Model, Notes, ScalarVariable};
 pub const URDF_RESOURCE: &str = "lwr.urdf";
 /// The link whose pose is the hand.
 pub const TIP_LINK: &str = "tool";
-/// Goals and candidates farther than this from the arm's base (metres, per
-/// coordinate) are input errors, not reaching targets.
-pub const MAX_COORDINATE: f64 = 10.0;
 /// Joint speed bound of the tracking IK (rad/s): the slowest joint velocity limit of
 /// the shipped arm (`models/arm/lwr.urdf`), so `q_ref` never asks for more.
 pub const MAX_JOINT_SPEED: f64 = 1.9;
@@ -142,6 +142,8 @@ pub struct Outputs {
     pub next_request: i32,
     pub all_confident: bool,
     pub ik_residual: f64,
+    /// Every demonstration in memory is in `library_path` (or there is none to save to).
+    pub library_saved: bool,
 }
 
 /// What the learner has after initialisation: the arm, the GPs and the policy's
@@ -153,6 +155,8 @@ struct Session {
     reach_ik: IkSolver,
     gp: TrajectoryGp,
     rng: ChaCha8Rng,
+    /// The re-fit running in the background, shared by clones of the learner.
+    refit: Option<Arc<BackgroundRefit>>,
 }
 
 /// The hand recorded while `teach` is high.
@@ -162,6 +166,9 @@ struct Recording {
     positions: Vec<[f64; 3]>,
     /// `w, x, y, z` of the last sample.
     final_orientation: [f64; 4],
+    /// A `q_meas` beyond the joint limits (or too long a recording) was seen: the
+    /// demonstration will be refused.
+    out_of_limits: bool,
 }
 
 /// What determines a movement; the rollout is rebuilt from it when a serialized
@@ -232,6 +239,92 @@ struct Snapshot {
     movement: Option<MovementPlan>,
 }
 
+impl Snapshot {
+    /// The bounds of [`crate::limits`] on every part of a state, and the consistency
+    /// between its parts: the library's N is the parameters', `n_demos` its size, the
+    /// recording's arrays of one length, the movement's numbers finite.
+    fn validate(&self, library: Option<&Library>) -> Result<(), LimitError> {
+        let invalid = |what: &'static str, problem: String| LimitError::Invalid { what, problem };
+        limits::check_parameters(&self.parameters)?;
+        limits::check_inputs(&self.inputs)?;
+        limits::check_outputs(&self.outputs)?;
+        if let Some(library) = library {
+            if library.n_samples() != self.parameters.n_samples {
+                return Err(invalid(
+                    "library",
+                    format!(
+                        "holds demonstrations of {} samples, n_samples is {}",
+                        library.n_samples(),
+                        self.parameters.n_samples
+                    ),
+                ));
+            }
+            if library.demonstrations().len() != count(self.outputs.n_demos) {
+                return Err(invalid(
+                    "n_demos",
+                    format!(
+                        "is {}, the library holds {}",
+                        self.outputs.n_demos,
+                        library.demonstrations().len()
+                    ),
+                ));
+            }
+        }
+        if let Some(r) = &self.recording {
+            limits::check_range("recording", r.times.len(), 0, limits::MAX_RECORDING_SAMPLES)?;
+            if r.positions.len() != r.times.len() {
+                return Err(invalid(
+                    "recording",
+                    format!(
+                        "{} positions for {} times",
+                        r.positions.len(),
+                        r.times.len()
+                    ),
+                ));
+            }
+            let numbers = r
+                .times
+                .iter()
+                .chain(r.positions.as_flattened())
+                .chain(&r.final_orientation);
+            for v in numbers {
+                limits::check_real("recording", *v, -f64::MAX, f64::MAX)?;
+            }
+        }
+        if let Some(m) = &self.movement {
+            limits::check_real(
+                "movement duration",
+                m.duration,
+                limits::MIN_DURATION,
+                limits::MAX_DURATION,
+            )?;
+            limits::check_real(
+                "movement elapsed",
+                m.elapsed,
+                0.0,
+                limits::MAX_DURATION + SETTLE_TIME,
+            )?;
+            let positions = m.start.iter().chain(&m.goal);
+            for v in positions {
+                limits::check_real("movement position", *v, -MAX_COORDINATE, MAX_COORDINATE)?;
+            }
+            for v in m.rest {
+                limits::check_real(
+                    "movement rest posture",
+                    v,
+                    -limits::MAX_JOINT_ANGLE,
+                    limits::MAX_JOINT_ANGLE,
+                )?;
+            }
+            for q in [m.start_orientation, m.goal_orientation] {
+                let norm = Quaternion::new(q[0], q[1], q[2], q[3]).norm();
+                limits::check_real("movement orientation norm", norm, 1.0 - 1e-6, 1.0 + 1e-6)?;
+            }
+        }
+        Ok(())
+    }
+}
+
 #[derive(Serialize, Deserialize)]
 struct SessionSnapshot {
     /// The library file format, which carries the kernel in use.
@@ -241,32 +334,28 @@ struct SessionSnapshot {
     rng_word_pos: u128,
 }
 
-fn check_coordinate(value: f64) -> Result<(), Failure> {
-    if value.is_finite() && value.abs() <= MAX_COORDINATE {
-        Ok(())
-    } else {
-        Err(Failure::error(format!(
-            "{value} m is not a finite coordinate within ±{MAX_COORDINATE} m of the base"
-        )))
-    }
+fn refused(error: LimitError) -> Failure {
+    Failure::error(format!("refused: {error}"))
 }
 
-fn check_positive(value: f64) -> Result<(), Failure> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(Failure::error(format!(
-            "{value} must be finite and positive"
-        )))
-    }
+/// A count as set through an Integer variable; a negative one is out of every range.
+fn count(value: i32) -> usize {
+    usize::try_from(value).unwrap_or(usize::MAX)
 }
 
-fn check_count(value: i32, min: i32, max: i32) -> Result<usize, Failure> {
-    if (min..=max).contains(&value) {
-        Ok(value as usize)
-    } else {
-        Err(Failure::error(format!("{value} is outside [{min}, {max}]")))
-    }
+/// The joints of `q` beyond `limits` by more than [`JOINT_LIMIT_TOLERANCE`].
+fn joints_beyond(q: &[f64; N_JOINTS], limits: &[(f64, f64)]) -> Vec<usize> {
+    (0..N_JOINTS)
+        .filter(|&j| {
+            let (lo, hi) = limits[j];
+            !(q[j] >= lo - JOINT_LIMIT_TOLERANCE && q[j] <= hi + JOINT_LIMIT_TOLERANCE)
+        })
+        .collect()
+}
+
+/// `q` inside `limits`.
+fn clamp_to(q: [f64; N_JOINTS], limits: &[(f64, f64)]) -> [f64; N_JOINTS] {
+    std::array::from_fn(|j| q[j].clamp(limits[j].0, limits[j].1))
 }
 
 fn quaternion_components(q: &UnitQuaternion<f64>) -> [f64; 4] {
@@ -385,6 +474,7 @@ impl Learner {
             reach_ik: IkSolver::new(IkSettings::default()),
             gp,
             rng: ChaCha8Rng::seed_from_u64(self.parameters.seed as u64),
+            refit: None,
         });
         self.session_stale = false;
         Ok(())
@@ -447,8 +537,32 @@ impl Learner {
         self.stale = false;
     }
 
-    fn record(&mut self, time: f64, hand: &Isometry3<f64>) {
+    /// Records one sample; a `q_meas` beyond the joint limits is an event and taints
+    /// the recording (the demonstration will be rejected), as is too long a recording.
+    fn record(&mut self, time: f64, hand: &Isometry3<f64>, notes: &mut Notes) {
+        let beyond = self
+            .session
+            .as_ref()
+            .map(|s| joints_beyond(&self.inputs.q_meas, s.arm.limits()))
+            .unwrap_or_default();
         let recording = self.recording.get_or_insert_with(Recording::default);
+        let tainted = recording.out_of_limits;
+        if !beyond.is_empty() || recording.times.len() >= limits::MAX_RECORDING_SAMPLES {
+            recording.out_of_limits = true;
+            if !tainted && !beyond.is_empty() {
+                let message = format!(
+                    "q_meas is beyond the limits of joints {beyond:?} by more than {JOINT_LIMIT_TOLERANCE} rad while teaching: this demonstration will be rejected"
+                );
+                self.raise(Event::JointsOutOfLimits, message, notes);
+            } else if !tainted {
+                let message = format!(
+                    "the recording is longer than {} samples: this demonstration will be rejected",
+                    limits::MAX_RECORDING_SAMPLES
+                );
+                self.raise(Event::DemonstrationNotAdded, message, notes);
+            }
+            return;
+        }
         recording.times.push(time);
         recording.positions.push(hand.translation.vector.into());
         recording.final_orientation = quaternion_components(&hand.rotation);
@@ -460,6 +574,12 @@ impl Learner {
         let Some(recording) = self.recording.take() else {
             return;
         };
+        if recording.out_of_limits {
+            notes.warn(
+                "demonstration rejected, nothing added (see the event raised while teaching)",
+            );
+            return;
+        }
         let positions: Vec<Vector3<f64>> = recording
             .positions
             .iter()
@@ -491,13 +611,18 @@ impl Learner {
         let Some(session) = self.session.as_mut() else {
             return;
         };
-        let mut gp = session.gp.clone();
-        let added = if self.parameters.gp.optimize {
-            gp.add(&demo).and_then(|()| gp.refit())
-        } else {
-            gp.add(&demo)
-        };
-        if let Err(e) = added {
+        // A library at its documented maximum takes no more: every state and file the
+        // FMU writes must load again.
+        if let Err(e) = limits::check_library_size(session.gp.n_demos() + 1, demo.n_samples()) {
+            self.raise(
+                Event::DemonstrationNotAdded,
+                format!("demonstration rejected, nothing added: the library is full: {e}"),
+                notes,
+            );
+            return;
+        }
+        // With the hyperparameters in use: O(D²), and the GP is unchanged on an error.
+        if let Err(e) = session.gp.add(&demo) {
             self.raise(
                 Event::DemonstrationNotAdded,
                 format!("demonstration rejected, nothing added: {e}"),
@@ -505,18 +630,13 @@ impl Learner {
             );
             return;
         }
-        let path = Path::new(&self.parameters.library_path);
-        let save_failure = if self.parameters.library_path.is_empty() {
-            None
-        } else {
-            Library::from_gp(&gp).save(path).err().map(|e| {
-                format!(
-                    "demonstration added in memory, but saving the library {} failed: {e}",
-                    path.display()
-                )
-            })
+        if self.parameters.gp.optimize {
+            Self::start_refit(session, notes);
+        }
+        let save_failure = self.save_library(notes);
+        let Some(session) = self.session.as_mut() else {
+            return;
         };
-        session.gp = gp;
         let context = demo.context();
         self.outputs.n_demos = session.gp.n_demos() as i32;
         self.outputs.request_demo = false;
@@ -531,7 +651,112 @@ impl Learner {
             context.z
         ));
         if let Some(message) = save_failure {
+            notes.side_effect_failed = true;
             self.raise(Event::LibrarySaveFailed, message, notes);
+        }
+    }
+
+    /// Re-fits the shared hyperparameters after a demonstration was added (see
+    /// [`crate::refit`]): at once for a small library, else on the worker, unless one
+    /// is already running (its result is topped up and re-fitted again when it lands).
+    fn start_refit(session: &mut Session, notes: &mut Notes) {
+        let settings = *session.gp.settings();
+        if session.gp.n_demos() <= INLINE_REFIT_MAX_DEMOS {
+            match crate::refit::refit(
+                session.gp.demonstrations(),
+                settings,
+                &AtomicBool::new(false),
+            ) {
+                Ok(Some(gp)) => session.gp = gp,
+                Ok(None) => {}
+                Err(e) => notes.warn(format!(
+                    "re-fitting the hyperparameters failed, the previous ones are kept: {e}"
+                )),
+            }
+        } else if session.refit.is_none() {
+            let demos = session.gp.demonstrations().to_vec();
+            session.refit = Some(Arc::new(BackgroundRefit::start(demos, settings)));
+        }
+    }
+
+    /// Swaps in a finished background re-fit, adding the demonstrations taught since
+    /// it started with the O(D²) append, and re-fits again if there were any.
+    fn finish_refit(&mut self, notes: &mut Notes) {
+        let Some(session) = self.session.as_mut() else {
+            return;
+        };
+        let Some(job) = &session.refit else {
+            return;
+        };
+        let Some(outcome) = job.try_take() else {
+            return;
+        };
+        let covers = job.covers();
+        session.refit = None;
+        match outcome {
+            Ok(mut gp) => {
+                let newer = session.gp.demonstrations()[covers..].to_vec();
+                for demo in &newer {
+                    if let Err(e) = gp.add(demo) {
+                        notes.warn(format!(
+                            "the re-fitted hyperparameters do not take every demonstration, the previous ones are kept: {e}"
+                        ));
+                        return;
+                    }
+                }
+                session.gp = gp;
+                if !newer.is_empty() {
+                    Self::start_refit(session, notes);
+                }
+                self.stale = true;
+                self.request_stale = true;
+            }
+            Err(e) => notes.warn(format!(
+                "re-fitting the hyperparameters failed, the previous ones are kept: {e}"
+            )),
+        }
+    }
+
+    /// Saves the GPs' library to `library_path` (merged with what other writers saved
+    /// there, whose demonstrations are adopted). A failure keeps every demonstration
+    /// in memory, clears `library_saved` and is retried with the next demonstration;
+    /// its message is returned.
+    fn save_library(&mut self, notes: &mut Notes) -> Option<String> {
+        let session = self.session.as_mut()?;
+        if self.parameters.library_path.is_empty() {
+            return None;
+        }
+        let path = Path::new(&self.parameters.library_path);
+        match Library::from_gp(&session.gp).save(path) {
+            Ok(saved) => {
+                self.outputs.library_saved = true;
+                let adopted = saved.from_disk.len();
+                for demo in saved.from_disk {
+                    if let Err(e) = session.gp.add(&demo) {
+                        notes.warn(format!(
+                            "a demonstration another writer saved to {} is not taken: {e}",
+                            path.display()
+                        ));
+                    }
+                }
+                if adopted > 0 {
+                    notes.event(format!(
+                        "{adopted} demonstrations another writer saved to {} adopted",
+                        path.display()
+                    ));
+                    self.outputs.n_demos = session.gp.n_demos() as i32;
+                    self.stale = true;
+                    self.request_stale = true;
+                }
+                None
+            }
+            Err(e) => {
+                self.outputs.library_saved = false;
+                Some(format!(
+                    "demonstration kept in memory, but saving the library {} failed (retried with the next demonstration): {e}",
+                    path.display()
+                ))
+            }
         }
     }
 
@@ -562,18 +787,32 @@ impl Learner {
         }
         let [w, x, y, z] = self.inputs.goal_orientation;
         let quaternion = Quaternion::new(w, x, y, z);
-        if quaternion.norm().is_nan() || quaternion.norm() <= 1e-6 {
+        // An overflowing norm (components near f64::MAX) is as unusable as a zero one.
+        let norm = quaternion.norm();
+        if !(norm.is_finite() && norm > 1e-6) {
             let message = format!(
-                "goal orientation ({w}, {x}, {y}, {z}) is not a rotation quaternion; movement not started"
+                "goal orientation ({w}, {x}, {y}, {z}) is not a rotation quaternion (norm {norm}); movement not started"
             );
             self.raise(Event::InvalidGoalOrientation, message, notes);
             return;
         }
         let goal_orientation = UnitQuaternion::from_quaternion(quaternion);
+        let Some(session) = self.session.as_ref() else {
+            return;
+        };
+        let limits = session.arm.limits().to_vec();
+        let beyond = joints_beyond(&self.inputs.q_meas, &limits);
+        if !beyond.is_empty() {
+            let message = format!(
+                "q_meas is beyond the limits of joints {beyond:?} by more than {JOINT_LIMIT_TOLERANCE} rad; movement not started, arm held"
+            );
+            self.raise(Event::JointsOutOfLimits, message, notes);
+            return;
+        }
         let Some(session) = self.session.as_mut() else {
             return;
         };
-        let rest = self.inputs.q_meas;
+        let rest = clamp_to(self.inputs.q_meas, &limits);
         let target = Isometry3::from_parts(Translation3::from(goal), goal_orientation);
         let reach = session.reach_ik.solve(&session.arm, &target, &rest, &rest);
         if !reach.converged {
@@ -609,6 +848,8 @@ impl Learner {
         self.outputs.request_demo = false;
         self.outputs.executing = true;
         self.outputs.phase = 0.0;
+        // The movement starts from the measured posture, inside the joint limits (a
+        // q_meas further out was refused above), so the IK never has to jump back in.
         self.outputs.q_ref = rest;
         self.movement = Some(Movement {
             plan,
@@ -668,11 +909,13 @@ impl Learner {
         });
         let settled = solution.converged || elapsed >= plan.duration + SETTLE_TIME;
         let finished = tau >= 1.0 && movement.rollout.finished() && settled;
-        let q: [f64; N_JOINTS] = solution
-            .q
-            .as_slice()
-            .try_into()
-            .unwrap_or(self.outputs.q_ref);
+        // The speed bound holds whatever the IK or the inputs did.
+        let cap = MAX_JOINT_SPEED * step;
+        let previous = self.outputs.q_ref;
+        let q: [f64; N_JOINTS] = std::array::from_fn(|j| {
+            let wanted = solution.q.get(j).copied().unwrap_or(previous[j]);
+            previous[j] + (wanted - previous[j]).clamp(-cap, cap)
+        });
         self.outputs.ik_residual = solution.position_error;
         self.outputs.phase = tau;
         self.set_reference(q, &target);
@@ -732,6 +975,7 @@ impl Model for Learner {
             inputs: Inputs::default(),
             outputs: Outputs {
                 candidate_u: vec![0.0; MAX_CANDIDATES],
+                library_saved: true,
                 ..Outputs::default()
             },
             session: None,
@@ -772,6 +1016,8 @@ impl Model for Learner {
             return Err(Failure::error("the learner is not initialised"));
         };
         let hand = session.arm.forward(&self.inputs.q_meas);
+        let held = clamp_to(self.inputs.q_meas, session.arm.limits());
+        self.finish_refit(notes);
         if self.stale {
             self.refresh();
         }
@@ -781,7 +1027,7 @@ impl Model for Learner {
                 self.outputs.executing = false;
                 notes.event("teaching started: the running movement is abandoned");
             }
-            self.record(time, &hand);
+            self.record(time, &hand, notes);
         } else if self.last_teach {
             self.finish_recording(notes);
             if self.stale {
@@ -799,7 +1045,7 @@ impl Model for Learner {
         self.last_teach = teach;
         self.last_execute = execute;
         if teach {
-            self.set_reference(self.inputs.q_meas, &hand);
+            self.set_reference(held, &hand);
         } else if self.movement.is_some() {
             self.advance_movement(time + step, step, notes);
         }
@@ -857,6 +1103,7 @@ impl Model for Learner {
             Var::RequestDemo => self.outputs.request_demo,
             Var::Executing => self.outputs.executing,
             Var::AllConfident => self.outputs.all_confident,
+            Var::LibrarySaved => self.outputs.library_saved,
             _ => false,
         }
     }
@@ -869,45 +1116,35 @@ impl Model for Learner {
         }
     }
 
+    /// Every value goes through [`limits::check_parameters`] / [`limits::check_inputs`]:
+    /// the values a setter would leave are checked as a whole, and a refused value
+    /// leaves the old one.
     fn set_real(&mut self, id: Var, value: f64) -> Result<(), Failure> {
-        let p = &mut self.parameters;
+        let (mut p, mut i) = (self.parameters.clone(), self.inputs.clone());
         match id {
-            Var::UTrig => check_positive(value).map(|()| p.u_trig = value)?,
-            Var::Duration => check_positive(value).map(|()| p.duration = value)?,
-            Var::DmpAlphaY => check_positive(value).map(|()| p.dmp.alpha_y = value)?,
-            Var::DmpBetaY => check_positive(value).map(|()| p.dmp.beta_y = value)?,
-            Var::DmpAlphaZ => check_positive(value).map(|()| p.dmp.alpha_z = value)?,
-            Var::GpLengthScale(a) => {
-                check_positive(value).map(|()| p.gp.initial.length_scales[a] = value)?
-            }
-            Var::GpSignalStd => check_positive(value).map(|()| p.gp.initial.signal_std = value)?,
-            Var::GpNoiseStd => check_positive(value).map(|()| p.gp.initial.noise_std = value)?,
-            Var::Candidate(k, a) => check_coordinate(value).map(|()| p.candidates[k][a] = value)?,
-            Var::GoalPosition(a) => {
-                check_coordinate(value).map(|()| self.inputs.goal_position[a] = value)?
-            }
-            Var::GoalOrientation(c) => {
-                if !value.is_finite() {
-                    return Err(Failure::error(format!(
-                        "{value} is not a finite quaternion component"
-                    )));
-                }
-                self.inputs.goal_orientation[c] = value;
-            }
-            Var::QMeas(j) => {
-                if !value.is_finite() {
-                    return Err(Failure::error(format!(
-                        "{value} rad is not a finite joint position"
-                    )));
-                }
-                self.inputs.q_meas[j] = value;
-                self.initial_stale = true;
-                return Ok(());
-            }
+            Var::UTrig => p.u_trig = value,
+            Var::Duration => p.duration = value,
+            Var::DmpAlphaY => p.dmp.alpha_y = value,
+            Var::DmpBetaY => p.dmp.beta_y = value,
+            Var::DmpAlphaZ => p.dmp.alpha_z = value,
+            Var::GpLengthScale(a) => p.gp.initial.length_scales[a] = value,
+            Var::GpSignalStd => p.gp.initial.signal_std = value,
+            Var::GpNoiseStd => p.gp.initial.noise_std = value,
+            Var::Candidate(k, a) => p.candidates[k][a] = value,
+            Var::GoalPosition(a) => i.goal_position[a] = value,
+            Var::GoalOrientation(c) => i.goal_orientation[c] = value,
+            Var::QMeas(j) => i.q_meas[j] = value,
             _ => return Err(Failure::error("not a settable Real")),
         }
-        self.stale = true;
+        limits::check_parameters(&p)
+            .and_then(|()| limits::check_inputs(&i))
+            .map_err(refused)?;
+        (self.parameters, self.inputs) = (p, i);
         self.initial_stale = true;
+        if matches!(id, Var::QMeas(_)) {
+            return Ok(());
+        }
+        self.stale = true;
         self.request_stale |= matches!(id, Var::Candidate(..) | Var::UTrig);
         self.session_stale |= matches!(
             id,
@@ -917,10 +1154,10 @@ impl Model for Learner {
     }
 
     fn set_integer(&mut self, id: Var, value: i32) -> Result<(), Failure> {
-        let p = &mut self.parameters;
+        let mut p = self.parameters.clone();
         match id {
-            Var::NSamples => p.n_samples = check_count(value, 2, 10_000)?,
-            Var::DmpNBasis => p.dmp.n_basis = check_count(value, 1, 1_000)?,
+            Var::NSamples => p.n_samples = count(value),
+            Var::DmpNBasis => p.dmp.n_basis = count(value),
             Var::GpTreatment => {
                 p.gp.treatment = AmplitudeTreatment::from_code(value).ok_or_else(|| {
                     Failure::error(format!(
@@ -928,18 +1165,17 @@ impl Model for Learner {
                     ))
                 })?
             }
-            Var::Policy => {
-                RequestPolicy::try_from(value).map_err(|e| Failure::error(e.to_string()))?;
-                p.policy = value;
-            }
-            Var::Seed => {
-                p.seed = value;
-                if let Some(session) = self.session.as_mut() {
-                    session.rng = ChaCha8Rng::seed_from_u64(value as u64);
-                }
-            }
-            Var::CandidatesN => p.candidates_n = check_count(value, 0, MAX_CANDIDATES as i32)?,
+            Var::Policy => p.policy = value,
+            Var::Seed => p.seed = value,
+            Var::CandidatesN => p.candidates_n = count(value),
             _ => return Err(Failure::error("not a settable Integer")),
+        }
+        limits::check_parameters(&p).map_err(refused)?;
+        self.parameters = p;
+        if id == Var::Seed
+            && let Some(session) = self.session.as_mut()
+        {
+            session.rng = ChaCha8Rng::seed_from_u64(value as u64);
         }
         self.stale = true;
         self.request_stale = true;
@@ -964,8 +1200,16 @@ impl Model for Learner {
 
     fn set_string(&mut self, id: Var, value: &str) -> Result<(), Failure> {
         match id {
-            Var::LibraryPath => self.parameters.library_path = value.to_owned(),
-            Var::RobotDescription => self.parameters.robot_description = value.to_owned(),
+            Var::LibraryPath => {
+                limits::check_range("library_path", value.len(), 0, limits::MAX_PATH_BYTES)
+                    .map_err(refused)?;
+                self.parameters.library_path = value.to_owned();
+            }
+            Var::RobotDescription => {
+                limits::check_range("robot_description", value.len(), 0, limits::MAX_PATH_BYTES)
+                    .map_err(refused)?;
+                self.parameters.robot_description = value.to_owned();
+            }
             _ => return Err(Failure::error("not a settable String")),
         }
         self.session_stale = true;
@@ -973,11 +1217,22 @@ impl Model for Learner {
         Ok(())
     }
 
+    /// A running background re-fit is waited for and its hyperparameters written, so
+    /// the state does not depend on when the worker finishes (the instance swaps the
+    /// same result in at its next step).
     fn to_bytes(&self) -> Result<Vec<u8>, Failure> {
-        let session = self.session.as_ref().map(|s| SessionSnapshot {
-            library: Library::from_gp(&s.gp).to_bytes(),
-            rng_seed: s.rng.get_seed(),
-            rng_word_pos: s.rng.get_word_pos(),
+        let mut refitted = false;
+        let session = self.session.as_ref().map(|s| {
+            let mut library = Library::from_gp(&s.gp);
+            if let Some(kernel) = s.refit.as_ref().and_then(|job| job.wait_for_kernel()) {
+                library = library.with_kernel(kernel);
+                refitted = true;
+            }
+            SessionSnapshot {
+                library: library.to_bytes(),
+                rng_seed: s.rng.get_seed(),
+                rng_word_pos: s.rng.get_word_pos(),
+            }
         });
         let snapshot = Snapshot {
             parameters: self.parameters.clone(),
@@ -985,8 +1240,8 @@ impl Model for Learner {
             outputs: self.outputs.clone(),
             last_execute: self.last_execute,
             last_teach: self.last_teach,
-            stale: self.stale,
-            request_stale: self.request_stale,
+            stale: self.stale || refitted,
+            request_stale: self.request_stale || refitted,
             session_stale: self.session_stale,
             initial_stale: self.initial_stale,
             recording: self.recording.clone(),
@@ -997,9 +1252,20 @@ impl Model for Learner {
             .map_err(|e| Failure::error(format!("cannot serialize the state: {e}")))
     }
 
+    /// The state is validated like a library file and the parameters (see
+    /// [`Snapshot::validate`]) before anything is built from it.
     fn restore(&self, bytes: &[u8]) -> Result<Self, Failure> {
         let snapshot: Snapshot = serde_json::from_slice(bytes)
             .map_err(|e| Failure::error(format!("not a serialized state: {e}")))?;
+        let library = snapshot
+            .session
+            .as_ref()
+            .map(|saved| Library::from_bytes(&saved.library))
+            .transpose()
+            .map_err(|e| Failure::error(format!("the serialized library is unusable: {e}")))?;
+        snapshot
+            .validate(library.as_ref())
+            .map_err(|e| Failure::error(format!("the serialized state is invalid: {e}")))?;
         let mut learner = Self {
             table: Arc::clone(&self.table),
             resources: self.resources.clone(),
@@ -1016,9 +1282,9 @@ impl Model for Learner {
             session_stale: snapshot.session_stale,
             initial_stale: snapshot.initial_stale,
         };
-        if let Some(saved) = snapshot.session {
-            let gp = Library::from_bytes(&saved.library)
-                .and_then(|library| library.to_gp())
+        if let (Some(saved), Some(library)) = (snapshot.session, library) {
+            let gp = library
+                .to_gp()
                 .map_err(|e| Failure::error(format!("the serialized library is unusable: {e}")))?;
             let arm = learner.load_arm()?;
             if let Some(plan) = snapshot.movement {
@@ -1037,6 +1303,7 @@ impl Model for Learner {
                 reach_ik: IkSolver::new(IkSettings::default()),
                 gp,
                 rng,
+                refit: None,
             });
         }
         Ok(learner)
@@ -1303,6 +1570,224 @@ mod tests {
             Event::InvalidGoalOrientation.code()
         );
         assert_eq!(learner.get_integer(Var::EventCount), 2);
+    }
+
+    /// Teaches one reach with N samples and executes it at its own goal; returns the
+    /// distance (m) between x_ref and the goal when the movement has ended.
+    fn end_error(n_samples: usize) -> f64 {
+        let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
+        let mut learner = Learner::instantiate(Some(&resources)).unwrap();
+        learner
+            .set_integer(Var::NSamples, n_samples as i32)
+            .unwrap();
+        learner.set_real(Var::UTrig, 10.0).unwrap();
+        for (j, q) in Q_HOME.iter().enumerate() {
+            learner.set_real(Var::QMeas(j), *q).unwrap();
+        }
+        learner.exit_initialization(&mut Notes::default()).unwrap();
+        let mut time = 0.0;
+        teach(&mut learner, &mut time, &Q_REACH);
+        let goal = learner.session.as_ref().unwrap().arm.forward(&Q_REACH);
+        for (a, x) in goal.translation.vector.iter().enumerate() {
+            learner.set_real(Var::GoalPosition(a), *x).unwrap();
+        }
+        let q = goal.rotation;
+        for (c, v) in [q.w, q.i, q.j, q.k].iter().enumerate() {
+            learner.set_real(Var::GoalOrientation(c), *v).unwrap();
+        }
+        for (j, q) in Q_HOME.iter().enumerate() {
+            learner.set_real(Var::QMeas(j), *q).unwrap();
+        }
+        learner.set_boolean(Var::Execute, true).unwrap();
+        step(&mut learner, &mut time);
+        assert!(
+            learner.outputs.executing,
+            "N = {n_samples}: the movement started"
+        );
+        for _ in 0..1000 {
+            if !learner.outputs.executing {
+                break;
+            }
+            step(&mut learner, &mut time);
+        }
+        assert!(
+            !learner.outputs.executing,
+            "N = {n_samples}: the movement ended"
+        );
+        (Vector3::from(learner.outputs.x_ref_position) - goal.translation.vector).norm()
+    }
+
+    #[test]
+    fn from_the_minimum_n_samples_a_movement_ends_on_its_goal() {
+        for n in [limits::MIN_N_SAMPLES, 10, 100] {
+            let error = end_error(n);
+            assert!(
+                error < 0.05e-3,
+                "N = {n}: {:.4} mm from the goal",
+                error * 1e3
+            );
+        }
+        let (mut learner, _) = initialised();
+        learner.reset().unwrap();
+        let below = limits::MIN_N_SAMPLES as i32 - 1;
+        assert!(learner.set_integer(Var::NSamples, below).is_err());
+        assert_eq!(
+            learner.get_integer(Var::NSamples),
+            Parameters::default().n_samples as i32
+        );
+    }
+
+    #[test]
+    fn q_meas_beyond_the_limits_is_refused_and_q_ref_keeps_its_speed_bound() {
+        let (mut learner, mut time) = initialised();
+        let limits = learner.session.as_ref().unwrap().arm.limits().to_vec();
+        // A demonstration that passes 0.5 rad beyond joint 1's upper limit is rejected.
+        let mut beyond = Q_REACH;
+        beyond[1] = limits[1].1 + 0.5;
+        teach(&mut learner, &mut time, &beyond);
+        assert_eq!(learner.get_integer(Var::NDemos), 0);
+        assert_eq!(learner.outputs.event, Event::JointsOutOfLimits.code());
+        // Execute from beyond a limit is refused with the arm held.
+        teach(&mut learner, &mut time, &Q_REACH);
+        learner.set_real(Var::UTrig, 10.0).unwrap();
+        learner.set_real(Var::QMeas(1), limits[1].1 + 0.5).unwrap();
+        let count = learner.outputs.event_count;
+        learner.set_boolean(Var::Execute, true).unwrap();
+        step(&mut learner, &mut time);
+        assert!(!learner.outputs.executing);
+        assert_eq!(learner.outputs.event, Event::JointsOutOfLimits.code());
+        assert_eq!(learner.outputs.event_count, count + 1);
+        // Just inside the tolerance the movement starts, and q_ref never moves faster
+        // than the bound, whatever q_meas does meanwhile.
+        learner.set_boolean(Var::Execute, false).unwrap();
+        step(&mut learner, &mut time);
+        learner
+            .set_real(
+                Var::QMeas(1),
+                limits[1].1 + 0.5 * limits::JOINT_LIMIT_TOLERANCE,
+            )
+            .unwrap();
+        learner.set_boolean(Var::Execute, true).unwrap();
+        step(&mut learner, &mut time);
+        assert!(learner.outputs.executing);
+        let mut previous = learner.outputs.q_ref;
+        assert!(
+            previous[1] <= limits[1].1,
+            "the start is clamped into the limits"
+        );
+        for k in 0..100 {
+            learner
+                .set_real(Var::QMeas(k % 7), if k % 2 == 0 { 2.0 } else { -2.0 })
+                .unwrap();
+            step(&mut learner, &mut time);
+            let q = learner.outputs.q_ref;
+            for j in 0..N_JOINTS {
+                assert!(
+                    (q[j] - previous[j]).abs() <= MAX_JOINT_SPEED * H + 1e-12,
+                    "joint {j} jumped {} rad",
+                    q[j] - previous[j]
+                );
+            }
+            previous = q;
+        }
+        assert!(learner.set_real(Var::QMeas(0), 1e300).is_err());
+    }
+
+    #[test]
+    fn a_crafted_state_is_refused_before_anything_is_allocated() {
+        let (mut learner, mut time) = initialised();
+        teach(&mut learner, &mut time, &Q_REACH);
+        let bytes = learner.to_bytes().unwrap();
+        let mut state: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+        let mut library: serde_json::Value = serde_json::from_slice(
+            &serde_json::from_value::<Vec<u8>>(state["session"]["library"].clone()).unwrap(),
+        )
+        .unwrap();
+        library["demonstrations"] = serde_json::json!([]);
+        library["n_samples"] = serde_json::json!(2_000_000_000_000_000_000u64);
+        state["session"]["library"] =
+            serde_json::to_value(serde_json::to_vec(&library).unwrap()).unwrap();
+        let Err(err) = learner.restore(&serde_json::to_vec(&state).unwrap()) else {
+            panic!("the crafted state was accepted");
+        };
+        assert!(err.message.contains("n_samples"), "{err:?}");
+        let crafted: [(&str, serde_json::Value); 4] = [
+            (
+                "/parameters/n_samples",
+                serde_json::json!(1_000_000_000_000u64),
+            ),
+            ("/parameters/dmp/n_basis", serde_json::json!(1_000_000_000)),
+            ("/outputs/candidate_u", serde_json::json!([])),
+            ("/parameters/duration", serde_json::json!(1e-300)),
+        ];
+        for (pointer, value) in crafted {
+            let mut state: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+            *state.pointer_mut(pointer).unwrap() = value;
+            let Err(err) = learner.restore(&serde_json::to_vec(&state).unwrap()) else {
+                panic!("{pointer}: the crafted state was accepted");
+            };
+            assert!(err.message.contains("invalid"), "{pointer}: {err:?}");
+        }
+    }
+
+    #[test]
+    fn a_state_taken_during_a_background_refit_carries_its_result() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("library.json");
+        let mut library = Library::new(100, GpSettings::default()).unwrap();
+        let start = Vector3::new(0.3, 0.0, 0.4);
+        for k in 0..crate::refit::INLINE_REFIT_MAX_DEMOS + 5 {
+            let goal = Vector3::new(0.35 + 0.006 * k as f64, 0.2 - 0.008 * k as f64, 0.2);
+            let positions = (0..100)
+                .map(|i| start + (goal - start) * (i as f64 / 99.0))
+                .collect();
+            library
+                .push(Demonstration::from_resampled(positions, UnitQuaternion::identity()).unwrap())
+                .unwrap();
+        }
+        library.save(&path).unwrap();
+        let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
+        let mut learner = Learner::instantiate(Some(&resources)).unwrap();
+        learner
+            .set_string(Var::LibraryPath, path.to_str().unwrap())
+            .unwrap();
+        for (j, q) in Q_HOME.iter().enumerate() {
+            learner.set_real(Var::QMeas(j), *q).unwrap();
+        }
+        learner.exit_initialization(&mut Notes::default()).unwrap();
+        let mut time = 0.0;
+        teach(&mut learner, &mut time, &Q_REACH);
+        let session = learner.session.as_ref().unwrap();
+        assert!(
+            session.refit.is_some(),
+            "above the inline bound the re-fit runs on the worker"
+        );
+        let before = session.gp.kernel();
+        let restored = learner.restore(&learner.to_bytes().unwrap()).unwrap();
+        let refitted = restored.session.as_ref().unwrap().gp.kernel();
+        assert_ne!(
+            refitted, before,
+            "the state carries the re-fitted hyperparameters"
+        );
+        for _ in 0..10_000 {
+            step(&mut learner, &mut time);
+            if learner.session.as_ref().unwrap().refit.is_none() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        let session = learner.session.as_ref().unwrap();
+        assert_eq!(
+            session.gp.kernel(),
+            refitted,
+            "the instance swapped the same result in"
+        );
+        let goal = [Vector3::new(0.5, 0.0, 0.3)];
+        let (a, b) = (
+            session.gp.uncertainties(&goal)[0],
+            restored.session.as_ref().unwrap().gp.uncertainties(&goal)[0],
+        );
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
     }
 
     #[test]

@@ -65,6 +65,7 @@ pub enum Var {
     /// Code of the latest [`Event`].
     Event,
     EventCount,
+    LibrarySaved,
 }
 
 pub type Variable = ScalarVariable<Var>;
@@ -494,6 +495,13 @@ pub fn table() -> Vec<Variable> {
         ValueType::Integer,
         None,
         "Events so far: rises by one with every refused command or rejected demonstration".into(),
+    );
+    t.output(
+        Var::LibrarySaved,
+        "library_saved".into(),
+        ValueType::Boolean,
+        None,
+        "Every demonstration in memory is saved in library_path (true when library_path is empty); false after a failed save until the next successful one".into(),
     );
     t.0
 }

@@ -224,8 +224,13 @@ impl<M: Model> Instance<M> {
         match self.model.do_step(self.time, step, &mut notes) {
             Ok(()) => {
                 self.time = current_time + step;
+                let status = if notes.side_effect_failed {
+                    fmi2Warning
+                } else {
+                    fmi2OK
+                };
                 self.report(F, notes);
-                fmi2OK
+                status
             }
             Err(failure) => {
                 // The time stays at the step's start: fmi2Discard from fmi2DoStep means

@@ -160,10 +160,18 @@ impl LogCategory {
 /// logged with status `fmi2Warning`, but a call that completed still returns `fmi2OK`:
 /// engines treat `fmi2Warning` from `fmi2DoStep` as a failed step, and every message
 /// carries its own status through the logger callback (FMI 2.0 §2.1.5).
+///
+/// The one exception is [`Notes::side_effect_failed`]: the step was computed, but
+/// something it had to do besides (saving what was learned) did not happen. That step
+/// returns `fmi2Warning` — "things are not quite right, but the computation can
+/// continue" (FMI 2.0 §2.1.3) — because `fmi2Discard` would claim the step was not
+/// computed and `fmi2Error` would end the instance that holds the unsaved data.
 #[derive(Debug, Default)]
 pub struct Notes {
     pub warnings: Vec<String>,
     pub events: Vec<String>,
+    /// The call completed, but one of its side effects failed: `fmi2Warning`.
+    pub side_effect_failed: bool,
 }
 
 impl Notes {
