@@ -651,8 +651,8 @@ impl Learner {
             context.z
         ));
         if let Some(message) = save_failure {
-            notes.side_effect_failed = true;
-            self.raise(Event::LibrarySaveFailed, message, notes);
+            let line = self.record_event(Event::LibrarySaveFailed, &message);
+            notes.error(line);
         }
     }
 
@@ -760,15 +760,17 @@ impl Learner {
         }
     }
 
-    /// Records an event in the `event`/`event_count` outputs and logs it as a warning.
-    fn raise(&mut self, event: Event, message: String, notes: &mut Notes) {
+    /// Records an event in the `event`/`event_count` outputs; returns its log line.
+    fn record_event(&mut self, event: Event, message: &str) -> String {
         self.outputs.event = event.code();
         self.outputs.event_count = self.outputs.event_count.wrapping_add(1);
-        notes.warn(format!(
-            "event {} ({}): {message}",
-            event.code(),
-            event.name()
-        ));
+        format!("event {} ({}): {message}", event.code(), event.name())
+    }
+
+    /// Records an event and logs it as a warning.
+    fn raise(&mut self, event: Event, message: String, notes: &mut Notes) {
+        let line = self.record_event(event, &message);
+        notes.warn(line);
     }
 
     /// The rising edge of `execute` at communication point `time` (Algorithm 1,
@@ -995,6 +997,21 @@ impl Model for Learner {
         *self = Self::instantiate(self.resources.as_deref())?;
         self.table = table;
         Ok(())
+    }
+
+    /// A library that could not be saved is tried once more; if it still fails, the
+    /// demonstrations only in memory are lost with the instance, and the master hears
+    /// it as `fmi2Error` from `fmi2Terminate` (steps kept answering `fmi2OK`).
+    fn terminate(&mut self, notes: &mut Notes) -> Result<(), Failure> {
+        if self.outputs.library_saved {
+            return Ok(());
+        }
+        match self.save_library(notes) {
+            None => Ok(()),
+            Some(message) => Err(Failure::error(format!(
+                "{message}; the demonstrations not in the file are lost when the instance is freed"
+            ))),
+        }
     }
 
     fn update_initial_outputs(&mut self, notes: &mut Notes) -> Result<(), Failure> {

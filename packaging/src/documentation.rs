@@ -132,9 +132,9 @@ const POLICY: &str = r#"<h2>Status and event policy</h2>
 <p><code>fmi2DoStep</code> returns <code>fmi2OK</code> whenever the step was computed to
 its end. A command the learner refuses (a goal out of reach, a goal quaternion that is no
 rotation, <code>execute</code> while teaching) and a demonstration it rejects (too short,
-not moving, not finite) or cannot save do not fail the step: the arm is held, a line is
-logged (status <code>fmi2Warning</code>, category <code>logStatusWarning</code>) and the
-learner reports it in two outputs a master can read after every step:
+not moving, not finite) do not fail the step: the arm is held, a line is logged (status
+<code>fmi2Warning</code>, category <code>logStatusWarning</code>) and the learner reports
+it in two outputs a master can read after every step:
 <code>event</code>, the code of the latest event (NO_EVENT before the first), and
 <code>event_count</code>, which rises by one with every event, so a rise since the last
 step means that step refused something.</p>
@@ -143,6 +143,11 @@ FMI 2.0 §4.2.4 does not allow, an unknown value reference, a value that is not 
 out of range: the old value is kept) and an initialisation that cannot be done (no URDF,
 an unreadable library), which leaves the instance in the error state until
 <code>fmi2Reset</code>. <code>fmi2Fatal</code> answers an internal error (a caught panic).
+A demonstration that cannot be saved to <code>library_path</code> does not fail its step
+either: it is logged with status <code>fmi2Error</code> (category
+<code>logStatusError</code>), <code>library_saved</code> turns false, the demonstration
+stays in memory and is saved with the next one, and <code>fmi2Terminate</code> tries once
+more and answers <code>fmi2Error</code> if demonstrations would be lost with the instance.
 <code>fmi2Discard</code> is never returned by <code>fmi2DoStep</code>: it would mean that
 only part of the step was computed. Outputs change only inside <code>fmi2DoStep</code>,
 so no output depends directly on an input (<code>ModelStructure/Outputs</code> declare

@@ -110,10 +110,11 @@ def test_a_read_only_library_is_kept_and_the_failure_is_visible(make_slave, tmp_
         slave.set_q(Q_HOME + (Q_REACH - Q_HOME) * 0.6 * k / 50)
         slave.step()
     slave.set(teach=False)
-    # fmi2Warning (FMI 2.0 §2.1.3: the computation can continue): the step completed,
-    # its save did not. fmpy's doStep hides the status, so call the function itself.
-    assert slave.fmu.fmi2DoStep(slave.fmu.component, slave.time, 0.01, 1) == 1
+    # The step completed (fmi2OK, as engines need), its save did not: an error-status
+    # log line, the outputs, and fmi2Error from fmi2Terminate if it still fails then.
+    assert slave.fmu.fmi2DoStep(slave.fmu.component, slave.time, 0.01, 1) == 0
     slave.time += 0.01
+    assert any(s == 3 and "read-only" in m for s, _, m in slave.log), slave.log
     assert slave.get("n_demos") == 2, "the demonstration is kept in memory"
     assert not slave.get("library_saved")
     assert slave.get("event") == LIBRARY_SAVE_FAILED
@@ -125,6 +126,32 @@ def test_a_read_only_library_is_kept_and_the_failure_is_visible(make_slave, tmp_
     teach_one(slave, scale=0.8)
     assert slave.get("library_saved")
     assert demos_in(path) == 3
+
+
+def test_terminate_answers_error_while_demonstrations_are_only_in_memory(make_slave, tmp_path):
+    path = tmp_path / "skills.json"
+    first = make_slave().instantiate().initialize(library_path=str(path))
+    first.set_q(Q_HOME)
+    teach_one(first)
+    first.free()
+    path.chmod(0o444)
+    slave = make_slave().instantiate().initialize(library_path=str(path))
+    slave.set_q(Q_HOME)
+    teach_one(slave, scale=0.8)
+    assert not slave.get("library_saved")
+    with pytest.raises(FMICallException) as refused:
+        slave.fmu.fmi2Terminate(slave.fmu.component)
+    assert refused.value.status == 3, "fmi2Error"
+    assert any("lost when the instance is freed" in m for _, _, m in slave.log), slave.log
+    # Once the file is writable, terminate saves what was only in memory.
+    path.chmod(0o644)
+    again = make_slave().instantiate().initialize(library_path=str(path))
+    again.set_q(Q_HOME)
+    path.chmod(0o444)
+    teach_one(again, scale=0.7)
+    path.chmod(0o644)
+    assert again.fmu.fmi2Terminate(again.fmu.component) == 0
+    assert demos_in(path) == 2
 
 
 def test_two_instances_on_one_library_lose_no_demonstration(make_slave, tmp_path):

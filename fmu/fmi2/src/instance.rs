@@ -139,6 +139,13 @@ impl<M: Model> Instance<M> {
                 &format!("{function}: {warning}"),
             );
         }
+        for error in &notes.errors {
+            self.logger.log(
+                fmi2Error,
+                LogCategory::StatusError,
+                &format!("{function}: {error}"),
+            );
+        }
     }
 
     /// Logs a failed model call; an error moves the instance to the error state.
@@ -224,13 +231,8 @@ impl<M: Model> Instance<M> {
         match self.model.do_step(self.time, step, &mut notes) {
             Ok(()) => {
                 self.time = current_time + step;
-                let status = if notes.side_effect_failed {
-                    fmi2Warning
-                } else {
-                    fmi2OK
-                };
                 self.report(F, notes);
-                status
+                fmi2OK
             }
             Err(failure) => {
                 // The time stays at the step's start: fmi2Discard from fmi2DoStep means
@@ -243,13 +245,20 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn terminate(&mut self) -> fmi2Status {
-        if let Err(status) =
-            self.check_phase("fmi2Terminate", &[Phase::StepComplete, Phase::StepFailed])
-        {
+        const F: &str = "fmi2Terminate";
+        if let Err(status) = self.check_phase(F, &[Phase::StepComplete, Phase::StepFailed]) {
             return status;
         }
-        self.phase = Phase::Terminated;
-        fmi2OK
+        let mut notes = Notes::default();
+        let terminated = self.model.terminate(&mut notes);
+        self.report(F, notes);
+        match terminated {
+            Ok(()) => {
+                self.phase = Phase::Terminated;
+                fmi2OK
+            }
+            Err(failure) => self.fail(F, &failure, true),
+        }
     }
 
     pub fn reset(&mut self) -> fmi2Status {

@@ -161,17 +161,16 @@ impl LogCategory {
 /// engines treat `fmi2Warning` from `fmi2DoStep` as a failed step, and every message
 /// carries its own status through the logger callback (FMI 2.0 §2.1.5).
 ///
-/// The one exception is [`Notes::side_effect_failed`]: the step was computed, but
-/// something it had to do besides (saving what was learned) did not happen. That step
-/// returns `fmi2Warning` — "things are not quite right, but the computation can
-/// continue" (FMI 2.0 §2.1.3) — because `fmi2Discard` would claim the step was not
-/// computed and `fmi2Error` would end the instance that holds the unsaved data.
+/// A side effect of a completed call that failed (saving what was learned) is an
+/// [`Notes::errors`] line: logged with status `fmi2Error`, category `logStatusError`,
+/// while the call still returns `fmi2OK` — `fmi2Discard` would claim the step was not
+/// computed (FMI 2.0 §4.2.3), and `fmi2Error` would end the instance that holds the
+/// unsaved data. The model answers for it again at [`Model::terminate`].
 #[derive(Debug, Default)]
 pub struct Notes {
     pub warnings: Vec<String>,
     pub events: Vec<String>,
-    /// The call completed, but one of its side effects failed: `fmi2Warning`.
-    pub side_effect_failed: bool,
+    pub errors: Vec<String>,
 }
 
 impl Notes {
@@ -180,6 +179,9 @@ impl Notes {
     }
     pub fn event(&mut self, message: impl Into<String>) {
         self.events.push(message.into());
+    }
+    pub fn error(&mut self, message: impl Into<String>) {
+        self.errors.push(message.into());
     }
 }
 
@@ -232,6 +234,12 @@ pub trait Model: Sized + Send + Clone {
     /// are the values they will have at `fmi2ExitInitializationMode`, computed from the
     /// parameters and inputs set so far (FMI 2.0 §2.2.8, InitialUnknowns; §4.2.4).
     fn update_initial_outputs(&mut self, notes: &mut Notes) -> Result<(), Failure>;
+
+    /// Called by `fmi2Terminate`: the last chance to finish what the model owes (a
+    /// failure answers `fmi2Error`, so the master learns of it before freeing).
+    fn terminate(&mut self, _notes: &mut Notes) -> Result<(), Failure> {
+        Ok(())
+    }
 
     /// Called by `fmi2ExitInitializationMode`: parameters are final.
     fn exit_initialization(&mut self, notes: &mut Notes) -> Result<(), Failure>;
