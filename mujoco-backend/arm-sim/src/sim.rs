@@ -353,7 +353,7 @@ mod tests {
     use super::*;
 
     fn free_scene() -> std::path::PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/scenes/free.xml")
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/scenes/free.xml")
     }
 
     fn run(sim: &mut ArmSim, steps: usize) -> JointVector {

@@ -15,7 +15,7 @@ use gpdmp_arm_sim::sim::{ArmSim, JointVector};
 const H: f64 = 0.01;
 
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 fn import() -> Fmi2Import {
