@@ -2,6 +2,15 @@
 //! points uniformly in normalised time (paper, Sec. 3.1: `x_{1:N}`), with its context
 //! (the final position, the GP input `x*`) and the final hand orientation (the
 //! paper's footnote 1: orientations are interpolated, not learned).
+//!
+//! A recording made by a person (or a simulated one) has idle time at both ends: the
+//! hand rests before it moves, and the teacher pauses before releasing `teach`. The
+//! paper resamples "uniformly in time" (Sec. 3.1) and compares trajectories at equal
+//! normalised time, so a pause of a few tenths of a second would shift every sample
+//! of the time base. [`Demonstration::resample_moving`] therefore first trims the
+//! stationary head and tail ([`moving_span`]), with the speed threshold given as a
+//! fraction of the recording's own peak speed, so that it means the same for a
+//! tabletop task and for a reach across a room.
 
 use nalgebra::{UnitQuaternion, Vector3};
 use thiserror::Error;
@@ -10,6 +19,13 @@ use thiserror::Error;
 /// which the hand moved less than this is a mistake (the button was pressed twice),
 /// not a reaching movement, and would teach the GP a trajectory that goes nowhere.
 pub const MIN_PATH_LENGTH: f64 = 0.01;
+
+/// Default of the trim threshold (FMU parameter `demo.trim_speed`): samples at the
+/// head and tail slower than 2 % of the recording's peak speed are idle. A
+/// minimum-jerk reach (speed `∝ 16τ²(1 − τ)²` of its peak) is below it only for the
+/// first and last 3.6 % of its duration, where it has covered 0.05 % of its path, so
+/// the movement itself is kept while a hold is removed.
+pub const DEFAULT_TRIM_SPEED: f64 = 0.02;
 
 /// Why a recorded trajectory cannot become a demonstration.
 #[derive(Debug, Error, PartialEq)]
@@ -34,6 +50,58 @@ pub enum DemonstrationError {
         "the hand moved only {path_length:.4} m along the demonstration, less than the minimum {MIN_PATH_LENGTH} m"
     )]
     HandDidNotMove { path_length: f64 },
+    #[error("the trim threshold must be a fraction of the peak speed in [0, 1), got {0}")]
+    BadTrimSpeed(f64),
+}
+
+/// The recording's samples in [`moving_span`], with the first and last positions
+/// replaced by the recording's own first and last ones: the time base is the
+/// movement's, while the start (the prior mean's anchor) and the end (the context,
+/// where the hand came to rest) stay exactly what was recorded. The replaced samples
+/// differ from the kept ones by the little the hand crept while slower than the
+/// threshold.
+pub fn trim_idle(
+    times: &[f64],
+    positions: &[Vector3<f64>],
+    trim_speed: f64,
+) -> (Vec<f64>, Vec<Vector3<f64>>) {
+    let span = moving_span(times, positions, trim_speed);
+    let mut kept = positions[span.clone()].to_vec();
+    if let (Some(first), Some(last), n @ 1..) = (positions.first(), positions.last(), kept.len()) {
+        kept[0] = *first;
+        kept[n - 1] = *last;
+    }
+    (times[span].to_vec(), kept)
+}
+
+/// The samples of a recording between the first and the last moment the hand moves:
+/// the range `first..=last` such that the segment leaving `first` and the segment
+/// arriving at `last` are faster than `trim_speed` times the peak segment speed, and
+/// every segment before or after is not. `trim_speed = 0` keeps everything; a
+/// recording in which nothing moves is kept whole (it is then rejected as
+/// [`DemonstrationError::HandDidNotMove`]). The inputs must be valid (finite,
+/// strictly increasing times), as [`Demonstration::resample_moving`] checks.
+pub fn moving_span(
+    times: &[f64],
+    positions: &[Vector3<f64>],
+    trim_speed: f64,
+) -> std::ops::RangeInclusive<usize> {
+    let whole = 0..=times.len().saturating_sub(1);
+    if trim_speed <= 0.0 || times.len() < 2 {
+        return whole;
+    }
+    let speeds: Vec<f64> = (1..times.len())
+        .map(|k| (positions[k] - positions[k - 1]).norm() / (times[k] - times[k - 1]))
+        .collect();
+    let threshold = trim_speed * speeds.iter().copied().fold(0.0, f64::max);
+    let moving = |v: &f64| *v > threshold;
+    match (
+        speeds.iter().position(moving),
+        speeds.iter().rposition(moving),
+    ) {
+        (Some(first), Some(last)) if threshold > 0.0 => first..=last + 1,
+        _ => whole,
+    }
 }
 
 /// A demonstrated reaching movement, `n_samples` positions uniform in normalised time.
@@ -54,32 +122,7 @@ impl Demonstration {
         final_orientation: UnitQuaternion<f64>,
         n_samples: usize,
     ) -> Result<Demonstration, DemonstrationError> {
-        if times.len() != positions.len() {
-            return Err(DemonstrationError::LengthMismatch {
-                times: times.len(),
-                positions: positions.len(),
-            });
-        }
-        if times.len() < 2 {
-            return Err(DemonstrationError::TooFewSamples(times.len()));
-        }
-        if n_samples < 2 {
-            return Err(DemonstrationError::TooFewResamplePoints(n_samples));
-        }
-        for (index, (t, p)) in times.iter().zip(positions).enumerate() {
-            if !t.is_finite() || !p.iter().all(|v| v.is_finite()) {
-                return Err(DemonstrationError::NonFinite { index });
-            }
-        }
-        for index in 1..times.len() {
-            if times[index] <= times[index - 1] {
-                return Err(DemonstrationError::NonIncreasingTime {
-                    index,
-                    time: times[index],
-                    previous: times[index - 1],
-                });
-            }
-        }
+        check_recording(times, positions, n_samples)?;
         let t0 = times[0];
         let span = times[times.len() - 1] - t0;
         let mut resampled = Vec::with_capacity(n_samples);
@@ -98,6 +141,24 @@ impl Demonstration {
             resampled.push(positions[segment].lerp(&positions[segment + 1], w));
         }
         Self::from_resampled(resampled, final_orientation)
+    }
+
+    /// The recording's moving part ([`trim_idle`] with `trim_speed`), resampled as
+    /// [`Demonstration::resample`] does: the time base of the movement, not of the
+    /// button presses. The whole recording is validated, not only the part kept.
+    pub fn resample_moving(
+        times: &[f64],
+        positions: &[Vector3<f64>],
+        final_orientation: UnitQuaternion<f64>,
+        n_samples: usize,
+        trim_speed: f64,
+    ) -> Result<Demonstration, DemonstrationError> {
+        if !(0.0..1.0).contains(&trim_speed) {
+            return Err(DemonstrationError::BadTrimSpeed(trim_speed));
+        }
+        check_recording(times, positions, n_samples)?;
+        let (times, positions) = trim_idle(times, positions, trim_speed);
+        Self::resample(&times, &positions, final_orientation, n_samples)
     }
 
     /// Builds a demonstration from positions that are already uniform in normalised
@@ -162,6 +223,41 @@ impl Demonstration {
             final_orientation: self.final_orientation,
         }
     }
+}
+
+/// The checks every recording passes before it is resampled.
+fn check_recording(
+    times: &[f64],
+    positions: &[Vector3<f64>],
+    n_samples: usize,
+) -> Result<(), DemonstrationError> {
+    if times.len() != positions.len() {
+        return Err(DemonstrationError::LengthMismatch {
+            times: times.len(),
+            positions: positions.len(),
+        });
+    }
+    if times.len() < 2 {
+        return Err(DemonstrationError::TooFewSamples(times.len()));
+    }
+    if n_samples < 2 {
+        return Err(DemonstrationError::TooFewResamplePoints(n_samples));
+    }
+    for (index, (t, p)) in times.iter().zip(positions).enumerate() {
+        if !t.is_finite() || !p.iter().all(|v| v.is_finite()) {
+            return Err(DemonstrationError::NonFinite { index });
+        }
+    }
+    for index in 1..times.len() {
+        if times[index] <= times[index - 1] {
+            return Err(DemonstrationError::NonIncreasingTime {
+                index,
+                time: times[index],
+                previous: times[index - 1],
+            });
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -241,5 +337,80 @@ mod tests {
             Demonstration::resample(&times, &still, q, 10),
             Err(DemonstrationError::HandDidNotMove { .. })
         ));
+    }
+
+    /// A minimum-jerk reach of 0.4 m in 2 s, sampled at 100 Hz, with `head` s of rest
+    /// before and `tail` s of hold after.
+    fn reach_with_idle(head: f64, tail: f64) -> (Vec<f64>, Vec<Vector3<f64>>) {
+        let period = 0.01;
+        let total = ((head + 2.0 + tail) / period).round() as usize;
+        let times: Vec<f64> = (0..=total).map(|k| k as f64 * period).collect();
+        let positions = times
+            .iter()
+            .map(|t| {
+                let tau = ((t - head) / 2.0).clamp(0.0, 1.0);
+                let s = tau.powi(3) * (10.0 - 15.0 * tau + 6.0 * tau * tau);
+                Vector3::new(0.4 * s, 0.0, 0.0)
+            })
+            .collect();
+        (times, positions)
+    }
+
+    #[test]
+    fn a_hold_at_either_end_does_not_change_the_trimmed_time_base() {
+        let q = UnitQuaternion::identity();
+        let (times, positions) = reach_with_idle(0.0, 0.0);
+        let reference =
+            Demonstration::resample_moving(&times, &positions, q, 50, DEFAULT_TRIM_SPEED).unwrap();
+        let (times, positions) = reach_with_idle(0.5, 0.3);
+        let idle =
+            Demonstration::resample_moving(&times, &positions, q, 50, DEFAULT_TRIM_SPEED).unwrap();
+        let untrimmed = Demonstration::resample(&times, &positions, q, 50).unwrap();
+        let largest = |a: &Demonstration, b: &Demonstration| {
+            a.positions()
+                .iter()
+                .zip(b.positions())
+                .map(|(p, r)| (p - r).norm())
+                .fold(0.0, f64::max)
+        };
+        // Trimmed, the pauses change no sample by more than the threshold's share of
+        // the reach; untrimmed they shift the time base by centimetres.
+        assert!(largest(&idle, &reference) < 1e-3);
+        assert!(largest(&untrimmed, &reference) > 0.05);
+        assert_eq!(idle.context(), positions[positions.len() - 1]);
+        assert_eq!(idle.start(), positions[0]);
+    }
+
+    #[test]
+    fn the_span_keeps_the_movement_and_drops_the_rest() {
+        let (times, positions) = reach_with_idle(0.5, 0.3);
+        let span = moving_span(&times, &positions, DEFAULT_TRIM_SPEED);
+        // The movement occupies samples 50..=250; 3.6 % of it (7 samples) at either
+        // end is slower than the threshold.
+        assert!((55..=60).contains(span.start()), "{span:?}");
+        assert!((240..=245).contains(span.end()), "{span:?}");
+        assert_eq!(moving_span(&times, &positions, 0.0), 0..=times.len() - 1);
+        let still = vec![Vector3::zeros(); times.len()];
+        assert_eq!(
+            moving_span(&times, &still, DEFAULT_TRIM_SPEED),
+            0..=times.len() - 1
+        );
+    }
+
+    #[test]
+    fn a_bad_threshold_or_a_bad_sample_in_the_trimmed_part_is_an_error() {
+        let q = UnitQuaternion::identity();
+        let (times, mut positions) = reach_with_idle(0.5, 0.3);
+        for bad in [-0.1, 1.0, f64::NAN] {
+            assert!(matches!(
+                Demonstration::resample_moving(&times, &positions, q, 50, bad),
+                Err(DemonstrationError::BadTrimSpeed(_))
+            ));
+        }
+        positions[3].z = f64::NAN;
+        assert_eq!(
+            Demonstration::resample_moving(&times, &positions, q, 50, DEFAULT_TRIM_SPEED),
+            Err(DemonstrationError::NonFinite { index: 3 })
+        );
     }
 }

@@ -23,7 +23,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::demonstration::Demonstration;
+use crate::demonstration::{DEFAULT_TRIM_SPEED, Demonstration};
 use crate::dmp::{CartesianDmp, DmpRollout, DmpSettings};
 use crate::fmi2::model::{Failure, Model, Notes, ScalarVariable};
 use crate::gp::{AmplitudeTreatment, GpSettings, TrajectoryGp};
@@ -51,6 +51,11 @@ pub const SETTLE_TIME: f64 = 1.0;
 pub struct Parameters {
     pub u_trig: f64,
     pub n_samples: usize,
+    /// `demo.trim_speed`: idle head and tail of a recording, as a fraction of its peak
+    /// speed ([`crate::demonstration::moving_span`]). A saved state without it predates
+    /// trimming.
+    #[serde(default)]
+    pub trim_speed: f64,
     pub duration: f64,
     pub dmp: DmpSettings,
     pub gp: GpSettings,
@@ -69,6 +74,7 @@ impl Default for Parameters {
         Self {
             u_trig: 0.09,
             n_samples: 100,
+            trim_speed: DEFAULT_TRIM_SPEED,
             duration: 3.0,
             dmp: DmpSettings::default(),
             gp: GpSettings::default(),
@@ -388,11 +394,12 @@ impl Learner {
             .iter()
             .map(|p| Vector3::from(*p))
             .collect();
-        let demo = match Demonstration::resample(
+        let demo = match Demonstration::resample_moving(
             &recording.times,
             &positions,
             unit_quaternion(recording.final_orientation),
             self.parameters.n_samples,
+            self.parameters.trim_speed,
         ) {
             Ok(demo) => demo,
             Err(e) => {
@@ -671,6 +678,7 @@ impl Model for Learner {
         let (p, i, o) = (&self.parameters, &self.inputs, &self.outputs);
         match id {
             Var::UTrig => p.u_trig,
+            Var::TrimSpeed => p.trim_speed,
             Var::Duration => p.duration,
             Var::DmpAlphaY => p.dmp.alpha_y,
             Var::DmpBetaY => p.dmp.beta_y,
@@ -733,6 +741,14 @@ impl Model for Learner {
         match id {
             Var::UTrig => check_positive(value).map(|()| p.u_trig = value)?,
             Var::Duration => check_positive(value).map(|()| p.duration = value)?,
+            Var::TrimSpeed => {
+                if !(0.0..1.0).contains(&value) {
+                    return Err(Failure::error(format!(
+                        "demo.trim_speed {value} must be a fraction of the peak speed in [0, 1)"
+                    )));
+                }
+                p.trim_speed = value;
+            }
             Var::DmpAlphaY => check_positive(value).map(|()| p.dmp.alpha_y = value)?,
             Var::DmpBetaY => check_positive(value).map(|()| p.dmp.beta_y = value)?,
             Var::DmpAlphaZ => check_positive(value).map(|()| p.dmp.alpha_z = value)?,

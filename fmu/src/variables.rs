@@ -18,6 +18,7 @@ pub const N_JOINTS: usize = 7;
 pub enum Var {
     UTrig,
     NSamples,
+    TrimSpeed,
     Duration,
     DmpNBasis,
     DmpAlphaY,
@@ -199,6 +200,14 @@ pub fn table() -> Vec<Variable> {
         Integer(p.n_samples as i32),
         None,
         "Samples per trajectory N",
+    );
+    t.parameter(
+        Var::TrimSpeed,
+        "demo.trim_speed",
+        false,
+        Real(p.trim_speed),
+        None,
+        "Before resampling, the head and tail of a recording slower than this fraction of its peak hand speed are trimmed as idle (a pause before releasing teach); 0 keeps the whole recording",
     );
     t.parameter(
         Var::Duration,
