@@ -713,6 +713,112 @@ fn student_t_mean_abs(dof: usize) -> f64 {
     2.0 * nu.sqrt() * ratio / (sqrt_pi * (nu - 1.0))
 }
 
+/// The shape of every output's predictive distribution, in units of the σ that
+/// [`TrajectoryGp::predict`] reports (decision 4): a Gaussian with that σ, or a
+/// Student-t whose scale is σ·√(2/π)/E|T_ν| (same expected absolute error). Checking
+/// errors against "1σ" and "2σ" must use this distribution's own intervals: with one
+/// demonstration (ν = 2) the central 68.3 % interval is ±0.75 σ and the 95.4 % one
+/// ±2.56 σ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PredictiveShape {
+    Gaussian,
+    StudentT { dof: usize },
+}
+
+impl PredictiveShape {
+    /// Half-width, in units of the reported σ, of the central interval that holds the
+    /// probability a Gaussian holds within ±`k` standard deviations (`k` in (0, 6]).
+    pub fn interval_half_width(self, k: f64) -> f64 {
+        match self {
+            PredictiveShape::Gaussian => k,
+            PredictiveShape::StudentT { dof } => {
+                let probability = gaussian_central_probability(k);
+                let quantile = student_t_central_quantile(probability, dof);
+                quantile * GAUSSIAN_MEAN_ABS / student_t_mean_abs(dof)
+            }
+        }
+    }
+}
+
+impl TrajectoryGp {
+    /// The distribution the reported σ describes: Student-t with ν₀ + D degrees of
+    /// freedom when the amplitudes are marginalised and fitted, else Gaussian.
+    pub fn predictive_shape(&self) -> PredictiveShape {
+        let d = self.demos.len();
+        match self.settings.treatment {
+            AmplitudeTreatment::Marginalised if self.settings.optimize && d > 0 => {
+                PredictiveShape::StudentT {
+                    dof: MARGINAL_PRIOR_DOF + d,
+                }
+            }
+            _ => PredictiveShape::Gaussian,
+        }
+    }
+}
+
+/// `P(|Z| < k)` of a standard Gaussian, erf(k/√2), from its Taylor series (exact to
+/// rounding for the k ≤ 6 used here: the terms alternate and the largest is < 10⁵).
+fn gaussian_central_probability(k: f64) -> f64 {
+    let x = k / std::f64::consts::SQRT_2;
+    let (mut term, mut sum) = (x, x);
+    for n in 1..200 {
+        term *= -x * x / n as f64;
+        let contribution = term / (2 * n + 1) as f64;
+        sum += contribution;
+        if contribution.abs() < 1e-17 {
+            break;
+        }
+    }
+    (sum * std::f64::consts::FRAC_2_SQRT_PI).clamp(0.0, 1.0)
+}
+
+/// `P(|T| < t)` of a Student-t with integer `dof` ≥ 1 degrees of freedom, in closed
+/// form (Abramowitz and Stegun 26.7.3 and 26.7.4), θ = atan(t/√ν).
+fn student_t_central_probability(t: f64, dof: usize) -> f64 {
+    let theta = (t / (dof as f64).sqrt()).atan();
+    let (sin, cos) = theta.sin_cos();
+    let c2 = cos * cos;
+    if dof % 2 == 1 {
+        let mut series = 0.0;
+        let mut term = cos;
+        let mut j = 1;
+        while j + 2 <= dof {
+            series += term;
+            term *= c2 * (j + 1) as f64 / (j + 2) as f64;
+            j += 2;
+        }
+        2.0 / std::f64::consts::PI * (theta + sin * series)
+    } else {
+        let mut series = 0.0;
+        let mut term = 1.0;
+        let mut j = 0;
+        while j + 2 <= dof {
+            series += term;
+            term *= c2 * (j + 1) as f64 / (j + 2) as f64;
+            j += 2;
+        }
+        sin * series
+    }
+}
+
+/// The `t` with `P(|T| < t) = probability` (bisection on the closed form; the
+/// probability is increasing in t).
+fn student_t_central_quantile(probability: f64, dof: usize) -> f64 {
+    let (mut low, mut high) = (0.0, 1.0);
+    while student_t_central_probability(high, dof) < probability && high < 1e12 {
+        high *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (low + high);
+        if student_t_central_probability(mid, dof) < probability {
+            low = mid;
+        } else {
+            high = mid;
+        }
+    }
+    0.5 * (low + high)
+}
+
 fn mean_start(demos: &[Demonstration]) -> Vector3<f64> {
     if demos.is_empty() {
         return Vector3::zeros();
@@ -1336,6 +1442,70 @@ mod tests {
         assert_relative_eq!(student_t_mean_abs(2001), gaussian, max_relative = 1e-3);
         let values: Vec<f64> = (2..40).map(student_t_mean_abs).collect();
         assert!(values.windows(2).all(|w| w[1] < w[0]), "{values:?}");
+    }
+
+    #[test]
+    fn predictive_intervals_are_the_student_t_quantiles_in_units_of_the_reported_sigma() {
+        // Gaussian: erf(1/√2) and erf(2/√2).
+        assert_relative_eq!(
+            gaussian_central_probability(1.0),
+            0.682_689_492_137_086,
+            epsilon = 1e-14
+        );
+        assert_relative_eq!(
+            gaussian_central_probability(2.0),
+            0.954_499_736_103_642,
+            epsilon = 1e-14
+        );
+        // Student-t tables: t_{0.975} = 12.706 (ν = 1), 4.303 (ν = 2), 2.571 (ν = 5),
+        // 2.228 (ν = 10).
+        for (dof, t975) in [
+            (1, 12.706_204_736),
+            (2, 4.302_652_730),
+            (5, 2.570_581_836),
+            (10, 2.228_138_852),
+        ] {
+            assert_relative_eq!(student_t_central_quantile(0.95, dof), t975, epsilon = 1e-8);
+        }
+        // ν = 2 in closed form: P(|T| < t) = t / √(2 + t²).
+        let p = gaussian_central_probability(1.0);
+        let t = (2.0 * p * p / (1.0 - p * p)).sqrt();
+        let half_width = PredictiveShape::StudentT { dof: 2 }.interval_half_width(1.0);
+        assert_relative_eq!(
+            half_width,
+            t * GAUSSIAN_MEAN_ABS / std::f64::consts::SQRT_2,
+            epsilon = 1e-10
+        );
+        assert!((half_width - 0.745).abs() < 1e-3);
+        let wide = PredictiveShape::StudentT { dof: 2 }.interval_half_width(2.0);
+        assert!((wide - 2.56).abs() < 0.01, "{wide}");
+        // Many degrees of freedom: the Gaussian's 1 and 2.
+        let many = PredictiveShape::StudentT { dof: 2001 };
+        assert!((many.interval_half_width(1.0) - 1.0).abs() < 1e-3);
+        assert!((many.interval_half_width(2.0) - 2.0).abs() < 2e-3);
+        assert_eq!(PredictiveShape::Gaussian.interval_half_width(2.0), 2.0);
+    }
+
+    #[test]
+    fn the_predictive_shape_follows_the_treatment_and_the_demonstrations() {
+        let demos = some_demos(20);
+        let marginal = TrajectoryGp::fit(
+            &demos[..3],
+            with_treatment(AmplitudeTreatment::Marginalised),
+        )
+        .unwrap();
+        assert_eq!(
+            marginal.predictive_shape(),
+            PredictiveShape::StudentT { dof: 4 }
+        );
+        let plug_in = TrajectoryGp::fit(
+            &demos,
+            with_treatment(AmplitudeTreatment::MaximumLikelihood),
+        )
+        .unwrap();
+        assert_eq!(plug_in.predictive_shape(), PredictiveShape::Gaussian);
+        let empty = TrajectoryGp::new(10, GpSettings::default()).unwrap();
+        assert_eq!(empty.predictive_shape(), PredictiveShape::Gaussian);
     }
 
     fn with_treatment(treatment: AmplitudeTreatment) -> GpSettings {
