@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use gpdmp_host::experiments::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
 use gpdmp_host::experiments::protocol::{
-    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, run_assembly, run_contextual,
-    run_coverage,
+    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
+    run_contextual, run_coverage,
 };
 use gpdmp_host::report::data::{Policy, Target};
 use gpdmp_host::scene::scene_path;
@@ -47,6 +47,8 @@ fn open(scene: &str, work: &Path, request: &LoopRequest) -> Result<MujocoLoop, E
 
 fn request(model: &ModelVariant, seed: u64) -> LoopRequest<'_> {
     LoopRequest {
+        experiment: "test",
+        run: 0,
         policy: Policy::MostUncertain,
         seed,
         u_trig: U_TRIG,
@@ -63,6 +65,7 @@ fn most_uncertain_reaches_all_confident_within_ten_requests() {
     drop(probe);
     assert_eq!(targets.len(), 10, "the assembly scene has 10 objects");
     let settings = AssemblySettings {
+        experiment: "E1".into(),
         u_trig: U_TRIG,
         policies: vec![Policy::MostUncertain],
         runs: 2,
@@ -70,9 +73,8 @@ fn most_uncertain_reaches_all_confident_within_ten_requests() {
         runs_with_predictions: 1,
         runs_executed: 1,
     };
-    let mut new_loop = |r: LoopRequest| open("assembly", work.path(), &r);
-    let (result, pairs) =
-        run_assembly(&mut new_loop, &targets, &settings, &model, 1, &mut |_| {}).unwrap();
+    let new_loop = |r: LoopRequest| open("assembly", work.path(), &r);
+    let (result, pairs) = run_assembly(&new_loop, &targets, &settings, &model, 1, &|_| {}).unwrap();
     for run in &result.runs {
         assert!(
             run.all_confident,
@@ -117,7 +119,12 @@ fn the_far_table_block_is_flagged_and_confident_ones_are_executed() {
         far,
         obstacles,
         U_TRIG,
-        &model.name,
+        PairSource {
+            experiment: "E2",
+            model: &model.name,
+            seed: 0,
+            run: 0,
+        },
     )
     .unwrap();
     let far = far.expect("the table scene has test_far");
@@ -160,8 +167,19 @@ fn coverage_either_executes_or_requests_every_goal() {
         target("near", [0.47, 0.0, 0.37]),
         target("far", [0.35, 0.40, 0.20]),
     ];
-    let (result, pairs) =
-        run_coverage(&mut closed_loop, &initial, &goals, U_TRIG, &model.name).unwrap();
+    let (result, pairs) = run_coverage(
+        &mut closed_loop,
+        &initial,
+        &goals,
+        U_TRIG,
+        PairSource {
+            experiment: "E3",
+            model: &model.name,
+            seed: 0,
+            run: 0,
+        },
+    )
+    .unwrap();
     assert!(
         !result.goals[0].requested,
         "a goal amid the demonstrations is confident"

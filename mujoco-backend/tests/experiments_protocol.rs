@@ -4,14 +4,15 @@
 mod report_support;
 
 use gpdmp_host::experiments::protocol::{
-    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, run_assembly, run_contextual,
-    run_coverage, run_sensitivity,
+    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
+    run_contextual, run_coverage, run_sensitivity,
 };
 use gpdmp_host::report::data::{Policy, Target};
 use report_support::{SyntheticLoop, U_TRIG, assembly_targets};
 
 fn settings(runs: usize) -> AssemblySettings {
     AssemblySettings {
+        experiment: "E1".into(),
         u_trig: U_TRIG,
         policies: Policy::ALL.to_vec(),
         runs,
@@ -39,18 +40,13 @@ fn new_loop(request: LoopRequest) -> Result<SyntheticLoop, ExperimentError> {
 #[test]
 fn assembly_runs_follow_the_learners_requests_until_all_confident() {
     let targets = assembly_targets();
-    let mut finished = 0;
-    let (result, pairs) = run_assembly(
-        &mut new_loop,
-        &targets,
-        &settings(4),
-        &model(),
-        5,
-        &mut |_| finished += 1,
-    )
+    let finished = std::sync::atomic::AtomicUsize::new(0);
+    let (result, pairs) = run_assembly(&new_loop, &targets, &settings(4), &model(), 5, &|_| {
+        finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    })
     .unwrap();
-    assert_eq!(finished, 12);
-    assert_eq!(result.runs.len(), 12);
+    assert_eq!(finished.into_inner(), 16);
+    assert_eq!(result.runs.len(), 16);
     for run in result.runs_of(Policy::MostUncertain) {
         assert!(run.all_confident, "run {} did not finish", run.run);
         assert!(run.requests() <= 10);
@@ -107,8 +103,7 @@ fn a_budget_stops_a_run_that_is_not_confident() {
     let mut tight = settings(1);
     tight.max_requests = 2;
     tight.policies = vec![Policy::UniformRandom];
-    let (result, _) =
-        run_assembly(&mut new_loop, &targets, &tight, &model(), 1, &mut |_| {}).unwrap();
+    let (result, _) = run_assembly(&new_loop, &targets, &tight, &model(), 1, &|_| {}).unwrap();
     let run = &result.runs[0];
     assert_eq!(run.requests(), 2);
     assert!(!run.all_confident);
@@ -118,14 +113,14 @@ fn a_budget_stops_a_run_that_is_not_confident() {
 fn sensitivity_counts_requests_per_threshold() {
     let targets = assembly_targets();
     let (rows, pairs) = run_sensitivity(
-        &mut new_loop,
+        &new_loop,
         &targets,
         &settings(3),
         &[model()],
         &[0.06, 0.15],
         2,
         0.15,
-        &mut |_| {},
+        &|_| {},
     )
     .unwrap();
     assert_eq!(rows.len(), 2);
@@ -161,7 +156,12 @@ fn contextual_flags_the_far_block_and_executes_the_confident_ones() {
         Some(1),
         Vec::new(),
         U_TRIG,
-        "m",
+        PairSource {
+            experiment: "E2",
+            model: "m",
+            seed: 0,
+            run: 0,
+        },
     )
     .unwrap();
     assert_eq!(result.demonstrations.len(), 3);
@@ -183,7 +183,19 @@ fn coverage_executes_confident_goals_and_teaches_the_others() {
         target("far", [0.4, 0.5, 0.1]),
         target("far again", [0.41, 0.5, 0.1]),
     ];
-    let (result, pairs) = run_coverage(&mut closed_loop, &initial, &goals, U_TRIG, "m").unwrap();
+    let (result, pairs) = run_coverage(
+        &mut closed_loop,
+        &initial,
+        &goals,
+        U_TRIG,
+        PairSource {
+            experiment: "E3",
+            model: "m",
+            seed: 0,
+            run: 0,
+        },
+    )
+    .unwrap();
     let decisions: Vec<bool> = result.goals.iter().map(|g| g.requested).collect();
     // The second far goal is confident thanks to the demonstration of the first.
     assert_eq!(decisions, vec![false, true, false]);

@@ -10,8 +10,8 @@ use std::path::Path;
 mod report_support;
 
 use gpdmp_host::experiments::protocol::{
-    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, run_assembly, run_contextual,
-    run_coverage, run_sensitivity,
+    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
+    run_contextual, run_coverage, run_sensitivity,
 };
 use gpdmp_host::report::data::{
     AssemblyRun, BoxObstacle, Point3, Policy, ReportData, Setting, Target,
@@ -50,6 +50,7 @@ fn synthetic_report() -> ReportData {
     let targets = assembly_targets();
     let improved = variant("improved", 0.25);
     let settings = AssemblySettings {
+        experiment: "E1".into(),
         u_trig: U_TRIG,
         policies: Policy::ALL.to_vec(),
         runs: 10,
@@ -57,15 +58,8 @@ fn synthetic_report() -> ReportData {
         runs_with_predictions: 2,
         runs_executed: 1,
     };
-    let (assembly, mut calibration) = run_assembly(
-        &mut new_loop,
-        &targets,
-        &settings,
-        &improved,
-        11,
-        &mut |_| {},
-    )
-    .unwrap();
+    let (assembly, mut calibration) =
+        run_assembly(&new_loop, &targets, &settings, &improved, 11, &|_| {}).unwrap();
     let paper_only = AssemblySettings {
         policies: vec![Policy::MostUncertain],
         runs_with_predictions: 0,
@@ -73,24 +67,24 @@ fn synthetic_report() -> ReportData {
         ..settings.clone()
     };
     let (_, paper_pairs) = run_assembly(
-        &mut new_loop,
+        &new_loop,
         &targets,
         &paper_only,
         &variant("paper recipe", 0.12),
         11,
-        &mut |_| {},
+        &|_| {},
     )
     .unwrap();
     calibration.extend(paper_pairs);
     let (sensitivity, _) = run_sensitivity(
-        &mut new_loop,
+        &new_loop,
         &targets,
         &settings,
         std::slice::from_ref(&improved),
         &[0.06, 0.09, 0.12],
         11,
         U_TRIG,
-        &mut |_| {},
+        &|_| {},
     )
     .unwrap();
 
@@ -126,7 +120,12 @@ fn synthetic_report() -> ReportData {
         Some(2),
         obstacles,
         U_TRIG,
-        "improved",
+        PairSource {
+            experiment: "E2",
+            model: "improved",
+            seed: 0,
+            run: 0,
+        },
     )
     .unwrap();
     calibration.extend(pairs);
@@ -153,8 +152,19 @@ fn synthetic_report() -> ReportData {
         })
         .collect();
     let mut closed_loop = SyntheticLoop::new(Policy::MostUncertain, U_TRIG, 14);
-    let (coverage, pairs) =
-        run_coverage(&mut closed_loop, &initial, &goals, U_TRIG, "improved").unwrap();
+    let (coverage, pairs) = run_coverage(
+        &mut closed_loop,
+        &initial,
+        &goals,
+        U_TRIG,
+        PairSource {
+            experiment: "E3",
+            model: "improved",
+            seed: 0,
+            run: 0,
+        },
+    )
+    .unwrap();
     calibration.extend(pairs);
 
     ReportData {
@@ -170,6 +180,7 @@ fn synthetic_report() -> ReportData {
         contextual: Some(contextual),
         coverage: Some(coverage),
         calibration,
+        seed_outcomes: Vec::new(),
         sensitivity,
         renders: Vec::new(),
     }
@@ -210,7 +221,8 @@ fn writes_every_figure_data_file_and_the_markdown() {
         "fig5_screws_uncertainty",
         "fig6a_most_uncertain",
         "fig6b_uniform_random",
-        "fig6c_expected_reduction",
+        "fig6c_uniform_random_uncertain",
+        "fig6d_expected_reduction",
         "fig7_contextual",
         "fig8_coverage",
         "calibration",
@@ -251,7 +263,7 @@ fn writes_every_figure_data_file_and_the_markdown() {
         .unwrap()
         .records()
         .count();
-    assert_eq!(runs, 30);
+    assert_eq!(runs, 40);
     let uncertainty_rows = csv::Reader::from_path(dir.join("e1_uncertainty.csv"))
         .unwrap()
         .records()
@@ -282,7 +294,8 @@ fn writes_every_figure_data_file_and_the_markdown() {
         "![Fig. 4",
         "(fig8_coverage.png)",
         "[calibration.csv](calibration.csv)",
-        "is the uncertainty honest?",
+        "Is the uncertainty honest? The headline",
+        "| coverage 1σ | coverage 2σ |",
         "sensitivity of the request counts",
     ] {
         assert!(md.contains(needle), "report.md lacks {needle:?}");

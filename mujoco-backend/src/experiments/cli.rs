@@ -8,18 +8,22 @@ use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 use super::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
 use super::protocol::{
-    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, run_assembly, run_contextual,
-    run_coverage, run_sensitivity,
+    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
+    run_contextual, run_coverage, run_sensitivity,
 };
 use crate::ik::HandKinematics;
 use crate::pose::Pose;
 use crate::rehearsal::rehearse;
 use crate::render::{Polyline, render_png};
-use crate::report::data::{Execution, Point3, Policy, Render, ReportData, Setting, Target};
-use crate::report::{ReportOptions, write_report};
+use crate::report::data::{
+    CalibrationPair, ContextualResult, CoverageResult, Execution, Point3, Policy, Render,
+    ReportData, SeedOutcome, Setting, Target,
+};
+use crate::report::{ReportOptions, coverage_volumes, write_report};
 use crate::scene::{self, Goal};
 use crate::session::SessionConfig;
 use crate::sim::ArmSim;
@@ -106,6 +110,13 @@ pub struct ReportArgs {
     /// Duration of every demonstration and generated movement, s.
     #[arg(long, default_value_t = 4.0)]
     pub duration: f64,
+    /// E2 and E3 run at this many seeds, `--seed` and the next ones; the figures show
+    /// `--seed`'s run, every seed enters the calibration and the per-seed tables.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: usize,
+    /// Worker threads for the independent runs (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
     /// Skip the MuJoCo renders of the scenes.
     #[arg(long)]
     pub no_renders: bool,
@@ -231,18 +242,22 @@ struct Runner<'a> {
 }
 
 impl Runner<'_> {
-    /// Opens `scene` with the report's seed and u_trig.
+    /// Opens `scene` with `seed` and the report's u_trig for `experiment`'s run 0.
     fn open_with(
         &self,
         scene: &str,
+        experiment: &str,
+        seed: u64,
         policy: Policy,
         model: &ModelVariant,
     ) -> Result<MujocoLoop, ExperimentError> {
         self.open(
             scene,
             &LoopRequest {
+                experiment,
+                run: 0,
                 policy,
-                seed: self.args.seed,
+                seed,
                 u_trig: self.args.u_trig,
                 model,
             },
@@ -304,6 +319,106 @@ fn render(
     })
 }
 
+/// E2 at one seed: the five training blocks taught, every test block attempted.
+fn contextual_for_seed(
+    context: &Runner,
+    seed: u64,
+    model: &ModelVariant,
+) -> Result<(ContextualResult, Vec<CalibrationPair>)> {
+    let mut closed_loop = context.open_with("table", "E2", seed, Policy::MostUncertain, model)?;
+    let goals = scene_targets(closed_loop.session());
+    let (training, tests): (Vec<Target>, Vec<Target>) = goals
+        .into_iter()
+        .partition(|t| TABLE_TRAINING.contains(&t.name.as_str()));
+    let far_test = tests.iter().position(|t| t.name == TABLE_FAR_TEST);
+    let obstacles = scene_obstacles(closed_loop.session());
+    Ok(run_contextual(
+        &mut closed_loop,
+        &training,
+        &tests,
+        far_test,
+        obstacles,
+        context.args.u_trig,
+        PairSource {
+            experiment: "E2",
+            model: &model.name,
+            seed,
+            run: 0,
+        },
+    )?)
+}
+
+/// E3 at one seed: its own initial and new goals, each rehearsed to be demonstrable.
+fn coverage_for_seed(
+    context: &Runner,
+    seed: u64,
+    model: &ModelVariant,
+) -> Result<(CoverageResult, Vec<CalibrationPair>)> {
+    let args = context.args;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let initial = demonstrable_goals(
+        "initial",
+        args.initial,
+        &INITIAL_BOX,
+        &mut rng,
+        context.session.teacher,
+        context.session.control_period,
+    )?;
+    let goals = demonstrable_goals(
+        "goal",
+        args.goals,
+        &COVERAGE_BOX,
+        &mut rng,
+        context.session.teacher,
+        context.session.control_period,
+    )?;
+    let mut closed_loop = context.open_with("free", "E3", seed, Policy::MostUncertain, model)?;
+    Ok(run_coverage(
+        &mut closed_loop,
+        &initial,
+        &goals,
+        args.u_trig,
+        PairSource {
+            experiment: "E3",
+            model: &model.name,
+            seed,
+            run: 0,
+        },
+    )?)
+}
+
+fn contextual_outcome(seed: u64, contextual: &ContextualResult) -> SeedOutcome {
+    let flagged: Vec<String> = contextual
+        .tests
+        .iter()
+        .zip(&contextual.predictions)
+        .filter(|(_, p)| p.uncertainty >= contextual.u_trig)
+        .map(|(t, _)| t.name.clone())
+        .collect();
+    SeedOutcome {
+        experiment: "E2".into(),
+        seed,
+        executed: contextual.executions.len(),
+        requested: flagged.len(),
+        flagged,
+        volumes: None,
+    }
+}
+
+fn coverage_outcome(seed: u64, coverage: &CoverageResult) -> Result<SeedOutcome> {
+    Ok(SeedOutcome {
+        experiment: "E3".into(),
+        seed,
+        executed: coverage.generalised().count(),
+        requested: coverage.added().count(),
+        flagged: Vec::new(),
+        volumes: Some(
+            coverage_volumes(coverage)
+                .with_context(|| format!("E3 hull volumes at seed {seed}"))?,
+        ),
+    })
+}
+
 /// Runs everything `args` asks for and writes the report; returns its folder.
 pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     if !args.fmu.exists() {
@@ -315,6 +430,14 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     if !(args.u_trig.is_finite() && args.u_trig > 0.0) {
         bail!("--u-trig must be positive, got {}", args.u_trig);
     }
+    if args.seeds == 0 {
+        bail!("--seeds must be at least 1");
+    }
+    // The global pool can be built once per process; a second report in the same
+    // process keeps the first one's thread count.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build_global();
     let began = Instant::now();
     let now = SystemTime::now().duration_since(UNIX_EPOCH)?.as_secs();
     let dir = args.out.join(utc_stamp(now));
@@ -339,15 +462,15 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     let variants = model_variants();
     let fitted = variants[0].clone();
     let runs_total = if wants(Experiment::Assembly) {
-        3 * args.runs
+        Policy::ALL.len() * args.runs
     } else {
         0
     } + if wants(Experiment::Sensitivity) {
         variants.len() * args.sensitivity_u_trig.len() * args.sensitivity_runs
     } else {
         0
-    } + usize::from(wants(Experiment::Contextual))
-        + usize::from(wants(Experiment::Coverage));
+    } + args.seeds
+        * (usize::from(wants(Experiment::Contextual)) + usize::from(wants(Experiment::Coverage)));
     let progress = bar(runs_total as u64);
     let mut data = ReportData {
         command: std::env::args().collect::<Vec<_>>().join(" "),
@@ -361,6 +484,10 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             Setting {
                 name: "E1 runs per policy".into(),
                 value: args.runs.to_string(),
+            },
+            Setting {
+                name: "E2 and E3 seeds".into(),
+                value: format!("{}-{}", args.seed, args.seed + args.seeds as u64 - 1),
             },
             Setting {
                 name: "E1 request budget".into(),
@@ -384,12 +511,13 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         contextual: None,
         coverage: None,
         calibration: Vec::new(),
+        seed_outcomes: Vec::new(),
         sensitivity: Vec::new(),
         renders: Vec::new(),
     };
     let mut fig5_targets = Vec::new();
-    let mut new_assembly_loop = |request: LoopRequest| context.open("assembly", &request);
-    let mut on_run = |run: &crate::report::data::AssemblyRun| {
+    let new_assembly_loop = |request: LoopRequest| context.open("assembly", &request);
+    let on_run = |run: &crate::report::data::AssemblyRun| {
         progress.set_message(format!(
             "E1 {} run {}: {} requests",
             run.policy.label(),
@@ -401,7 +529,13 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
 
     if wants(Experiment::Assembly) || wants(Experiment::Sensitivity) {
         // The scene's goals are the candidates; a probe session reads them.
-        let probe = context.open_with("assembly", Policy::MostUncertain, &fitted)?;
+        let probe = context.open_with(
+            "assembly",
+            "probe",
+            args.seed,
+            Policy::MostUncertain,
+            &fitted,
+        )?;
         let targets = scene_targets(probe.session());
         drop(probe);
         fig5_targets = targets
@@ -411,6 +545,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             .map(|(i, _)| i)
             .collect();
         let settings = AssemblySettings {
+            experiment: "E1".into(),
             u_trig: args.u_trig,
             policies: Policy::ALL.to_vec(),
             runs: args.runs,
@@ -420,18 +555,19 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         };
         if wants(Experiment::Assembly) {
             let (assembly, pairs) = run_assembly(
-                &mut new_assembly_loop,
+                &new_assembly_loop,
                 &targets,
                 &settings,
                 &fitted,
                 args.seed,
-                &mut on_run,
+                &on_run,
             )?;
             data.calibration.extend(pairs);
             if !args.no_renders
                 && let Some(run) = assembly.runs.iter().find(|r| !r.executions.is_empty())
             {
-                let mut closed_loop = context.open_with("assembly", run.policy, &fitted)?;
+                let mut closed_loop =
+                    context.open_with("assembly", "render", args.seed, run.policy, &fitted)?;
                 data.renders.push(render(
                     &mut closed_loop,
                     &run.demonstrations,
@@ -449,9 +585,10 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         }
         if wants(Experiment::Sensitivity) {
             let (rows, pairs) = run_sensitivity(
-                &mut new_assembly_loop,
+                &new_assembly_loop,
                 &targets,
                 &AssemblySettings {
+                    experiment: "sensitivity".into(),
                     runs: args.sensitivity_runs,
                     ..settings
                 },
@@ -459,7 +596,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
                 &args.sensitivity_u_trig,
                 args.seed,
                 args.u_trig,
-                &mut on_run,
+                &on_run,
             )?;
             data.sensitivity = rows;
             // The default variant's pairs are already in from E1 when it ran.
@@ -471,85 +608,85 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         }
     }
 
+    let seeds: Vec<u64> = (0..args.seeds as u64).map(|k| args.seed + k).collect();
     if wants(Experiment::Contextual) {
         progress.set_message("E2 contextual (table scene)");
-        let mut closed_loop = context.open_with("table", Policy::MostUncertain, &fitted)?;
-        let goals = scene_targets(closed_loop.session());
-        let (training, tests): (Vec<Target>, Vec<Target>) = goals
-            .into_iter()
-            .partition(|t| TABLE_TRAINING.contains(&t.name.as_str()));
-        let far_test = tests.iter().position(|t| t.name == TABLE_FAR_TEST);
-        let obstacles = scene_obstacles(closed_loop.session());
-        let (contextual, pairs) = run_contextual(
-            &mut closed_loop,
-            &training,
-            &tests,
-            far_test,
-            obstacles,
-            args.u_trig,
-            &fitted.name,
-        )?;
-        data.calibration.extend(pairs);
-        if !args.no_renders {
-            data.renders.push(render(
-                &mut closed_loop,
-                &contextual.demonstrations,
-                &contextual.executions,
-                &dir,
-                "render_table.png",
-                "Table scene: demonstrations (red) and executed generalisations (blue)".into(),
-            )?);
+        let results = seeds
+            .par_iter()
+            .map(|&seed| {
+                let result = contextual_for_seed(&context, seed, &fitted);
+                progress.inc(1);
+                result
+            })
+            .collect::<Result<Vec<_>>>()?;
+        for (seed, (contextual, pairs)) in seeds.iter().zip(results) {
+            data.calibration.extend(pairs);
+            data.seed_outcomes
+                .push(contextual_outcome(*seed, &contextual));
+            if data.contextual.is_none() {
+                if !args.no_renders {
+                    let mut closed_loop = context.open_with(
+                        "table",
+                        "render",
+                        *seed,
+                        Policy::MostUncertain,
+                        &fitted,
+                    )?;
+                    data.renders.push(render(
+                        &mut closed_loop,
+                        &contextual.demonstrations,
+                        &contextual.executions,
+                        &dir,
+                        "render_table.png",
+                        "Table scene: demonstrations (red) and executed generalisations (blue)"
+                            .into(),
+                    )?);
+                }
+                data.contextual = Some(contextual);
+            }
         }
-        data.contextual = Some(contextual);
-        progress.inc(1);
     }
 
     if wants(Experiment::Coverage) {
         progress.set_message("E3 coverage (free workspace)");
-        let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
-        let initial = demonstrable_goals(
-            "initial",
-            args.initial,
-            &INITIAL_BOX,
-            &mut rng,
-            context.session.teacher,
-            context.session.control_period,
-        )?;
-        let goals = demonstrable_goals(
-            "goal",
-            args.goals,
-            &COVERAGE_BOX,
-            &mut rng,
-            context.session.teacher,
-            context.session.control_period,
-        )?;
-        let mut closed_loop = context.open_with("free", Policy::MostUncertain, &fitted)?;
-        let (coverage, pairs) = run_coverage(
-            &mut closed_loop,
-            &initial,
-            &goals,
-            args.u_trig,
-            &fitted.name,
-        )?;
-        data.calibration.extend(pairs);
-        if !args.no_renders {
-            let taught: Vec<Vec<Point3>> = coverage
-                .initial
-                .iter()
-                .cloned()
-                .chain(coverage.added().map(|g| g.path.clone()))
-                .collect();
-            data.renders.push(render(
-                &mut closed_loop,
-                &taught,
-                &coverage.executions,
-                &dir,
-                "render_free.png",
-                "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
-            )?);
+        let results = seeds
+            .par_iter()
+            .map(|&seed| {
+                let result = coverage_for_seed(&context, seed, &fitted);
+                progress.inc(1);
+                result
+            })
+            .collect::<Result<Vec<_>>>()?;
+        for (seed, (coverage, pairs)) in seeds.iter().zip(results) {
+            data.calibration.extend(pairs);
+            data.seed_outcomes.push(coverage_outcome(*seed, &coverage)?);
+            if data.coverage.is_none() {
+                if !args.no_renders {
+                    let taught: Vec<Vec<Point3>> = coverage
+                        .initial
+                        .iter()
+                        .cloned()
+                        .chain(coverage.added().map(|g| g.path.clone()))
+                        .collect();
+                    let mut closed_loop = context.open_with(
+                        "free",
+                        "render",
+                        *seed,
+                        Policy::MostUncertain,
+                        &fitted,
+                    )?;
+                    data.renders.push(render(
+                        &mut closed_loop,
+                        &taught,
+                        &coverage.executions,
+                        &dir,
+                        "render_free.png",
+                        "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
+                    )?);
+                }
+                data.coverage = Some(coverage);
+            }
         }
-        data.coverage = Some(coverage);
-        progress.inc(1);
     }
     progress.finish_with_message("experiments done, writing the report");
 

@@ -11,6 +11,7 @@ use super::protocol::{Attempt, ClosedLoop, LoopRequest, Ranking};
 use crate::learner::LearnerOutputs;
 use crate::path::HandPath;
 use crate::pose::Pose;
+use crate::report::calibration;
 use crate::report::data::{BoxObstacle, Contact, Execution, Point3, Prediction, Target};
 use crate::scene::{self, Goal};
 use crate::session::{ExecutionRecord, Session, SessionConfig, SessionError};
@@ -45,7 +46,8 @@ pub struct MujocoLoop {
 
 impl MujocoLoop {
     /// Opens `scene` with the FMU at `fmu`; the FMU saves its library to
-    /// `<work_dir>/library-<seed>.json` (removed first if present).
+    /// `<work_dir>/library-<experiment>-<policy>-seed<seed>-run<run>.json` (removed
+    /// first if present), so that every run's library is kept.
     pub fn new(
         scene: &Path,
         fmu: &Path,
@@ -54,9 +56,11 @@ impl MujocoLoop {
         base: &SessionConfig,
     ) -> Result<Self, MujocoLoopError> {
         let library = work_dir.join(format!(
-            "library-{}-{}.json",
+            "library-{}-{}-seed{}-run{}.json",
+            request.experiment,
             request.policy.slug(),
-            request.seed
+            request.seed,
+            request.run
         ));
         let _ = std::fs::remove_file(&library);
         let mut parameters = base.parameters.clone();
@@ -239,8 +243,17 @@ impl ClosedLoop for MujocoLoop {
         Ok(predictions)
     }
 
+    /// Trimmed with the FMU's own `demo.trim_speed`, so that the ground truth and the
+    /// demonstrations share a time base.
     fn intended(&mut self, target: &Target) -> Result<Vec<Point3>, MujocoLoopError> {
         let goal = self.goal(target);
-        Ok(positions(&self.session.intended_path(&goal)?))
+        let path = positions(&self.session.intended_path(&goal)?);
+        let trim_speed = self
+            .session
+            .learner()
+            .fmu()
+            .get_real("demo.trim_speed")
+            .map_err(SessionError::from)?;
+        Ok(calibration::moving_part(&path, trim_speed))
     }
 }

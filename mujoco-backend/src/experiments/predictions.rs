@@ -43,6 +43,11 @@ pub fn library_predictions(
     let library = Library::from_bytes(&bytes).map_err(|e| invalid(e.to_string()))?;
     let gp = library.to_gp().map_err(|e| invalid(e.to_string()))?;
     let contexts: Vec<Vector3<f64>> = targets.iter().map(|t| Vector3::from(t.position)).collect();
+    let shape = gp.predictive_shape();
+    let interval_half_widths = [
+        shape.interval_half_width(1.0),
+        shape.interval_half_width(2.0),
+    ];
     Ok(gp
         .predict(&contexts)
         .into_iter()
@@ -50,6 +55,7 @@ pub fn library_predictions(
             uncertainty: trajectory_uncertainty(&p.std),
             mean: p.mean.iter().map(|v| [v.x, v.y, v.z]).collect(),
             std: p.std.iter().map(|v| [v.x, v.y, v.z]).collect(),
+            interval_half_widths,
         })
         .collect())
 }

@@ -3,6 +3,10 @@
 //! MuJoCo + FMU session implements it for the real runs; tests can drive the
 //! protocols with any other implementation.
 
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
 use crate::report::calibration::{self, CalibrationError};
 use crate::report::data::{
     AssemblyResult, AssemblyRun, BoxObstacle, CalibrationPair, ContextualResult, CoverageGoal,
@@ -46,7 +50,9 @@ pub trait ClosedLoop {
     fn attempt(&mut self, target: &Target) -> Result<Attempt, Self::Error>;
     /// The learner's predicted trajectory distributions (Eq. 2-5) for `targets`.
     fn predict(&mut self, targets: &[Target]) -> Result<Vec<Prediction>, Self::Error>;
-    /// The teacher's noise-free intended path to `target` from the start posture.
+    /// The teacher's noise-free intended path to `target` from the start posture, on
+    /// the learner's time base: trimmed of idle head and tail as the learner trims a
+    /// recording, sampled at the control period.
     fn intended(&mut self, target: &Target) -> Result<Vec<Point3>, Self::Error>;
 }
 
@@ -130,9 +136,26 @@ pub struct ModelVariant {
     pub parameters: Vec<(String, String)>,
 }
 
+impl ModelVariant {
+    /// The name with every run of non-alphanumeric characters as one `_`, for file names.
+    pub fn slug(&self) -> String {
+        let mut slug = String::new();
+        for c in self.name.chars() {
+            if c.is_ascii_alphanumeric() {
+                slug.push(c.to_ascii_lowercase());
+            } else if !slug.ends_with('_') {
+                slug.push('_');
+            }
+        }
+        slug.trim_matches('_').to_owned()
+    }
+}
+
 /// E1 settings (Sec. 4.1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct AssemblySettings {
+    /// Names the runs' library files (e.g. "E1").
+    pub experiment: String,
     pub u_trig: f64,
     pub policies: Vec<Policy>,
     /// Runs per policy; run r starts from object r mod n, as in the paper's Fig. 6.
@@ -148,21 +171,35 @@ pub struct AssemblySettings {
 /// Which experiment step a loop is created for (so that each gets a fresh library).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoopRequest<'a> {
+    /// The experiment and run, for naming the run's library file.
+    pub experiment: &'a str,
+    pub run: usize,
     pub policy: Policy,
     pub seed: u64,
     pub u_trig: f64,
     pub model: &'a ModelVariant,
 }
 
-/// True error of each prediction whose target was not demonstrated yet, beside its u.
+/// Where a calibration pair comes from.
+#[derive(Debug, Clone, Copy)]
+pub struct PairSource<'a> {
+    pub experiment: &'a str,
+    pub model: &'a str,
+    pub seed: u64,
+    pub run: usize,
+}
+
+/// True error of each prediction whose target was not demonstrated yet, beside its u:
+/// raw and time-aligned (see [`calibration`]), and how many of its (step, axis) errors
+/// fall within the predictive 1σ and 2σ intervals.
 #[allow(clippy::too_many_arguments)]
 fn calibration_pairs<L: ClosedLoop>(
     closed_loop: &mut L,
-    experiment: &str,
-    model: &str,
+    source: PairSource,
     targets: &[Target],
     predictions: &[Prediction],
     demonstrated: &[bool],
+    n_demos: usize,
     u_trig: f64,
     intended_cache: &mut Vec<Option<Vec<Point3>>>,
 ) -> Result<Vec<CalibrationPair>, ExperimentError> {
@@ -176,15 +213,31 @@ fn calibration_pairs<L: ClosedLoop>(
             let path = closed_loop
                 .intended(target)
                 .map_err(step_error(format!("the intended path to {}", target.name)))?;
-            intended_cache[index] = Some(calibration::resample(&path, prediction.mean.len())?);
+            intended_cache[index] = Some(path);
         }
-        let truth = intended_cache[index].as_deref().unwrap_or_default();
+        let intended = intended_cache[index].as_deref().unwrap_or_default();
+        let n = prediction.mean.len();
+        let truth = calibration::resample(intended, n)?;
+        let [within_1sigma, within_2sigma] = calibration::interval_hits(
+            &prediction.mean,
+            &prediction.std,
+            &truth,
+            prediction.interval_half_widths,
+        )?;
         pairs.push(CalibrationPair {
-            experiment: experiment.to_owned(),
-            model: model.to_owned(),
+            experiment: source.experiment.to_owned(),
+            model: source.model.to_owned(),
+            seed: source.seed,
+            run: source.run,
+            target: target.name.clone(),
+            demonstrations: n_demos,
             uncertainty: prediction.uncertainty,
-            true_error: calibration::trajectory_error(&prediction.mean, truth)?,
+            true_error: calibration::trajectory_error(&prediction.mean, &truth)?,
+            aligned_error: calibration::aligned_error(&prediction.mean, intended, n)?,
             confident: prediction.uncertainty < u_trig,
+            within_1sigma,
+            within_2sigma,
+            components: 3 * n,
         });
     }
     Ok(pairs)
@@ -215,11 +268,11 @@ pub fn assembly_run<L: ClosedLoop>(
     targets: &[Target],
     settings: &AssemblySettings,
     policy: Policy,
-    run: usize,
-    model: &str,
+    source: PairSource,
     keep_predictions: bool,
     execute: bool,
 ) -> Result<(AssemblyRun, Vec<CalibrationPair>), ExperimentError> {
+    let run = source.run;
     if targets.is_empty() {
         return Err(ExperimentError::NoTargets("the assembly experiment"));
     }
@@ -233,6 +286,7 @@ pub fn assembly_run<L: ClosedLoop>(
     let mut demonstrated = vec![false; targets.len()];
     let mut pairs = Vec::new();
     let mut intended_cache = Vec::new();
+    let mut draw = ChaCha8Rng::seed_from_u64(source.seed);
     let all_confident = loop {
         demonstrations.push(teach(closed_loop, &targets[request])?);
         demonstrated[request] = true;
@@ -248,11 +302,11 @@ pub fn assembly_run<L: ClosedLoop>(
         }
         pairs.extend(calibration_pairs(
             closed_loop,
-            "E1",
-            model,
+            source,
             targets,
             &predictions,
             &demonstrated,
+            demonstrations.len(),
             settings.u_trig,
             &mut intended_cache,
         )?);
@@ -267,11 +321,26 @@ pub fn assembly_run<L: ClosedLoop>(
         if finished {
             break ranking.all_confident;
         }
-        request = ranking.next_request.ok_or(ExperimentError::NoRequest {
-            policy,
-            run,
-            step: steps.len(),
-        })?;
+        request = match policy {
+            // The paper's baseline: uniform among all objects not demonstrated yet,
+            // drawn here (the FMU's policy 2 draws among the still-uncertain ones).
+            Policy::UniformRandom => {
+                let open: Vec<usize> = (0..targets.len()).filter(|&i| !demonstrated[i]).collect();
+                if open.is_empty() {
+                    return Err(ExperimentError::NoRequest {
+                        policy,
+                        run,
+                        step: steps.len(),
+                    });
+                }
+                open[draw.random_range(0..open.len())]
+            }
+            _ => ranking.next_request.ok_or(ExperimentError::NoRequest {
+                policy,
+                run,
+                step: steps.len(),
+            })?,
+        };
     };
     let executions = if execute {
         executions_of(closed_loop, targets, "executing")?
@@ -292,44 +361,66 @@ pub fn assembly_run<L: ClosedLoop>(
     ))
 }
 
+/// Makes a fresh closed loop for a run; called from several threads at once.
+pub type NewLoop<'a, L> = dyn Fn(LoopRequest) -> Result<L, ExperimentError> + Sync + 'a;
+
 /// E1 (Sec. 4.1): every policy, `settings.runs` runs each, a fresh loop per run from
-/// `new_loop`; `progress` is called after each run.
+/// `new_loop`; `progress` is called after each run. The runs are independent (own
+/// loop, own seed, own library file) and run in parallel on rayon's pool; the results
+/// are in (policy, run) order whatever the thread count, so the output is the same
+/// with one thread or many.
 pub fn run_assembly<L: ClosedLoop>(
-    new_loop: &mut dyn FnMut(LoopRequest) -> Result<L, ExperimentError>,
+    new_loop: &NewLoop<L>,
     targets: &[Target],
     settings: &AssemblySettings,
     model: &ModelVariant,
     seed: u64,
-    progress: &mut dyn FnMut(&AssemblyRun),
+    progress: &(dyn Fn(&AssemblyRun) + Sync),
 ) -> Result<(AssemblyResult, Vec<CalibrationPair>), ExperimentError> {
-    let mut runs = Vec::new();
-    let mut pairs = Vec::new();
-    for &policy in &settings.policies {
-        for run in 0..settings.runs {
+    let jobs: Vec<(Policy, usize)> = settings
+        .policies
+        .iter()
+        .flat_map(|&policy| (0..settings.runs).map(move |run| (policy, run)))
+        .collect();
+    let results = jobs
+        .par_iter()
+        .map(|&(policy, run)| {
+            let run_seed = seed.wrapping_add(run as u64);
             let mut closed_loop = new_loop(LoopRequest {
+                experiment: &settings.experiment,
+                run,
                 policy,
-                seed: seed.wrapping_add(run as u64),
+                seed: run_seed,
                 u_trig: settings.u_trig,
                 model,
             })?;
-            let (result, run_pairs) = assembly_run(
+            let result = assembly_run(
                 &mut closed_loop,
                 targets,
                 settings,
                 policy,
-                run,
-                &model.name,
+                PairSource {
+                    experiment: "E1",
+                    model: &model.name,
+                    seed: run_seed,
+                    run,
+                },
                 run < settings.runs_with_predictions,
                 run < settings.runs_executed,
             )?;
-            progress(&result);
-            runs.push(result);
-            // Only the paper's policy feeds the calibration: the others ask for the same
-            // kind of predictions and would count the same situations again.
-            if policy == Policy::MostUncertain {
-                pairs.extend(run_pairs);
-            }
+            progress(&result.0);
+            Ok(result)
+        })
+        .collect::<Result<Vec<_>, ExperimentError>>()?;
+    let mut runs = Vec::new();
+    let mut pairs = Vec::new();
+    for (result, run_pairs) in results {
+        // Only the paper's policy feeds the calibration: the others ask for the same
+        // kind of predictions and would count the same situations again.
+        if result.policy == Policy::MostUncertain {
+            pairs.extend(run_pairs);
         }
+        runs.push(result);
     }
     Ok((
         AssemblyResult {
@@ -346,20 +437,21 @@ pub fn run_assembly<L: ClosedLoop>(
 /// and the calibration pairs of the runs at `calibrate_at` (the report's u_trig).
 #[allow(clippy::too_many_arguments)]
 pub fn run_sensitivity<L: ClosedLoop>(
-    new_loop: &mut dyn FnMut(LoopRequest) -> Result<L, ExperimentError>,
+    new_loop: &NewLoop<L>,
     targets: &[Target],
     base: &AssemblySettings,
     models: &[ModelVariant],
     thresholds: &[f64],
     seed: u64,
     calibrate_at: f64,
-    progress: &mut dyn FnMut(&AssemblyRun),
+    progress: &(dyn Fn(&AssemblyRun) + Sync),
 ) -> Result<(Vec<SensitivityRow>, Vec<CalibrationPair>), ExperimentError> {
     let mut rows = Vec::new();
     let mut calibration = Vec::new();
     for model in models {
         for &u_trig in thresholds {
             let settings = AssemblySettings {
+                experiment: format!("{}-{}-u{u_trig}", base.experiment, model.slug()),
                 u_trig,
                 policies: vec![Policy::MostUncertain],
                 runs_with_predictions: 0,
@@ -392,7 +484,7 @@ pub fn run_contextual<L: ClosedLoop>(
     far_test: Option<usize>,
     obstacles: Vec<BoxObstacle>,
     u_trig: f64,
-    model: &str,
+    source: PairSource,
 ) -> Result<(ContextualResult, Vec<CalibrationPair>), ExperimentError> {
     if training.is_empty() || tests.is_empty() {
         return Err(ExperimentError::NoTargets("the contextual experiment"));
@@ -409,11 +501,11 @@ pub fn run_contextual<L: ClosedLoop>(
     }
     let pairs = calibration_pairs(
         closed_loop,
-        "E2",
-        model,
+        source,
         tests,
         &predictions,
         &vec![false; tests.len()],
+        training.len(),
         u_trig,
         &mut Vec::new(),
     )?;
@@ -440,7 +532,7 @@ pub fn run_coverage<L: ClosedLoop>(
     initial: &[Target],
     goals: &[Target],
     u_trig: f64,
-    model: &str,
+    source: PairSource,
 ) -> Result<(CoverageResult, Vec<CalibrationPair>), ExperimentError> {
     if initial.is_empty() || goals.is_empty() {
         return Err(ExperimentError::NoTargets("the coverage experiment"));
@@ -453,13 +545,18 @@ pub fn run_coverage<L: ClosedLoop>(
         let predictions = closed_loop
             .predict(std::slice::from_ref(goal))
             .map_err(step_error(format!("predicting {}", goal.name)))?;
+        let n_demos = initial.len()
+            + records
+                .iter()
+                .filter(|g: &&CoverageGoal| g.requested)
+                .count();
         pairs.extend(calibration_pairs(
             closed_loop,
-            "E3",
-            model,
+            source,
             std::slice::from_ref(goal),
             &predictions,
             &[false],
+            n_demos,
             u_trig,
             &mut Vec::new(),
         )?);

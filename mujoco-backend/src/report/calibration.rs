@@ -5,6 +5,12 @@
 //! sum of the absolute errors of the three axes, averaged over the N steps. For a
 //! Gaussian prediction with the stated σ, E|e| = σ·√(2/π) per axis, so a calibrated
 //! model has error / u ≈ 0.80 on average ([`CALIBRATED_RATIO`]).
+//!
+//! Two errors are kept per trajectory: the *raw* one at equal normalised time — what
+//! the time-indexed GP (Sec. 3.1) claims to predict, on the time base the FMU uses
+//! after trimming idle head and tail ([`moving_part`]) — and the *time-aligned* one at
+//! equal fractions of arc length ([`resample_by_arc_length`]), which measures the
+//! path's shape alone and tells how much of the raw error is timing.
 
 use serde::{Deserialize, Serialize};
 
@@ -68,6 +74,95 @@ pub fn resample(path: &[Point3], n: usize) -> Result<Vec<Point3>, CalibrationErr
             std::array::from_fn(|axis| path[k][axis] * (1.0 - w) + path[k + 1][axis] * w)
         })
         .collect())
+}
+
+/// The moving part of a path sampled at a constant period, exactly as the FMU keeps
+/// it of a recording before it resamples ([`gpdmp::demonstration::trim_idle`] with
+/// the FMU parameter `demo.trim_speed`).
+pub fn moving_part(path: &[Point3], trim_speed: f64) -> Vec<Point3> {
+    let times: Vec<f64> = (0..path.len()).map(|k| k as f64).collect();
+    let positions: Vec<nalgebra::Vector3<f64>> =
+        path.iter().map(|p| nalgebra::Vector3::from(*p)).collect();
+    let (_, kept) = gpdmp::demonstration::trim_idle(&times, &positions, trim_speed);
+    kept.iter().map(|p| [p.x, p.y, p.z]).collect()
+}
+
+/// Resamples a path to `n` points at equal fractions of its arc length (linear
+/// interpolation), so that two paths of the same shape but different timing agree. A
+/// path that does not move is returned as `n` copies of its first point.
+pub fn resample_by_arc_length(path: &[Point3], n: usize) -> Result<Vec<Point3>, CalibrationError> {
+    if path.len() < 2 || n < 2 {
+        return Err(CalibrationError::PathTooShort(path.len().min(n)));
+    }
+    let distance = |a: &Point3, b: &Point3| {
+        (0..3)
+            .map(|axis| (a[axis] - b[axis]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let mut cumulative = vec![0.0];
+    for w in path.windows(2) {
+        cumulative.push(cumulative[cumulative.len() - 1] + distance(&w[0], &w[1]));
+    }
+    let total = cumulative[cumulative.len() - 1];
+    if total <= 0.0 {
+        return Ok(vec![path[0]; n]);
+    }
+    let mut segment = 0;
+    Ok((0..n)
+        .map(|i| {
+            let s = total * i as f64 / (n - 1) as f64;
+            while segment + 2 < path.len() && cumulative[segment + 1] < s {
+                segment += 1;
+            }
+            let length = cumulative[segment + 1] - cumulative[segment];
+            let w = if length > 0.0 {
+                ((s - cumulative[segment]) / length).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            std::array::from_fn(|axis| {
+                path[segment][axis] * (1.0 - w) + path[segment + 1][axis] * w
+            })
+        })
+        .collect())
+}
+
+/// The time-aligned error of two paths: [`trajectory_error`] after resampling both
+/// to `n` points by arc length.
+pub fn aligned_error(a: &[Point3], b: &[Point3], n: usize) -> Result<f64, CalibrationError> {
+    trajectory_error(
+        &resample_by_arc_length(a, n)?,
+        &resample_by_arc_length(b, n)?,
+    )
+}
+
+/// How many of a prediction's (step, axis) errors lie within the central intervals
+/// that hold a Gaussian's 1σ and 2σ probability (68.3 % and 95.4 %) of the predictive
+/// distribution actually used: `half_widths` are those intervals' half-widths in units
+/// of the reported σ (`gpdmp::gp::PredictiveShape::interval_half_width`).
+pub fn interval_hits(
+    predicted: &[Point3],
+    std: &[Point3],
+    truth: &[Point3],
+    half_widths: [f64; 2],
+) -> Result<[usize; 2], CalibrationError> {
+    if predicted.len() != truth.len() || std.len() != truth.len() {
+        return Err(CalibrationError::LengthMismatch {
+            predicted: predicted.len(),
+            intended: truth.len(),
+        });
+    }
+    let mut hits = [0; 2];
+    for ((p, s), t) in predicted.iter().zip(std).zip(truth) {
+        for axis in 0..3 {
+            let error = (p[axis] - t[axis]).abs();
+            for (hit, width) in hits.iter_mut().zip(half_widths) {
+                *hit += usize::from(error <= width * s[axis]);
+            }
+        }
+    }
+    Ok(hits)
 }
 
 /// One bin of u in the calibration table.
@@ -195,6 +290,7 @@ mod tests {
             uncertainty: u,
             true_error: error,
             confident: u < u_trig,
+            ..CalibrationPair::default()
         }
     }
 
@@ -286,5 +382,47 @@ mod tests {
     #[test]
     fn calibrated_ratio_matches_gaussian_mean_absolute_value() {
         assert!((CALIBRATED_RATIO - (2.0 / std::f64::consts::PI).sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn arc_length_alignment_removes_timing_but_not_shape() {
+        // The same straight line, one timed uniformly, one slow at first.
+        let uniform: Vec<Point3> = (0..=10).map(|k| [0.1 * k as f64, 0.0, 0.0]).collect();
+        let slow_start: Vec<Point3> = (0..=10)
+            .map(|k| [(0.1 * k as f64).powi(2), 0.0, 0.0])
+            .collect();
+        assert!(trajectory_error(&uniform, &slow_start).unwrap() > 0.1);
+        assert!(aligned_error(&uniform, &slow_start, 50).unwrap() < 1e-12);
+        let shifted: Vec<Point3> = uniform.iter().map(|p| [p[0], 0.02, 0.0]).collect();
+        assert!((aligned_error(&uniform, &shifted, 50).unwrap() - 0.02).abs() < 1e-12);
+        let still = vec![[0.3, 0.0, 0.0]; 4];
+        assert_eq!(
+            resample_by_arc_length(&still, 3).unwrap(),
+            vec![still[0]; 3]
+        );
+    }
+
+    #[test]
+    fn the_moving_part_drops_a_hold() {
+        let mut path: Vec<Point3> = (0..=20).map(|k| [0.01 * k as f64, 0.0, 0.0]).collect();
+        path.extend(std::iter::repeat_n([0.2, 0.0, 0.0], 10));
+        let moving = moving_part(&path, 0.02);
+        assert_eq!(moving.len(), 21);
+        assert_eq!(moving_part(&path, 0.0).len(), 31);
+    }
+
+    #[test]
+    fn interval_hits_count_axes_within_each_half_width() {
+        let predicted = [[0.0, 0.0, 0.0]];
+        let std = [[0.1, 0.1, 0.1]];
+        let truth = [[0.05, 0.15, 0.25]];
+        assert_eq!(
+            interval_hits(&predicted, &std, &truth, [1.0, 2.0]).unwrap(),
+            [1, 2]
+        );
+        assert_eq!(
+            interval_hits(&predicted, &std, &truth, [0.4, 3.0]).unwrap(),
+            [0, 3]
+        );
     }
 }

@@ -35,6 +35,10 @@ pub struct Prediction {
     pub mean: Vec<Point3>,
     pub std: Vec<Point3>,
     pub uncertainty: f64,
+    /// Half-widths, in units of `std`, of the central intervals holding a Gaussian's
+    /// 1σ and 2σ probability under the predictive distribution actually used (the
+    /// Student-t of the marginalised amplitudes: `gpdmp::gp::PredictiveShape`).
+    pub interval_half_widths: [f64; 2],
 }
 
 /// Which demonstration the learner asks for next (DESIGN.md §2).
@@ -42,24 +46,30 @@ pub struct Prediction {
 pub enum Policy {
     /// The paper's criterion (Sec. 4.1): the most uncertain candidate.
     MostUncertain,
-    /// The paper's baseline (Fig. 6b): a uniformly random candidate.
+    /// The paper's baseline (Fig. 6b): uniformly random among all objects not yet
+    /// demonstrated (drawn by the host from the run's seed).
     UniformRandom,
+    /// A variant: uniformly random among the still-uncertain objects (the FMU's
+    /// policy 2), which is barely slower than the most uncertain one.
+    UniformRandomUncertain,
     /// Ours: the candidate whose demonstration lowers the total uncertainty most.
     ExpectedReduction,
 }
 
 impl Policy {
-    pub const ALL: [Policy; 3] = [
+    pub const ALL: [Policy; 4] = [
         Policy::MostUncertain,
         Policy::UniformRandom,
+        Policy::UniformRandomUncertain,
         Policy::ExpectedReduction,
     ];
 
-    /// The value of the FMU's `policy` parameter (DESIGN.md §3).
+    /// The value of the FMU's `policy` parameter. For the paper's random baseline the
+    /// host draws the request itself and the FMU's ranking is not used.
     pub fn fmu_code(self) -> i32 {
         match self {
             Policy::MostUncertain => 1,
-            Policy::UniformRandom => 2,
+            Policy::UniformRandom | Policy::UniformRandomUncertain => 2,
             Policy::ExpectedReduction => 3,
         }
     }
@@ -68,6 +78,7 @@ impl Policy {
         match self {
             Policy::MostUncertain => "most uncertain",
             Policy::UniformRandom => "uniform random",
+            Policy::UniformRandomUncertain => "uniform random among the uncertain",
             Policy::ExpectedReduction => "greatest expected reduction",
         }
     }
@@ -77,6 +88,7 @@ impl Policy {
         match self {
             Policy::MostUncertain => "most_uncertain",
             Policy::UniformRandom => "uniform_random",
+            Policy::UniformRandomUncertain => "uniform_random_uncertain",
             Policy::ExpectedReduction => "expected_reduction",
         }
     }
@@ -229,15 +241,32 @@ pub struct CoverageVolumes {
 }
 
 /// A generalised trajectory's uncertainty beside its true error against the
-/// teacher's noise-free intended path (see [`super::calibration::trajectory_error`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// teacher's noise-free intended path (see [`super::calibration::trajectory_error`]),
+/// for a target that was not demonstrated yet.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct CalibrationPair {
     pub experiment: String,
     /// The model variant (e.g. the paper's recipe, or the improved one).
     pub model: String,
+    /// The seed of the closed loop (teacher's variability, random policy).
+    pub seed: u64,
+    /// The run within the experiment (E1: run r starts from object r; else 0).
+    pub run: usize,
+    pub target: String,
+    /// Demonstrations in the library when the prediction was made.
+    pub demonstrations: usize,
     pub uncertainty: f64,
+    /// Raw: at equal normalised time, both paths trimmed of idle head and tail.
     pub true_error: f64,
+    /// Time-aligned: at equal fractions of arc length.
+    pub aligned_error: f64,
     pub confident: bool,
+    /// (step, axis) errors within the predictive 1σ-probability interval.
+    pub within_1sigma: usize,
+    /// (step, axis) errors within the predictive 2σ-probability interval.
+    pub within_2sigma: usize,
+    /// (step, axis) errors in all: 3·N.
+    pub components: usize,
 }
 
 /// Request counts of the assembly experiment for one setting.
@@ -278,8 +307,26 @@ pub struct ReportData {
     pub contextual: Option<ContextualResult>,
     pub coverage: Option<CoverageResult>,
     pub calibration: Vec<CalibrationPair>,
+    /// What E2 and E3 decided at every seed (`contextual` and `coverage` hold the
+    /// first seed's run in full, for the figures).
+    pub seed_outcomes: Vec<SeedOutcome>,
     pub sensitivity: Vec<SensitivityRow>,
     pub renders: Vec<Render>,
+}
+
+/// What one seed of E2 or E3 decided.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeedOutcome {
+    pub experiment: String,
+    pub seed: u64,
+    /// Targets executed with confidence.
+    pub executed: usize,
+    /// Targets for which the learner asked for a demonstration (E2: flagged uncertain).
+    pub requested: usize,
+    /// E2: the test blocks flagged uncertain.
+    pub flagged: Vec<String>,
+    /// E3: the convex-hull volumes of Fig. 8's trajectory sets.
+    pub volumes: Option<CoverageVolumes>,
 }
 
 #[derive(Debug, thiserror::Error)]

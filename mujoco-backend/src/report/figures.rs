@@ -1049,7 +1049,7 @@ pub fn write_figures(
                 )?);
             }
         }
-        for (policy, letter) in Policy::ALL.into_iter().zip(['a', 'b', 'c']) {
+        for (policy, letter) in Policy::ALL.into_iter().zip(['a', 'b', 'c', 'd']) {
             if assembly.runs_of(policy).any(|r| !r.steps.is_empty()) {
                 written.extend(save(
                     dir,

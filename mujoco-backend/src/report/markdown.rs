@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use super::data::{
     AssemblyResult, ContextualResult, CoverageResult, Execution, Policy, ReportData,
 };
+use super::honesty::{Headline, Interval, coverage_reading};
 use super::{DerivedNumbers, ModelCalibration};
 
 /// The paper's request count for the most-uncertain policy in every run (Sec. 4.1).
@@ -20,6 +21,11 @@ const PAPER_VOLUME_ADDED: f64 = 0.197;
 /// The target for honest uncertainty: fewer confident trajectories than this
 /// fraction may be more than `u_trig` off (issue 5).
 const CONFIDENT_BEYOND_TARGET: f64 = 0.05;
+/// A Gaussian's probability within ±1σ and ±2σ: the calibrated coverages.
+const CALIBRATED_COVERAGE: [f64; 2] = [0.682_689_492, 0.954_499_736];
+/// How far a coverage may be from calibrated and still read "calibrated" (the
+/// issue's target: ±5 percentage points).
+const COVERAGE_TOLERANCE: f64 = 0.05;
 
 /// Renders the report; `figures` and `data_files` are paths relative to the folder.
 pub fn render(
@@ -60,6 +66,9 @@ pub fn render(
     }
     if let (Some(coverage), Some(volumes)) = (&data.coverage, derived.coverage_volumes) {
         coverage_section(&mut md, coverage, volumes, figures);
+    }
+    if !derived.headlines.is_empty() {
+        headline_section(&mut md, &derived.headlines, data.u_trig);
     }
     if !derived.calibration.is_empty() {
         calibration_section(&mut md, &derived.calibration, data.u_trig, figures);
@@ -180,6 +189,9 @@ fn assembly_section(md: &mut String, assembly: &AssemblyResult, figures: &[PathB
             Policy::UniformRandom => {
                 "much slower decrease; large variance after 5 requests (Fig. 6b)".into()
             }
+            Policy::UniformRandomUncertain => {
+                "not in the paper (draws only among u ≥ u_trig)".into()
+            }
             Policy::ExpectedReduction => "not in the paper".into(),
         };
         let _ = writeln!(
@@ -274,7 +286,7 @@ fn assembly_section(md: &mut String, assembly: &AssemblyResult, figures: &[PathB
         "fig5_screws_uncertainty",
         "Fig. 5: the screws' uncertainty over the requests",
     );
-    for (policy, letter) in Policy::ALL.into_iter().zip(['a', 'b', 'c']) {
+    for (policy, letter) in Policy::ALL.into_iter().zip(['a', 'b', 'c', 'd']) {
         link_figure(
             md,
             figures,
@@ -521,13 +533,114 @@ fn coverage_section(
     );
 }
 
+fn interval(i: &Interval, digits: usize) -> String {
+    format!(
+        "{:.d$} [{:.d$}, {:.d$}]",
+        i.estimate,
+        i.low,
+        i.high,
+        d = digits
+    )
+}
+
+fn percent(i: &Interval) -> String {
+    format!(
+        "{:.0}% [{:.0}, {:.0}]",
+        i.estimate * 100.0,
+        i.low * 100.0,
+        i.high * 100.0
+    )
+}
+
+fn headline_section(md: &mut String, headlines: &[Headline], u_trig: f64) {
+    let _ = writeln!(
+        md,
+        "## Is the uncertainty honest? The headline
+"
+    );
+    let _ = writeln!(
+        md,
+        "Only predictions the robot would act on count: **confident** (u < u_trig) predictions of targets \
+         **never demonstrated** in that run, **one per (seed, run, target)** — the last confident one, made with \
+         the most demonstrations. True error: against the teacher's noise-free intended path, raw at equal \
+         normalised time (both trimmed of idle head and tail as the FMU trims recordings) and time-aligned at \
+         equal arc length. Coverage: the share of (step, axis) errors inside the central intervals of the \
+         predictive distribution actually used (Student-t for marginalised amplitudes) that hold a Gaussian's \
+         1σ and 2σ probability; calibrated is {:.1}% and {:.1}%. Brackets: 95% percentile-bootstrap intervals \
+         over seeds. Readings: within ±{:.0} points of calibrated reads *calibrated*, below *overconfident*, \
+         above *underconfident*.\n",
+        CALIBRATED_COVERAGE[0] * 100.0,
+        CALIBRATED_COVERAGE[1] * 100.0,
+        COVERAGE_TOLERANCE * 100.0
+    );
+    let _ = writeln!(
+        md,
+        "| experiment | model | seeds | trajectories (confident predictions) | coverage 1σ | coverage 2σ | error / u, median | error / u, 90th pct | time-aligned error / u, median | > u_trig off | largest error (its u) |\n|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for h in headlines {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} | {} | {:.1} cm ({:.1} cm) |",
+            h.experiment,
+            h.model,
+            h.seeds,
+            h.trajectories,
+            h.confident_predictions,
+            percent(&h.coverage_1sigma),
+            percent(&h.coverage_2sigma),
+            interval(&h.ratio_median, 2),
+            interval(&h.ratio_p90, 2),
+            interval(&h.aligned_ratio_median, 2),
+            h.beyond_threshold,
+            h.largest_error * 100.0,
+            h.largest_error_u * 100.0
+        );
+    }
+    let readings: Vec<String> = headlines
+        .iter()
+        .map(|h| {
+            let at = |i: &Interval, k: usize| {
+                coverage_reading(i.estimate, CALIBRATED_COVERAGE[k], COVERAGE_TOLERANCE)
+            };
+            let threshold = if h.beyond_threshold == 0 {
+                format!(
+                    "none of its {} trajectories is more than u_trig = {:.0} cm off",
+                    h.trajectories,
+                    u_trig * 100.0
+                )
+            } else {
+                format!(
+                    "{} of its {} trajectories {} more than u_trig = {:.0} cm off",
+                    h.beyond_threshold,
+                    h.trajectories,
+                    if h.beyond_threshold == 1 { "is" } else { "are" },
+                    u_trig * 100.0
+                )
+            };
+            format!(
+                "{} (*{}*) is {} at 1σ ({:.0}%) and {} at 2σ ({:.0}%); {threshold}.",
+                h.experiment,
+                h.model,
+                at(&h.coverage_1sigma, 0),
+                h.coverage_1sigma.estimate * 100.0,
+                at(&h.coverage_2sigma, 1),
+                h.coverage_2sigma.estimate * 100.0
+            )
+        })
+        .collect();
+    let _ = writeln!(md, "\n**Reading.** {}\n", readings.join(" "));
+}
+
 fn calibration_section(
     md: &mut String,
     models: &[ModelCalibration],
     u_trig: f64,
     figures: &[PathBuf],
 ) {
-    let _ = writeln!(md, "## Beyond the paper: is the uncertainty honest?\n");
+    let _ = writeln!(
+        md,
+        "## All predictions of never-demonstrated targets, pooled\n"
+    );
     let _ = writeln!(
         md,
         "Every generalised trajectory's u (Eq. 5) against its true error: per step the summed absolute error of \
@@ -755,6 +868,7 @@ mod tests {
             contextual: None,
             coverage: None,
             calibration: Vec::new(),
+            seed_outcomes: Vec::new(),
             sensitivity: Vec::new(),
             renders: Vec::new(),
         }
@@ -763,6 +877,7 @@ mod tests {
     fn no_derived() -> DerivedNumbers {
         DerivedNumbers {
             coverage_volumes: None,
+            headlines: Vec::new(),
             calibration: Vec::new(),
         }
     }
@@ -806,6 +921,7 @@ mod tests {
             mean: vec![[0.0; 3]; 2],
             std: vec![[u / 3.0; 3]; 2],
             uncertainty: u,
+            interval_half_widths: [1.0, 2.0],
         };
         let mut data = report(Vec::new());
         data.assembly = None;

@@ -5,6 +5,7 @@
 pub mod calibration;
 pub mod data;
 pub mod figures;
+pub mod honesty;
 pub mod hull;
 pub mod markdown;
 
@@ -60,6 +61,9 @@ pub struct ModelCalibration {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DerivedNumbers {
     pub coverage_volumes: Option<CoverageVolumes>,
+    /// Confident, never-demonstrated, one per (seed, run, target), per experiment.
+    pub headlines: Vec<honesty::Headline>,
+    /// All predictions of never-demonstrated targets pooled, per model.
     pub calibration: Vec<ModelCalibration>,
 }
 
@@ -129,6 +133,7 @@ pub fn write_report(
     let mut data_files = data::write_data_files(dir, data)?;
     let derived = DerivedNumbers {
         coverage_volumes: data.coverage.as_ref().map(coverage_volumes).transpose()?,
+        headlines: honesty::headlines(&data.calibration, data.u_trig),
         calibration: calibration_by_model(data, options.calibration_bins)?,
     };
     data_files.push(data::write_json(

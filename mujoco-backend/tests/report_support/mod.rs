@@ -90,10 +90,12 @@ impl Gp {
             std.push([s; 3]);
         }
         let uncertainty = std.iter().map(|s| s.iter().sum::<f64>()).sum::<f64>() / N as f64;
+        // A Gaussian GP: the 1σ and 2σ intervals are ±1 and ±2 σ.
         Prediction {
             mean,
             std,
             uncertainty,
+            interval_half_widths: [1.0, 2.0],
         }
     }
 
@@ -218,7 +220,9 @@ impl ClosedLoop for SyntheticLoop {
                     .iter()
                     .max_by(|&&a, &&b| u[a].total_cmp(&u[b]))
                     .unwrap(),
-                Policy::UniformRandom => uncertain[self.rng.random_range(0..uncertain.len())],
+                Policy::UniformRandom | Policy::UniformRandomUncertain => {
+                    uncertain[self.rng.random_range(0..uncertain.len())]
+                }
                 Policy::ExpectedReduction => *uncertain
                     .iter()
                     .min_by(|&&a, &&b| self.total_after(a).total_cmp(&self.total_after(b)))

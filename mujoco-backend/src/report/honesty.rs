@@ -1,0 +1,296 @@
+//! The headline calibration numbers, built so that they cannot flatter:
+//!
+//! - only *confident* predictions of targets *never demonstrated* in that run count
+//!   (the ones the robot would execute without asking);
+//! - one prediction per (seed, run, target): the last confident one, made with the
+//!   most demonstrations (in E1 the one the robot executes at the end of the run), so
+//!   a target that stays confident for many steps is not counted many times;
+//! - per-step coverage: the share of (step, axis) errors within the central intervals
+//!   that hold a Gaussian's 1σ and 2σ probability (68.3 %, 95.4 %) under the
+//!   predictive distribution actually used (Student-t for the marginalised amplitudes,
+//!   `gpdmp::gp::PredictiveShape`);
+//! - each experiment on its own, and 95 % intervals from a percentile bootstrap over
+//!   seeds (runs of one seed share a teacher and are not independent of each other's
+//!   errors; seeds are).
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::data::CalibrationPair;
+
+/// Bootstrap resamples per interval.
+const BOOTSTRAP_SAMPLES: usize = 2000;
+/// Seed of the bootstrap's generator: the report is reproducible.
+const BOOTSTRAP_SEED: u64 = 0x5eed;
+
+/// A statistic with its 95 % bootstrap interval over seeds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Interval {
+    pub estimate: f64,
+    pub low: f64,
+    pub high: f64,
+}
+
+/// The headline calibration of one experiment and model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Headline {
+    pub experiment: String,
+    pub model: String,
+    /// Confident, never-demonstrated predictions before keeping one per target.
+    pub confident_predictions: usize,
+    /// One per (seed, run, target): the trajectories every number below is about.
+    pub trajectories: usize,
+    /// Distinct seeds, the bootstrap's units.
+    pub seeds: usize,
+    /// Raw true error / u (time base of the learner).
+    pub ratio_median: Interval,
+    pub ratio_p90: Interval,
+    /// Time-aligned (arc-length) true error / u.
+    pub aligned_ratio_median: Interval,
+    /// Share of (step, axis) errors within the predictive 1σ- and 2σ-probability
+    /// intervals (calibrated: 0.683 and 0.954).
+    pub coverage_1sigma: Interval,
+    pub coverage_2sigma: Interval,
+    /// Trajectories whose raw true error exceeds u_trig.
+    pub beyond_threshold: usize,
+    /// The largest raw true error (m) and its u.
+    pub largest_error: f64,
+    pub largest_error_u: f64,
+}
+
+/// The pairs a headline is about: confident, one per (seed, run, target), the one
+/// with the most demonstrations.
+pub fn one_per_target<'a>(
+    pairs: impl IntoIterator<Item = &'a CalibrationPair>,
+) -> Vec<&'a CalibrationPair> {
+    let mut kept: Vec<&CalibrationPair> = Vec::new();
+    for pair in pairs.into_iter().filter(|p| p.confident) {
+        let same = |k: &&CalibrationPair| {
+            k.experiment == pair.experiment
+                && k.model == pair.model
+                && k.seed == pair.seed
+                && k.run == pair.run
+                && k.target == pair.target
+        };
+        match kept.iter_mut().find(|k| same(k)) {
+            Some(slot) if slot.demonstrations <= pair.demonstrations => *slot = pair,
+            Some(_) => {}
+            None => kept.push(pair),
+        }
+    }
+    kept
+}
+
+/// One headline per (experiment, model) with confident predictions, in order of
+/// appearance; `None` for the experiments where nothing was confident.
+pub fn headlines(pairs: &[CalibrationPair], u_trig: f64) -> Vec<Headline> {
+    let mut groups: Vec<(&str, &str)> = Vec::new();
+    for p in pairs {
+        if !groups.contains(&(p.experiment.as_str(), p.model.as_str())) {
+            groups.push((&p.experiment, &p.model));
+        }
+    }
+    groups
+        .into_iter()
+        .filter_map(|(experiment, model)| {
+            let group: Vec<&CalibrationPair> = pairs
+                .iter()
+                .filter(|p| p.experiment == experiment && p.model == model)
+                .collect();
+            headline(experiment, model, &group, u_trig)
+        })
+        .collect()
+}
+
+fn headline(
+    experiment: &str,
+    model: &str,
+    group: &[&CalibrationPair],
+    u_trig: f64,
+) -> Option<Headline> {
+    let confident_predictions = group.iter().filter(|p| p.confident).count();
+    let kept = one_per_target(group.iter().copied());
+    if kept.is_empty() {
+        return None;
+    }
+    let mut seeds: Vec<u64> = kept.iter().map(|p| p.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let clusters: Vec<Vec<&CalibrationPair>> = seeds
+        .iter()
+        .map(|s| kept.iter().copied().filter(|p| p.seed == *s).collect())
+        .collect();
+    let largest = kept
+        .iter()
+        .max_by(|a, b| a.true_error.total_cmp(&b.true_error))
+        .expect("kept is not empty");
+    let ratios = |p: &&CalibrationPair| p.true_error / p.uncertainty;
+    let aligned = |p: &&CalibrationPair| p.aligned_error / p.uncertainty;
+    Some(Headline {
+        experiment: experiment.to_owned(),
+        model: model.to_owned(),
+        confident_predictions,
+        trajectories: kept.len(),
+        seeds: seeds.len(),
+        ratio_median: bootstrap(&clusters, |s| quantile_of(s, ratios, 0.5)),
+        ratio_p90: bootstrap(&clusters, |s| quantile_of(s, ratios, 0.9)),
+        aligned_ratio_median: bootstrap(&clusters, |s| quantile_of(s, aligned, 0.5)),
+        coverage_1sigma: bootstrap(&clusters, |s| coverage(s, |p| p.within_1sigma)),
+        coverage_2sigma: bootstrap(&clusters, |s| coverage(s, |p| p.within_2sigma)),
+        beyond_threshold: kept.iter().filter(|p| p.true_error > u_trig).count(),
+        largest_error: largest.true_error,
+        largest_error_u: largest.uncertainty,
+    })
+}
+
+/// The statistic on all pairs, and its 2.5 % and 97.5 % percentiles over
+/// [`BOOTSTRAP_SAMPLES`] resamples of the seeds with replacement. With one seed
+/// the interval is the estimate itself: there is nothing to resample.
+fn bootstrap(
+    clusters: &[Vec<&CalibrationPair>],
+    statistic: impl Fn(&[&CalibrationPair]) -> f64,
+) -> Interval {
+    let all: Vec<&CalibrationPair> = clusters.iter().flatten().copied().collect();
+    let estimate = statistic(&all);
+    if clusters.len() < 2 {
+        return Interval {
+            estimate,
+            low: estimate,
+            high: estimate,
+        };
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(BOOTSTRAP_SEED);
+    let mut values: Vec<f64> = (0..BOOTSTRAP_SAMPLES)
+        .map(|_| {
+            let sample: Vec<&CalibrationPair> = (0..clusters.len())
+                .flat_map(|_| {
+                    clusters[rng.random_range(0..clusters.len())]
+                        .iter()
+                        .copied()
+                })
+                .collect();
+            statistic(&sample)
+        })
+        .collect();
+    values.sort_by(f64::total_cmp);
+    Interval {
+        estimate,
+        low: quantile(&values, 0.025),
+        high: quantile(&values, 0.975),
+    }
+}
+
+fn quantile_of(
+    pairs: &[&CalibrationPair],
+    value: impl Fn(&&CalibrationPair) -> f64,
+    q: f64,
+) -> f64 {
+    let mut values: Vec<f64> = pairs.iter().map(value).collect();
+    values.sort_by(f64::total_cmp);
+    quantile(&values, q)
+}
+
+/// Share of all (step, axis) errors of `pairs` within the interval that `hits` counts.
+fn coverage(pairs: &[&CalibrationPair], hits: fn(&CalibrationPair) -> usize) -> f64 {
+    let hits: usize = pairs.iter().map(|p| hits(p)).sum();
+    let total: usize = pairs.iter().map(|p| p.components).sum();
+    if total == 0 {
+        return f64::NAN;
+    }
+    hits as f64 / total as f64
+}
+
+/// Type-7 quantile of sorted, non-empty values.
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let position = q * (sorted.len() - 1) as f64;
+    let (below, above) = (position.floor() as usize, position.ceil() as usize);
+    let w = position - below as f64;
+    sorted[below] * (1.0 - w) + sorted[above] * w
+}
+
+/// How a coverage compares with its calibrated value, within `tolerance` (the
+/// issue's target: ±5 points).
+pub fn coverage_reading(coverage: f64, calibrated: f64, tolerance: f64) -> &'static str {
+    if coverage < calibrated - tolerance {
+        "overconfident"
+    } else if coverage > calibrated + tolerance {
+        "underconfident"
+    } else {
+        "calibrated"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair(seed: u64, target: &str, demos: usize, u: f64, error: f64) -> CalibrationPair {
+        CalibrationPair {
+            experiment: "E1".into(),
+            model: "m".into(),
+            seed,
+            target: target.into(),
+            demonstrations: demos,
+            uncertainty: u,
+            true_error: error,
+            aligned_error: error / 2.0,
+            confident: u < 0.09,
+            within_1sigma: 68,
+            within_2sigma: 95,
+            components: 100,
+            ..CalibrationPair::default()
+        }
+    }
+
+    #[test]
+    fn only_the_last_confident_prediction_of_each_target_counts() {
+        let pairs = [
+            pair(1, "a", 1, 0.05, 0.01),
+            pair(1, "a", 3, 0.04, 0.03),
+            pair(1, "a", 2, 0.04, 0.02),
+            pair(1, "b", 1, 0.20, 0.30), // not confident
+            pair(2, "a", 1, 0.05, 0.05),
+        ];
+        let kept = one_per_target(&pairs);
+        assert_eq!(kept.len(), 2);
+        assert_eq!(kept[0].demonstrations, 3);
+        let h = &headlines(&pairs, 0.09)[0];
+        assert_eq!(
+            (h.confident_predictions, h.trajectories, h.seeds),
+            (4, 2, 2)
+        );
+        // Ratios 0.75 and 1.0: median 0.875.
+        assert!((h.ratio_median.estimate - 0.875).abs() < 1e-12);
+        assert!((h.aligned_ratio_median.estimate - 0.4375).abs() < 1e-12);
+        assert!((h.coverage_1sigma.estimate - 0.68).abs() < 1e-12);
+        assert_eq!(h.beyond_threshold, 0);
+        assert_eq!(h.largest_error, 0.05);
+    }
+
+    #[test]
+    fn intervals_contain_the_estimate_and_widen_with_spread_between_seeds() {
+        let even: Vec<_> = (0..10).map(|s| pair(s, "a", 1, 0.05, 0.04)).collect();
+        let h = &headlines(&even, 0.09)[0];
+        assert_eq!(h.ratio_median.low, h.ratio_median.high);
+        let spread: Vec<_> = (0..10)
+            .map(|s| pair(s, "a", 1, 0.05, 0.005 * (s + 1) as f64))
+            .collect();
+        let h = &headlines(&spread, 0.09)[0];
+        let r = h.ratio_median;
+        assert!(r.low < r.estimate && r.estimate < r.high, "{r:?}");
+        assert_eq!(h.beyond_threshold, 0);
+    }
+
+    #[test]
+    fn nothing_confident_gives_no_headline() {
+        assert!(headlines(&[pair(1, "a", 1, 0.2, 0.1)], 0.09).is_empty());
+    }
+
+    #[test]
+    fn readings_follow_the_stated_tolerance() {
+        assert_eq!(coverage_reading(0.61, 0.683, 0.05), "overconfident");
+        assert_eq!(coverage_reading(0.70, 0.683, 0.05), "calibrated");
+        assert_eq!(coverage_reading(0.80, 0.683, 0.05), "underconfident");
+    }
+}
