@@ -40,11 +40,15 @@ const TABLE_TRAINING: [&str; 5] = [
     "train_pole_2",
 ];
 const TABLE_FAR_TEST: &str = "test_far";
-/// E3's goals are drawn in this box of the free workspace (m, world frame): within the
-/// arm's comfortable reach, above the floor.
-const COVERAGE_BOX: [(f64, f64); 3] = [(0.30, 0.65), (-0.45, 0.45), (0.15, 0.65)];
-/// E3's initial demonstrations go to a small region, as in the paper's Fig. 8(a).
-const INITIAL_BOX: [(f64, f64); 3] = [(0.42, 0.55), (-0.12, 0.12), (0.30, 0.42)];
+/// E3's 18 new goals are drawn in this box around the arm (m, world frame), which
+/// holds its reachable workspace above the floor; draws the teacher cannot
+/// demonstrate are discarded (see [`demonstrable_goals`]).
+const COVERAGE_BOX: [(f64, f64); 3] = [(0.20, 0.90), (-0.60, 0.60), (0.10, 0.85)];
+/// E3's initial goals lie this far from the hand's start (m), in spread directions,
+/// so that the six demonstrations' hull is of the paper's size (Fig. 8a: 0.036 m³).
+const INITIAL_DISTANCE: (f64, f64) = (0.35, 0.45);
+/// Smallest angle (degrees) between the directions of two initial goals.
+const INITIAL_SPREAD_DEG: f64 = 30.0;
 const RENDER_SIZE: (u32, u32) = (960, 720);
 
 /// Which parts of the report to run.
@@ -178,7 +182,60 @@ fn box_point(rng: &mut ChaCha8Rng, region: &[(f64, f64); 3]) -> Point3 {
 /// Final hand error (m) under which a rehearsed demonstration counts as reaching.
 const REHEARSAL_TOLERANCE_M: f64 = 0.005;
 /// Goals drawn per goal kept, at most, before the box is called unreachable.
-const DRAWS_PER_GOAL: usize = 20;
+const DRAWS_PER_GOAL: usize = 60;
+/// Rehearsals a goal must pass before it is used.
+const REHEARSALS: usize = 3;
+
+/// Where E3's goals are drawn.
+#[derive(Debug, Clone, Copy)]
+enum GoalRegion {
+    /// Uniformly in a box (world frame).
+    Box([(f64, f64); 3]),
+    /// At a distance in `distance` from the hand's start, in uniformly random
+    /// directions at least `spread_deg` apart.
+    Shell {
+        distance: (f64, f64),
+        spread_deg: f64,
+    },
+}
+
+impl GoalRegion {
+    /// One draw; `None` when no direction far enough from the goals already kept
+    /// turned up in [`DIRECTION_DRAWS`] tries.
+    fn draw(&self, rng: &mut ChaCha8Rng, home: &Point3, kept: &[Target]) -> Option<Point3> {
+        match *self {
+            GoalRegion::Box(region) => Some(box_point(rng, &region)),
+            GoalRegion::Shell {
+                distance,
+                spread_deg,
+            } => {
+                let home = nalgebra::Vector3::from(*home);
+                let spread = spread_deg.to_radians().cos();
+                for _ in 0..DIRECTION_DRAWS {
+                    let v = nalgebra::Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+                    if !(0.1..=1.0).contains(&v.norm()) {
+                        continue;
+                    }
+                    let direction = v.normalize();
+                    let apart = kept.iter().all(|t| {
+                        (nalgebra::Vector3::from(t.position) - home)
+                            .normalize()
+                            .dot(&direction)
+                            < spread
+                    });
+                    if apart {
+                        let r = rng.random_range(distance.0..distance.1);
+                        return Some((home + direction * r).into());
+                    }
+                }
+                None
+            }
+        }
+    }
+}
+
+/// Random directions tried per draw of a spread goal.
+const DIRECTION_DRAWS: usize = 1000;
 
 /// `count` goals drawn in `region` of the free scene that the teacher can
 /// demonstrate: each is rehearsed through MuJoCo first (as a person would only point
@@ -186,7 +243,7 @@ const DRAWS_PER_GOAL: usize = 20;
 fn demonstrable_goals(
     prefix: &str,
     count: usize,
-    region: &[(f64, f64); 3],
+    region: GoalRegion,
     rng: &mut ChaCha8Rng,
     teacher_settings: TeacherSettings,
     period: f64,
@@ -196,19 +253,26 @@ fn demonstrable_goals(
     let start = sim.layout().start_posture(sim.model());
     let mut kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
     sim.reset();
-    let orientation = sim.hand_pose().orientation;
+    let hand = sim.hand_pose();
+    let (orientation, home) = (hand.orientation, hand.position.into());
     let mut goals = Vec::new();
     for _ in 0..count * DRAWS_PER_GOAL {
         if goals.len() == count {
             return Ok(goals);
         }
-        let position = box_point(rng, region);
+        let Some(position) = region.draw(rng, &home, &goals) else {
+            break;
+        };
         let goal = Goal {
             name: format!("{prefix} {}", goals.len() + 1),
             pose: Pose::new(nalgebra::Vector3::from(position), orientation),
         };
-        let reached = rehearse(&mut sim, &teacher, &mut kinematics, &goal, period, 0.3, rng)
-            .is_ok_and(|r| r.metrics.final_position_error < REHEARSAL_TOLERANCE_M);
+        // Several rehearsals, each with its own random variation: a goal at the edge of
+        // reach that only some variations get to would fail the real demonstration.
+        let reached = (0..REHEARSALS).all(|_| {
+            rehearse(&mut sim, &teacher, &mut kinematics, &goal, period, 0.3, rng)
+                .is_ok_and(|r| r.metrics.final_position_error < REHEARSAL_TOLERANCE_M)
+        });
         if reached {
             goals.push(Target {
                 name: goal.name,
@@ -359,7 +423,10 @@ fn coverage_for_seed(
     let initial = demonstrable_goals(
         "initial",
         args.initial,
-        &INITIAL_BOX,
+        GoalRegion::Shell {
+            distance: INITIAL_DISTANCE,
+            spread_deg: INITIAL_SPREAD_DEG,
+        },
         &mut rng,
         context.session.teacher,
         context.session.control_period,
@@ -367,7 +434,7 @@ fn coverage_for_seed(
     let goals = demonstrable_goals(
         "goal",
         args.goals,
-        &COVERAGE_BOX,
+        GoalRegion::Box(COVERAGE_BOX),
         &mut rng,
         context.session.teacher,
         context.session.control_period,

@@ -22,6 +22,8 @@ pub enum MujocoLoopError {
     Session(#[from] SessionError),
     #[error("predictions from the FMU's library: {0}")]
     Predictions(#[from] PredictionError),
+    #[error("comparing an executed path with the intended one: {0}")]
+    PathError(#[from] calibration::CalibrationError),
     #[error(
         "the FMU's candidate u ({fmu}) and the library's prediction ({library}) disagree for {target}"
     )]
@@ -105,6 +107,17 @@ impl MujocoLoop {
             })
     }
 
+    /// The FMU's `demo.trim_speed`: how it trims recordings, so the ground truth can be
+    /// trimmed the same way.
+    fn trim_speed(&mut self) -> Result<f64, MujocoLoopError> {
+        Ok(self
+            .session
+            .learner()
+            .fmu()
+            .get_real("demo.trim_speed")
+            .map_err(SessionError::from)?)
+    }
+
     /// Holds the arm for one control step so that the FMU's outputs are current.
     fn refresh(&mut self) -> Result<LearnerOutputs, SessionError> {
         let hold = self.session.sim().joint_positions();
@@ -144,14 +157,24 @@ fn positions(path: &HandPath) -> Vec<Point3> {
     path.poses.iter().map(|p| point(&p.position)).collect()
 }
 
-fn execution(target: &Target, record: &ExecutionRecord) -> Execution {
-    Execution {
+fn execution(
+    target: &Target,
+    record: &ExecutionRecord,
+    trim_speed: f64,
+) -> Result<Execution, MujocoLoopError> {
+    let executed = positions(&record.executed);
+    let intended = positions(&record.intended);
+    let (time_error_m, aligned_error_m) =
+        calibration::path_errors(&executed, &intended, trim_speed)?;
+    Ok(Execution {
         target: target.name.clone(),
         goal: target.position,
-        executed: positions(&record.executed),
-        intended: positions(&record.intended),
+        executed,
+        intended,
         final_error_m: record.metrics.final_position_error,
         path_deviation_m: record.metrics.path_deviation.max,
+        time_error_m,
+        aligned_error_m,
         contacts: record
             .metrics
             .contacts
@@ -163,7 +186,7 @@ fn execution(target: &Target, record: &ExecutionRecord) -> Execution {
                 normal_force_n: c.max_force,
             })
             .collect(),
-    }
+    })
 }
 
 impl ClosedLoop for MujocoLoop {
@@ -210,11 +233,16 @@ impl ClosedLoop for MujocoLoop {
         if record.execution.is_some() {
             self.session.return_to_start()?;
         }
+        let trim_speed = self.trim_speed()?;
         Ok(Attempt {
             uncertainty: record.uncertainty,
             confident: record.confident,
             generalised: record.execution.as_ref().map(|e| positions(&e.reference)),
-            execution: record.execution.as_ref().map(|e| execution(target, e)),
+            execution: record
+                .execution
+                .as_ref()
+                .map(|e| execution(target, e, trim_speed))
+                .transpose()?,
         })
     }
 
@@ -248,12 +276,6 @@ impl ClosedLoop for MujocoLoop {
     fn intended(&mut self, target: &Target) -> Result<Vec<Point3>, MujocoLoopError> {
         let goal = self.goal(target);
         let path = positions(&self.session.intended_path(&goal)?);
-        let trim_speed = self
-            .session
-            .learner()
-            .fmu()
-            .get_real("demo.trim_speed")
-            .map_err(SessionError::from)?;
-        Ok(calibration::moving_part(&path, trim_speed))
+        Ok(calibration::moving_part(&path, self.trim_speed()?))
     }
 }

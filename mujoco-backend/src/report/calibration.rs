@@ -137,6 +137,28 @@ pub fn aligned_error(a: &[Point3], b: &[Point3], n: usize) -> Result<f64, Calibr
     )
 }
 
+/// Points at which executed paths are compared with the intended ones.
+pub const PATH_COMPARISON_POINTS: usize = 100;
+
+/// An executed path against the intended one, both sampled at the control period:
+/// (raw, time-aligned) error, raw at equal normalised time after trimming both as the
+/// FMU trims recordings, time-aligned at equal fractions of arc length.
+pub fn path_errors(
+    executed: &[Point3],
+    intended: &[Point3],
+    trim_speed: f64,
+) -> Result<(f64, f64), CalibrationError> {
+    let n = PATH_COMPARISON_POINTS;
+    let (executed, intended) = (
+        moving_part(executed, trim_speed),
+        moving_part(intended, trim_speed),
+    );
+    Ok((
+        trajectory_error(&resample(&executed, n)?, &resample(&intended, n)?)?,
+        aligned_error(&executed, &intended, n)?,
+    ))
+}
+
 /// How many of a prediction's (step, axis) errors lie within the central intervals
 /// that hold a Gaussian's 1σ and 2σ probability (68.3 % and 95.4 %) of the predictive
 /// distribution actually used: `half_widths` are those intervals' half-widths in units

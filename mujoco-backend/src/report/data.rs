@@ -115,6 +115,11 @@ pub struct Execution {
     pub final_error_m: f64,
     /// Largest distance of the executed path from the intended one.
     pub path_deviation_m: f64,
+    /// Mean summed axis error against the intended path at equal normalised time,
+    /// both trimmed of idle head and tail as the FMU trims recordings (raw).
+    pub time_error_m: f64,
+    /// The same at equal fractions of arc length (time-aligned).
+    pub aligned_error_m: f64,
     pub contacts: Vec<Contact>,
 }
 
@@ -377,6 +382,8 @@ struct ExecutionRow<'a> {
     goal_z: f64,
     final_error_m: f64,
     path_deviation_m: f64,
+    time_error_m: f64,
+    aligned_error_m: f64,
     contacts: usize,
     max_normal_force_n: f64,
     contact_bodies: String,
@@ -553,6 +560,8 @@ fn execution_row<'a>(experiment: &'a str, run: &str, execution: &'a Execution) -
         goal_z: execution.goal[2],
         final_error_m: execution.final_error_m,
         path_deviation_m: execution.path_deviation_m,
+        time_error_m: execution.time_error_m,
+        aligned_error_m: execution.aligned_error_m,
         contacts: execution.contacts.len(),
         max_normal_force_n: execution
             .contacts

@@ -752,11 +752,13 @@ fn executions_section(md: &mut String, data: &ReportData) {
     let _ = writeln!(
         md,
         "Every movement the FMU executed in MuJoCo: final hand error against the goal, largest distance from the \
-         teacher's intended path, contacts between arm and obstacles.\n"
+         teacher's intended path, the mean summed axis error against it raw (equal normalised time, both trimmed \
+         of idle head and tail as the FMU trims recordings) and time-aligned (equal arc length), contacts between \
+         arm and obstacles.\n"
     );
     let _ = writeln!(
         md,
-        "| experiment | executions | final error, median (mm) | final error, max (mm) | path deviation, median (mm) | with contacts | max contact force (N) |\n|---|---|---|---|---|---|---|"
+        "| experiment | executions | final error, median (mm) | final error, max (mm) | path deviation, median (mm) | error raw, median (mm) | error time-aligned, median (mm) | with contacts | max contact force (N) |\n|---|---|---|---|---|---|---|---|---|"
     );
     for (name, executions) in &groups {
         let errors: Vec<f64> = executions
@@ -767,6 +769,11 @@ fn executions_section(md: &mut String, data: &ReportData) {
             .iter()
             .map(|e| e.path_deviation_m * 1000.0)
             .collect();
+        let raw: Vec<f64> = executions.iter().map(|e| e.time_error_m * 1000.0).collect();
+        let aligned: Vec<f64> = executions
+            .iter()
+            .map(|e| e.aligned_error_m * 1000.0)
+            .collect();
         let touching = executions.iter().filter(|e| !e.contacts.is_empty()).count();
         let force = executions
             .iter()
@@ -775,11 +782,13 @@ fn executions_section(md: &mut String, data: &ReportData) {
             .fold(0.0, f64::max);
         let _ = writeln!(
             md,
-            "| {name} | {} | {:.2} | {:.2} | {:.1} | {touching} | {force:.1} |",
+            "| {name} | {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {touching} | {force:.1} |",
             executions.len(),
             median(&errors),
             errors.iter().copied().fold(0.0, f64::max),
-            median(&deviations)
+            median(&deviations),
+            median(&raw),
+            median(&aligned)
         );
     }
     md.push('\n');

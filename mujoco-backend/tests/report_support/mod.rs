@@ -138,6 +138,8 @@ pub fn execute(target: &Target, rng: &mut ChaCha8Rng, touch: Option<&str>) -> Ex
         goal: target.position,
         final_error_m: rng.random_range(0.001..0.004),
         path_deviation_m: rng.random_range(0.005..0.03),
+        time_error_m: rng.random_range(0.002..0.02),
+        aligned_error_m: rng.random_range(0.001..0.01),
         executed,
         intended: intended_path,
         contacts: touch
