@@ -801,9 +801,10 @@ fn student_t_central_probability(t: f64, dof: usize) -> f64 {
     }
 }
 
-/// The `t` with `P(|T| < t) = probability` (bisection on the closed form; the
-/// probability is increasing in t).
-fn student_t_central_quantile(probability: f64, dof: usize) -> f64 {
+/// The `t` with `P(|T| < t) = probability` for a Student-t with integer `dof` ≥ 1
+/// (bisection on the closed form; the probability is increasing in t), e.g. 2.262
+/// for a 95 % interval of a mean of 10 values.
+pub fn student_t_central_quantile(probability: f64, dof: usize) -> f64 {
     let (mut low, mut high) = (0.0, 1.0);
     while student_t_central_probability(high, dof) < probability && high < 1e12 {
         high *= 2.0;

@@ -209,3 +209,21 @@ fn coverage_executes_confident_goals_and_teaches_the_others() {
             .all(|g| g.path.len() == report_support::N)
     );
 }
+
+#[test]
+fn assembly_results_do_not_depend_on_the_thread_count() {
+    let targets = assembly_targets();
+    let with_threads = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run_assembly(&new_loop, &targets, &settings(6), &model(), 3, &|_| {}))
+            .unwrap()
+    };
+    let (one, one_pairs) = with_threads(1);
+    let (many, many_pairs) = with_threads(4);
+    assert_eq!(one, many);
+    assert_eq!(one_pairs, many_pairs);
+    assert_eq!(one.runs.len(), 6 * Policy::ALL.len());
+}

@@ -128,13 +128,21 @@ pub fn resample_by_arc_length(path: &[Point3], n: usize) -> Result<Vec<Point3>, 
         .collect())
 }
 
-/// The time-aligned error of two paths: [`trajectory_error`] after resampling both
-/// to `n` points by arc length.
+/// The time-aligned error of two paths: both resampled to `n` points by arc length,
+/// each point's smallest summed axis error to any point of the other path, averaged
+/// over the points and over both directions. Any re-timing of either path leaves it
+/// unchanged, and it never exceeds the raw error at equal times by more than the
+/// resampling's resolution: it is the part of the error that timing cannot explain.
 pub fn aligned_error(a: &[Point3], b: &[Point3], n: usize) -> Result<f64, CalibrationError> {
-    trajectory_error(
-        &resample_by_arc_length(a, n)?,
-        &resample_by_arc_length(b, n)?,
-    )
+    let (a, b) = (resample_by_arc_length(a, n)?, resample_by_arc_length(b, n)?);
+    let l1 = |p: &Point3, q: &Point3| (0..3).map(|axis| (p[axis] - q[axis]).abs()).sum::<f64>();
+    let one_way = |from: &[Point3], to: &[Point3]| {
+        from.iter()
+            .map(|p| to.iter().map(|q| l1(p, q)).fold(f64::INFINITY, f64::min))
+            .sum::<f64>()
+            / from.len() as f64
+    };
+    Ok(0.5 * (one_way(&a, &b) + one_way(&b, &a)))
 }
 
 /// Points at which executed paths are compared with the intended ones.
@@ -417,6 +425,10 @@ mod tests {
         assert!(aligned_error(&uniform, &slow_start, 50).unwrap() < 1e-12);
         let shifted: Vec<Point3> = uniform.iter().map(|p| [p[0], 0.02, 0.0]).collect();
         assert!((aligned_error(&uniform, &shifted, 50).unwrap() - 0.02).abs() < 1e-12);
+        // A path that lingers at its start is, re-timed, the same path.
+        let mut lingering = vec![uniform[0]; 5];
+        lingering.extend(&uniform);
+        assert!(aligned_error(&uniform, &lingering, 50).unwrap() < 1e-12);
         let still = vec![[0.3, 0.0, 0.0]; 4];
         assert_eq!(
             resample_by_arc_length(&still, 3).unwrap(),

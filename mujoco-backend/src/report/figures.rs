@@ -1007,13 +1007,15 @@ impl Figure for CalibrationFigure<'_> {
 }
 
 /// Draws every figure the data allows into `dir`; returns the files written
-/// (relative to `dir`). `fig4_run` picks the assembly run that Fig. 4 and Fig. 5
-/// show; `fig5_targets` the targets of Fig. 5 (the paper: the three screws).
+/// (relative to `dir`). `fig4_run` picks the assembly run that Fig. 4 shows, and
+/// `fig5_run` the one Fig. 5 shows (`None`: Fig. 4's); `fig5_targets` the targets
+/// of Fig. 5 (the paper: the three screws).
 pub fn write_figures(
     dir: &Path,
     data: &super::data::ReportData,
     volumes: Option<CoverageVolumes>,
     fig4_run: Option<(Policy, usize)>,
+    fig5_run: Option<(Policy, usize)>,
     fig5_targets: &[usize],
 ) -> Result<Vec<PathBuf>, FigureError> {
     let mut written = Vec::new();
@@ -1034,6 +1036,14 @@ pub fn write_figures(
                     &PredictionsFigure { assembly, run },
                 )?);
             }
+            let run = fig5_run
+                .and_then(|(policy, number)| {
+                    assembly
+                        .runs
+                        .iter()
+                        .find(|r| r.policy == policy && r.run == number)
+                })
+                .unwrap_or(run);
             if !fig5_targets.is_empty() && !run.steps.is_empty() {
                 if let Some(&bad) = fig5_targets.iter().find(|&&t| t >= assembly.targets.len()) {
                     return Err(FigureError::NoData(format!("Fig. 5 target {bad}")));

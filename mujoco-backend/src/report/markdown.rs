@@ -5,7 +5,8 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use super::data::{
-    AssemblyResult, ContextualResult, CoverageResult, Execution, Policy, ReportData,
+    AssemblyResult, ContextualResult, CoverageResult, CoverageVolumes, Execution, Policy,
+    ReportData, SeedOutcome,
 };
 use super::honesty::{Headline, Interval, coverage_reading};
 use super::{DerivedNumbers, ModelCalibration};
@@ -59,13 +60,16 @@ pub fn render(
         md.push('\n');
     }
     if let Some(assembly) = &data.assembly {
-        assembly_section(&mut md, assembly, figures);
+        assembly_section(&mut md, assembly, derived.fig5_run, figures);
     }
     if let Some(contextual) = &data.contextual {
         contextual_section(&mut md, contextual, figures);
     }
     if let (Some(coverage), Some(volumes)) = (&data.coverage, derived.coverage_volumes) {
         coverage_section(&mut md, coverage, volumes, figures);
+    }
+    if !data.seed_outcomes.is_empty() {
+        seeds_section(&mut md, data);
     }
     if !derived.headlines.is_empty() {
         headline_section(&mut md, &derived.headlines, data.u_trig);
@@ -117,6 +121,19 @@ fn std_dev(values: &[f64]) -> f64 {
     (values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / values.len() as f64).sqrt()
 }
 
+/// The 95 % confidence interval of the mean of `values` (Student-t with n − 1
+/// degrees of freedom), as "[low, high]"; "–" for fewer than two values.
+fn mean_interval(values: &[f64], digits: usize) -> String {
+    let n = values.len();
+    if n < 2 {
+        return "–".into();
+    }
+    let m = mean(values);
+    let s = (values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+    let half = gpdmp::gp::student_t_central_quantile(0.95, n - 1) * s / (n as f64).sqrt();
+    format!("[{:.d$}, {:.d$}]", m - half, m + half, d = digits)
+}
+
 fn median(values: &[f64]) -> f64 {
     let mut sorted = values.to_vec();
     sorted.sort_by(f64::total_cmp);
@@ -165,7 +182,12 @@ fn mean_uncertainty_after(
     (!values.is_empty()).then(|| mean(&values))
 }
 
-fn assembly_section(md: &mut String, assembly: &AssemblyResult, figures: &[PathBuf]) {
+fn assembly_section(
+    md: &mut String,
+    assembly: &AssemblyResult,
+    fig5_run: Option<(Policy, usize, bool)>,
+    figures: &[PathBuf],
+) {
     let _ = writeln!(md, "## E1 — assembly scenario (Sec. 4.1, Figs. 4-6)\n");
     let _ = writeln!(
         md,
@@ -177,7 +199,7 @@ fn assembly_section(md: &mut String, assembly: &AssemblyResult, figures: &[PathB
     );
     let _ = writeln!(
         md,
-        "| policy | runs | requests, mean ± std (min-max) | runs all confident | requests to already-confident objects | paper |\n|---|---|---|---|---|---|"
+        "| policy | runs | requests, mean ± std (min-max) | 95% interval of the mean | runs all confident | requests to already-confident objects | paper |\n|---|---|---|---|---|---|---|"
     );
     for policy in Policy::ALL {
         let Some(counts) = policy_counts(assembly, policy) else {
@@ -196,13 +218,14 @@ fn assembly_section(md: &mut String, assembly: &AssemblyResult, figures: &[PathB
         };
         let _ = writeln!(
             md,
-            "| {} | {} | {:.1} ± {:.1} ({}-{}) | {}/{} | {} | {} |",
+            "| {} | {} | {:.1} ± {:.1} ({}-{}) | {} | {}/{} | {} | {} |",
             policy.label(),
             r.len(),
             mean(r),
             std_dev(r),
             r.iter().copied().fold(f64::MAX, f64::min),
             r.iter().copied().fold(0.0, f64::max),
+            mean_interval(r, 1),
             counts.all_confident,
             r.len(),
             counts.to_confident,
@@ -280,12 +303,18 @@ fn assembly_section(md: &mut String, assembly: &AssemblyResult, figures: &[PathB
         "fig4_predictions",
         "Fig. 4: predictions with 1-σ ellipses after 1, 2 and the final number of demonstrations (red: u ≥ u_trig, blue: confident)",
     );
-    link_figure(
-        md,
-        figures,
-        "fig5_screws_uncertainty",
-        "Fig. 5: the screws' uncertainty over the requests",
-    );
+    let fig5 = match fig5_run {
+        Some((policy, run, true)) => format!(
+            "Fig. 5: the screws' uncertainty over the requests, {} run {run}, in which no screw was demonstrated",
+            policy.label()
+        ),
+        Some((policy, run, false)) => format!(
+            "Fig. 5: the screws' uncertainty over the requests, {} run {run} (every run demonstrated a screw)",
+            policy.label()
+        ),
+        None => "Fig. 5: the screws' uncertainty over the requests".to_owned(),
+    };
+    link_figure(md, figures, "fig5_screws_uncertainty", &fig5);
     for (policy, letter) in Policy::ALL.into_iter().zip(['a', 'b', 'c', 'd']) {
         link_figure(
             md,
@@ -531,6 +560,117 @@ fn coverage_section(
         "fig8_coverage",
         "Fig. 8: initial, generalised and added trajectories with their convex-hull volumes",
     );
+}
+
+/// E2 and E3 at every seed, beside the paper's numbers.
+fn seeds_section(md: &mut String, data: &ReportData) {
+    let of = |experiment: &str| -> Vec<&SeedOutcome> {
+        data.seed_outcomes
+            .iter()
+            .filter(|o| o.experiment == experiment)
+            .collect()
+    };
+    let row = |md: &mut String, name: &str, paper: &str, values: &[f64], digits: usize| {
+        let _ = writeln!(
+            md,
+            "| {name} | {paper} | {:.d$} | {} | {:.d$}-{:.d$} |",
+            mean(values),
+            mean_interval(values, digits),
+            values.iter().copied().fold(f64::MAX, f64::min),
+            values.iter().copied().fold(f64::MIN, f64::max),
+            d = digits
+        );
+    };
+    let _ = writeln!(
+        md,
+        "## E2 and E3 over seeds
+"
+    );
+    let _ = writeln!(
+        md,
+        "The sections above draw the report's own seed; here every seed (teacher's variability, E3's goals).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| quantity | paper | mean | 95% interval of the mean | range |\n|---|---|---|---|---|"
+    );
+    let e2 = of("E2");
+    if !e2.is_empty() {
+        let flagged: Vec<f64> = e2.iter().map(|o| o.requested as f64).collect();
+        row(
+            md,
+            "E2: test blocks flagged uncertain",
+            "1 (the far one)",
+            &flagged,
+            1,
+        );
+        let far = data
+            .contextual
+            .as_ref()
+            .and_then(|c| c.far_test.map(|i| c.tests[i].name.clone()));
+        if let Some(far) = far {
+            let only_far: Vec<f64> = e2
+                .iter()
+                .map(|o| f64::from(u8::from(o.flagged == [far.clone()])))
+                .collect();
+            row(
+                md,
+                "E2: share of seeds flagging only the far block",
+                "1",
+                &only_far,
+                2,
+            );
+        }
+    }
+    let e3 = of("E3");
+    if !e3.is_empty() {
+        let executed: Vec<f64> = e3.iter().map(|o| o.executed as f64).collect();
+        let requested: Vec<f64> = e3.iter().map(|o| o.requested as f64).collect();
+        row(
+            md,
+            "E3: goals executed with confidence",
+            &PAPER_CONFIDENT.to_string(),
+            &executed,
+            1,
+        );
+        row(
+            md,
+            "E3: demonstrations requested",
+            &PAPER_REQUESTED.to_string(),
+            &requested,
+            1,
+        );
+        let volumes: Vec<CoverageVolumes> = e3.iter().filter_map(|o| o.volumes).collect();
+        let initial: Vec<f64> = volumes.iter().map(|v| v.initial_m3).collect();
+        let generalised: Vec<f64> = volumes.iter().map(|v| v.generalised_m3).collect();
+        let ratio: Vec<f64> = volumes
+            .iter()
+            .filter(|v| v.initial_m3 > 0.0)
+            .map(|v| v.generalised_m3 / v.initial_m3)
+            .collect();
+        row(
+            md,
+            "E3: hull volume, initial (m³)",
+            &format!("{PAPER_VOLUME_INITIAL:.3}"),
+            &initial,
+            3,
+        );
+        row(
+            md,
+            "E3: hull volume, generalised (m³)",
+            &format!("{PAPER_VOLUME_GENERALISED:.3}"),
+            &generalised,
+            3,
+        );
+        row(
+            md,
+            "E3: generalised / initial hull",
+            &format!("{:.1}", PAPER_VOLUME_GENERALISED / PAPER_VOLUME_INITIAL),
+            &ratio,
+            1,
+        );
+    }
+    md.push('\n');
 }
 
 fn interval(i: &Interval, digits: usize) -> String {
@@ -886,6 +1026,7 @@ mod tests {
     fn no_derived() -> DerivedNumbers {
         DerivedNumbers {
             coverage_volumes: None,
+            fig5_run: None,
             headlines: Vec::new(),
             calibration: Vec::new(),
         }
@@ -897,7 +1038,7 @@ mod tests {
         let md = render(&same, &no_derived(), &[], &[]);
         assert!(md.contains("exactly the paper's 5 in every run"), "{md}");
         assert!(
-            md.contains("| most uncertain | 3 | 5.0 ± 0.0 (5-5) | 3/3 | 0 |"),
+            md.contains("| most uncertain | 3 | 5.0 ± 0.0 (5-5) | [5.0, 5.0] | 3/3 | 0 |"),
             "{md}"
         );
 
@@ -922,6 +1063,14 @@ mod tests {
             md.contains("1 requests went to objects already below u_trig"),
             "{md}"
         );
+    }
+
+    #[test]
+    fn the_mean_interval_is_the_student_t_one() {
+        let values: Vec<f64> = (1..=10).map(f64::from).collect();
+        // mean 5.5, s = 3.028, t(0.975, 9) = 2.262: ±2.17.
+        assert_eq!(mean_interval(&values, 1), "[3.3, 7.7]");
+        assert_eq!(mean_interval(&values[..1], 1), "–");
     }
 
     #[test]

@@ -61,6 +61,10 @@ pub struct ModelCalibration {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DerivedNumbers {
     pub coverage_volumes: Option<CoverageVolumes>,
+    /// The E1 run Fig. 5 shows: the first in which none of its targets was
+    /// demonstrated (the paper's point), most uncertain first, with `true`; or, when
+    /// every run demonstrated one, Fig. 4's run with `false`.
+    pub fig5_run: Option<(Policy, usize, bool)>,
     /// Confident, never-demonstrated, one per (seed, run, target), per experiment.
     pub headlines: Vec<honesty::Headline>,
     /// All predictions of never-demonstrated targets pooled, per model.
@@ -123,6 +127,31 @@ pub fn calibration_by_model(
         .collect()
 }
 
+/// See [`DerivedNumbers::fig5_run`].
+fn fig5_run(data: &ReportData, options: &ReportOptions) -> Option<(Policy, usize, bool)> {
+    let assembly = data.assembly.as_ref()?;
+    if options.fig5_targets.is_empty() {
+        return None;
+    }
+    let untouched = |run: &&data::AssemblyRun| {
+        run.steps
+            .iter()
+            .all(|step| !options.fig5_targets.contains(&step.requested))
+    };
+    // The paper's policy first, then any other.
+    let found = assembly
+        .runs_of(Policy::MostUncertain)
+        .find(untouched)
+        .or_else(|| assembly.runs.iter().find(untouched));
+    match found {
+        Some(run) => Some((run.policy, run.run, true)),
+        None => {
+            let (policy, run) = options.fig4_run.unwrap_or((Policy::MostUncertain, 0));
+            Some((policy, run, false))
+        }
+    }
+}
+
 /// Writes the whole report into the existing folder `dir`.
 pub fn write_report(
     dir: &Path,
@@ -133,6 +162,7 @@ pub fn write_report(
     let mut data_files = data::write_data_files(dir, data)?;
     let derived = DerivedNumbers {
         coverage_volumes: data.coverage.as_ref().map(coverage_volumes).transpose()?,
+        fig5_run: fig5_run(data, options),
         headlines: honesty::headlines(&data.calibration, data.u_trig),
         calibration: calibration_by_model(data, options.calibration_bins)?,
     };
@@ -147,6 +177,7 @@ pub fn write_report(
         data,
         derived.coverage_volumes,
         options.fig4_run,
+        derived.fig5_run.map(|(policy, run, _)| (policy, run)),
         &options.fig5_targets,
     )?;
     let markdown_path = dir.join("report.md");
