@@ -52,10 +52,6 @@ pub struct SavedState<M> {
     model: M,
 }
 
-/// Serialised form: magic, GUID (a state only restores into the same interface),
-/// phase, time, model bytes.
-const STATE_MAGIC: &[u8; 8] = b"GPDMPST1";
-
 /// Where `fmi2Get*` reads values that are meaningful (the standard allows the other
 /// listed states for debugging only).
 const GET_PHASES: &[Phase] = &[
@@ -129,8 +125,9 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Logs the notes of a model call; `fmi2Warning` if it warned.
-    fn report(&self, function: &str, notes: Notes) -> fmi2Status {
+    /// Logs the notes of a model call. Warnings do not change the call's status (see
+    /// [`Notes`]).
+    fn report(&self, function: &str, notes: Notes) {
         for event in &notes.events {
             self.logger
                 .log(fmi2OK, LogCategory::Events, &format!("{function}: {event}"));
@@ -141,11 +138,6 @@ impl<M: Model> Instance<M> {
                 LogCategory::StatusWarning,
                 &format!("{function}: {warning}"),
             );
-        }
-        if notes.warnings.is_empty() {
-            fmi2OK
-        } else {
-            fmi2Warning
         }
     }
 
@@ -195,7 +187,8 @@ impl<M: Model> Instance<M> {
         match self.model.exit_initialization(&mut notes) {
             Ok(()) => {
                 self.phase = Phase::StepComplete;
-                self.report(F, notes)
+                self.report(F, notes);
+                fmi2OK
             }
             Err(failure) => {
                 self.report(F, notes);
@@ -231,15 +224,14 @@ impl<M: Model> Instance<M> {
         match self.model.do_step(self.time, step, &mut notes) {
             Ok(()) => {
                 self.time = current_time + step;
-                self.report(F, notes)
+                self.report(F, notes);
+                fmi2OK
             }
             Err(failure) => {
+                // The time stays at the step's start: fmi2Discard from fmi2DoStep means
+                // the step was not (fully) computed (FMI 2.0 §4.2.3), and
+                // fmi2LastSuccessfulTime says so.
                 self.report(F, notes);
-                // A discarded step refuses what the inputs asked for but completes the
-                // step with the arm held: the master decides how to go on (FMI 2.0 §2.1.3).
-                if failure.severity == Severity::Discard {
-                    self.time = current_time + step;
-                }
                 self.fail(F, &failure, true)
             }
         }
@@ -312,6 +304,14 @@ impl<M: Model> Instance<M> {
         read: impl Fn(&M, M::Id) -> T,
     ) -> Result<Vec<T>, fmi2Status> {
         self.check_phase(function, GET_PHASES)?;
+        if self.phase == Phase::InitializationMode {
+            let mut notes = Notes::default();
+            let updated = self.model.update_initial_outputs(&mut notes);
+            self.report(function, notes);
+            if let Err(failure) = updated {
+                return Err(self.fail(function, &failure, false));
+            }
+        }
         let mut values = Vec::with_capacity(vrs.len());
         for &vr in vrs {
             match self.variable(vr, value_type) {
@@ -416,6 +416,8 @@ impl<M: Model> Instance<M> {
         );
     }
 
+    /// Serialised form: the model's magic, its GUID (a state only restores into the
+    /// same interface), phase, time, model bytes.
     pub fn serialize(&self, function: &str, state: &SavedState<M>) -> Result<Vec<u8>, fmi2Status> {
         let model = state
             .model
@@ -423,8 +425,8 @@ impl<M: Model> Instance<M> {
             .map_err(|failure| self.refuse(function, fmi2Error, &failure.message))?;
         let guid = M::guid();
         let mut bytes =
-            Vec::with_capacity(STATE_MAGIC.len() + 1 + guid.len() + 1 + 8 + model.len());
-        bytes.extend_from_slice(STATE_MAGIC);
+            Vec::with_capacity(M::STATE_MAGIC.len() + 1 + guid.len() + 1 + 8 + model.len());
+        bytes.extend_from_slice(&M::STATE_MAGIC);
         bytes.push(guid.len() as u8);
         bytes.extend_from_slice(guid.as_bytes());
         bytes.push(state.phase.code());
@@ -438,11 +440,11 @@ impl<M: Model> Instance<M> {
         const F: &str = "fmi2DeSerializeFMUstate";
         self.check_phase(F, STATE_PHASES)?;
         let guid = M::guid();
-        let header = STATE_MAGIC.len() + 1 + guid.len();
+        let header = M::STATE_MAGIC.len() + 1 + guid.len();
         let valid_header = bytes.len() >= header + 9
-            && bytes.starts_with(STATE_MAGIC)
-            && bytes[STATE_MAGIC.len()] as usize == guid.len()
-            && &bytes[STATE_MAGIC.len() + 1..header] == guid.as_bytes();
+            && bytes.starts_with(&M::STATE_MAGIC)
+            && bytes[M::STATE_MAGIC.len()] as usize == guid.len()
+            && &bytes[M::STATE_MAGIC.len() + 1..header] == guid.as_bytes();
         if !valid_header {
             return Err(self.refuse(
                 F,

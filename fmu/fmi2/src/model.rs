@@ -120,9 +120,9 @@ impl Failure {
 pub enum LogCategory {
     /// Calls answered with `fmi2Error` or `fmi2Discard`.
     StatusError,
-    /// Calls answered with `fmi2Warning`.
+    /// Problems reported without failing the call, logged with status `fmi2Warning`.
     StatusWarning,
-    /// What the model did: demonstrations added, movements started and finished.
+    /// What the model did during a call (the model's own event messages).
     Events,
 }
 
@@ -141,23 +141,25 @@ impl LogCategory {
         }
     }
 
+    /// A description that fits any model; [`Model::log_category_description`] may
+    /// say more.
     pub fn description(self) -> &'static str {
         match self {
             LogCategory::StatusError => {
-                "Calls that return fmi2Error or fmi2Discard, with the reason"
+                "Calls that return fmi2Error, fmi2Discard or fmi2Fatal, with the reason"
             }
             LogCategory::StatusWarning => {
-                "Calls that return fmi2Warning, e.g. a rejected demonstration"
+                "Problems that do not fail the call (it returns fmi2OK), logged with status fmi2Warning"
             }
-            LogCategory::Events => {
-                "Demonstrations added, requests raised, movements started and finished"
-            }
+            LogCategory::Events => "What the model did during a call",
         }
     }
 }
 
-/// Messages a model call emits besides its result: warnings (the call then returns
-/// `fmi2Warning`) and events.
+/// Messages a model call emits besides its result: warnings and events. Warnings are
+/// logged with status `fmi2Warning`, but a call that completed still returns `fmi2OK`:
+/// engines treat `fmi2Warning` from `fmi2DoStep` as a failed step, and every message
+/// carries its own status through the logger callback (FMI 2.0 §2.1.5).
 #[derive(Debug, Default)]
 pub struct Notes {
     pub warnings: Vec<String>,
@@ -185,6 +187,15 @@ pub trait Model: Sized + Send + Clone {
     /// The GUID written into modelDescription.xml and checked by `fmi2Instantiate`.
     fn guid() -> String;
 
+    /// The first 8 bytes of a serialised FMU state (`fmi2SerializeFMUstate`), so that
+    /// bytes from another model are refused before the GUID is even compared.
+    const STATE_MAGIC: [u8; 8];
+
+    /// The description of a log category in modelDescription.xml.
+    fn log_category_description(category: LogCategory) -> &'static str {
+        category.description()
+    }
+
     /// Every variable, with `value_reference` equal to its index.
     fn variables(&self) -> &[ScalarVariable<Self::Id>];
 
@@ -194,6 +205,11 @@ pub trait Model: Sized + Send + Clone {
 
     /// Back to start values (`fmi2Reset`), keeping the resource folder.
     fn reset(&mut self) -> Result<(), Failure>;
+
+    /// Called before every `fmi2Get*` in Initialization Mode, so the outputs read there
+    /// are the values they will have at `fmi2ExitInitializationMode`, computed from the
+    /// parameters and inputs set so far (FMI 2.0 §2.2.8, InitialUnknowns; §4.2.4).
+    fn update_initial_outputs(&mut self, notes: &mut Notes) -> Result<(), Failure>;
 
     /// Called by `fmi2ExitInitializationMode`: parameters are final.
     fn exit_initialization(&mut self, notes: &mut Notes) -> Result<(), Failure>;
