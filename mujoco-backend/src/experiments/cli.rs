@@ -50,6 +50,10 @@ const INITIAL_DISTANCE: (f64, f64) = (0.35, 0.45);
 /// Smallest angle (degrees) between the directions of two initial goals.
 const INITIAL_SPREAD_DEG: f64 = 30.0;
 const RENDER_SIZE: (u32, u32) = (960, 720);
+/// Where the model's settings came from, for the report: the amplitude treatment and
+/// prior and u_trig were chosen in closed loop on E1 seeds 1-10 and E2/E3 seeds 1-6;
+/// the trim threshold from the minimum-jerk profile, not from data.
+pub const TUNING_SEEDS: &str = "amplitude treatment and prior chosen on E1 seeds 1-10 and E2/E3 seeds 1-6; demo.trim_speed = 0.02 from the minimum-jerk speed profile, not fitted";
 
 /// Which parts of the report to run.
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -70,8 +74,10 @@ pub enum Experiment {
 /// JSON and CSV). Its path is printed at the end. The same seed gives the same report.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ReportArgs {
-    /// Seed of the teacher's variability, the random policy and E3's goals.
-    #[arg(long, default_value_t = 1)]
+    /// Seed of the teacher's variability, the random policy and E3's goals. The
+    /// default keeps the reported seeds (11-20) apart from the seeds on which the
+    /// model's settings were chosen (see [`TUNING_SEEDS`]).
+    #[arg(long, default_value_t = 11)]
     pub seed: u64,
     /// E1 runs per policy; run r starts from object r (the paper: 10).
     #[arg(long, default_value_t = 10)]
@@ -551,6 +557,10 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             Setting {
                 name: "E1 runs per policy".into(),
                 value: args.runs.to_string(),
+            },
+            Setting {
+                name: "where the settings come from".into(),
+                value: TUNING_SEEDS.into(),
             },
             Setting {
                 name: "E2 and E3 seeds".into(),
