@@ -458,13 +458,14 @@ impl Library {
     }
 }
 
-/// The bits of a demonstration's numbers: equal exactly when it is the same one.
+/// The bits of a demonstration's positions: equal exactly when it is the same one.
+/// The orientation is left out: reading a file renormalises the quaternion, which
+/// can change its last bits, and a demonstration read back must still match itself
+/// (else every save would add the file's demonstrations a second time).
 fn fingerprint(demo: &Demonstration) -> Vec<u64> {
-    let q = demo.final_orientation();
     demo.positions()
         .iter()
         .flat_map(|p| [p.x, p.y, p.z])
-        .chain([q.w, q.i, q.j, q.k])
         .map(f64::to_bits)
         .collect()
 }

@@ -24,7 +24,11 @@ fn demonstrations_round_trip_exactly_and_a_second_save_adds_nothing() {
                     )
                 })
                 .collect();
-            Demonstration::from_resampled(positions, UnitQuaternion::identity()).unwrap()
+            Demonstration::from_resampled(
+                positions,
+                UnitQuaternion::from_euler_angles(0.3 + 0.1 * d as f64, -0.2, 1.1),
+            )
+            .unwrap()
         })
         .collect();
     let gp = TrajectoryGp::fit(&demos, GpSettings::default()).unwrap();
