@@ -192,9 +192,11 @@ impl Teacher {
         let last = hand.len() - 1;
         for (k, (time, pose)) in hand.times.iter().zip(&hand.poses).enumerate() {
             let solution = kinematics.solve(pose, &seed);
-            // A hand a few mm off the plan on the way is still a fine demonstration (the FMU
-            // records what the arm measures); its end must be at the goal.
-            let tolerance = if k == last { 1e-3 } else { 5e-3 };
+            // A hand up to a centimetre off the plan on the way is still a fine
+            // demonstration (the FMU records what the arm measures, a person's hand wavers
+            // as much); its end must be at the goal. 5 mm refused goals at the edge of
+            // reach that rehearsals had just reached, from a slightly different seed posture.
+            let tolerance = if k == last { 1e-3 } else { 1e-2 };
             if solution.position_error > tolerance {
                 return Err(TeacherError::Unreachable {
                     goal: goal.name.clone(),

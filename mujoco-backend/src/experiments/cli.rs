@@ -43,7 +43,7 @@ const TABLE_FAR_TEST: &str = "test_far";
 /// E3's 18 new goals are drawn in this box around the arm (m, world frame), which
 /// holds its reachable workspace above the floor; draws the teacher cannot
 /// demonstrate are discarded (see [`demonstrable_goals`]).
-const COVERAGE_BOX: [(f64, f64); 3] = [(0.20, 0.90), (-0.60, 0.60), (0.10, 0.85)];
+const COVERAGE_BOX: [(f64, f64); 3] = [(0.25, 0.75), (-0.50, 0.50), (0.12, 0.70)];
 /// E3's initial goals lie this far from the hand's start (m), in spread directions,
 /// so that the six demonstrations' hull is of the paper's size (Fig. 8a: 0.036 m³).
 const INITIAL_DISTANCE: (f64, f64) = (0.35, 0.45);
@@ -190,7 +190,7 @@ const REHEARSAL_TOLERANCE_M: f64 = 0.005;
 /// Goals drawn per goal kept, at most, before the box is called unreachable.
 const DRAWS_PER_GOAL: usize = 60;
 /// Rehearsals a goal must pass before it is used.
-const REHEARSALS: usize = 3;
+const REHEARSALS: usize = 5;
 
 /// Where E3's goals are drawn.
 #[derive(Debug, Clone, Copy)]

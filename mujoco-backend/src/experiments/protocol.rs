@@ -446,10 +446,14 @@ pub fn run_sensitivity<L: ClosedLoop>(
     calibrate_at: f64,
     progress: &(dyn Fn(&AssemblyRun) + Sync),
 ) -> Result<(Vec<SensitivityRow>, Vec<CalibrationPair>), ExperimentError> {
-    let mut rows = Vec::new();
-    let mut calibration = Vec::new();
-    for model in models {
-        for &u_trig in thresholds {
+    // Every (model, u_trig) in parallel too; results in that order.
+    let settings_of: Vec<(&ModelVariant, f64)> = models
+        .iter()
+        .flat_map(|model| thresholds.iter().map(move |&u_trig| (model, u_trig)))
+        .collect();
+    let results = settings_of
+        .par_iter()
+        .map(|&(model, u_trig)| {
             let settings = AssemblySettings {
                 experiment: format!("{}-{}-u{u_trig}", base.experiment, model.slug()),
                 u_trig,
@@ -458,19 +462,22 @@ pub fn run_sensitivity<L: ClosedLoop>(
                 runs_executed: 0,
                 ..base.clone()
             };
-            let (result, pairs) =
-                run_assembly(new_loop, targets, &settings, model, seed, progress)?;
-            if u_trig == calibrate_at {
-                calibration.extend(pairs);
-            }
-            rows.push(SensitivityRow {
-                model: model.name.clone(),
-                u_trig,
-                policy: Policy::MostUncertain,
-                requests: result.runs.iter().map(AssemblyRun::requests).collect(),
-                runs_all_confident: result.runs.iter().filter(|r| r.all_confident).count(),
-            });
+            run_assembly(new_loop, targets, &settings, model, seed, progress)
+        })
+        .collect::<Result<Vec<_>, ExperimentError>>()?;
+    let mut rows = Vec::new();
+    let mut calibration = Vec::new();
+    for (&(model, u_trig), (result, pairs)) in settings_of.iter().zip(results) {
+        if u_trig == calibrate_at {
+            calibration.extend(pairs);
         }
+        rows.push(SensitivityRow {
+            model: model.name.clone(),
+            u_trig,
+            policy: Policy::MostUncertain,
+            requests: result.runs.iter().map(AssemblyRun::requests).collect(),
+            runs_all_confident: result.runs.iter().filter(|r| r.all_confident).count(),
+        });
     }
     Ok((rows, calibration))
 }

@@ -131,8 +131,9 @@ pub fn resample_by_arc_length(path: &[Point3], n: usize) -> Result<Vec<Point3>, 
 /// The time-aligned error of two paths: both resampled to `n` points by arc length,
 /// each point's smallest summed axis error to any point of the other path, averaged
 /// over the points and over both directions. Any re-timing of either path leaves it
-/// unchanged, and it never exceeds the raw error at equal times by more than the
-/// resampling's resolution: it is the part of the error that timing cannot explain.
+/// unchanged: it is the error of the path's shape alone. It is not a bound on the raw
+/// error: a path that creeps or oscillates slightly keeps its time base but gains
+/// arc length, which shifts the arc-length samples.
 pub fn aligned_error(a: &[Point3], b: &[Point3], n: usize) -> Result<f64, CalibrationError> {
     let (a, b) = (resample_by_arc_length(a, n)?, resample_by_arc_length(b, n)?);
     let l1 = |p: &Point3, q: &Point3| (0..3).map(|axis| (p[axis] - q[axis]).abs()).sum::<f64>();
