@@ -146,8 +146,12 @@ fn a_run_into_a_goal_behind_the_table_reports_its_contacts() {
     assert!(table.max_force > 1.0);
     assert!(table.steps > 0);
     let began = execution.executed.times[0];
+    // The contact clock (MuJoCo's time) and the session's sum their steps differently:
+    // a contact that lasts to the very end may be a rounding later than the last sample.
+    let ended = *execution.executed.times.last().unwrap();
     assert!(
-        table.first_time >= began && table.last_time <= *execution.executed.times.last().unwrap()
+        table.first_time >= began && table.last_time <= ended + 1e-9,
+        "{table:?} began {began} ended {ended}"
     );
 }
 
