@@ -41,11 +41,14 @@ pub enum Event {
     LibrarySaveFailed,
     /// The tracking IK missed the Cartesian reference during a movement.
     IkNotConverged,
+    /// `q_meas` is beyond a joint limit by more than the tolerance: not recorded, or
+    /// execute refused.
+    JointsOutOfLimits,
 }
 
 impl Event {
     /// Every event, in code order.
-    pub const ALL: [Event; 10] = [
+    pub const ALL: [Event; 11] = [
         Event::GoalOutOfReach,
         Event::InvalidGoalOrientation,
         Event::ExecuteWhileTeaching,
@@ -56,6 +59,7 @@ impl Event {
         Event::DemonstrationNotAdded,
         Event::LibrarySaveFailed,
         Event::IkNotConverged,
+        Event::JointsOutOfLimits,
     ];
 
     /// The value of the `event` output.
@@ -71,6 +75,7 @@ impl Event {
             Event::DemonstrationNotAdded => 8,
             Event::LibrarySaveFailed => 9,
             Event::IkNotConverged => 10,
+            Event::JointsOutOfLimits => 11,
         }
     }
 
@@ -87,6 +92,7 @@ impl Event {
             Event::DemonstrationNotAdded => "demonstration_not_added",
             Event::LibrarySaveFailed => "library_save_failed",
             Event::IkNotConverged => "ik_not_converged",
+            Event::JointsOutOfLimits => "joints_out_of_limits",
         }
     }
 
@@ -97,7 +103,7 @@ impl Event {
                 "execute refused: no joint posture reaches the goal pose; the arm is held"
             }
             Event::InvalidGoalOrientation => {
-                "execute refused: the goal quaternion is not a rotation (norm below 1e-6); the arm is held"
+                "execute refused: the goal quaternion is not a rotation (norm below 1e-6, or so large it overflows); the arm is held"
             }
             Event::ExecuteWhileTeaching => "execute ignored: teach is high",
             Event::MovementNotGenerated => {
@@ -120,6 +126,9 @@ impl Event {
             }
             Event::IkNotConverged => {
                 "the tracking IK did not reach the Cartesian reference (once per movement)"
+            }
+            Event::JointsOutOfLimits => {
+                "q_meas is beyond a joint limit by more than 0.05 rad: while teaching the demonstration is rejected, on execute the movement is refused; the arm is held"
             }
         }
     }

@@ -66,6 +66,7 @@ pub enum Var {
     /// Code of the latest [`Event`].
     Event,
     EventCount,
+    LibrarySaved,
 }
 
 pub type Variable = ScalarVariable<Var>;
@@ -211,7 +212,7 @@ pub fn table() -> Vec<Variable> {
         false,
         Real(p.trim_speed),
         None,
-        "Before resampling, the head and tail of a recording slower than this fraction of its peak hand speed are trimmed as idle (a pause before releasing teach); 0 keeps the whole recording",
+        "Before resampling, the head and tail of a recording slower than this fraction (0 to 0.5) of its peak hand speed are trimmed as idle (a pause before releasing teach); 0 keeps the whole recording",
     );
     t.parameter(
         Var::Duration,
@@ -503,6 +504,13 @@ pub fn table() -> Vec<Variable> {
         ValueType::Integer,
         None,
         "Events so far: rises by one with every refused command or rejected demonstration".into(),
+    );
+    t.output(
+        Var::LibrarySaved,
+        "library_saved".into(),
+        ValueType::Boolean,
+        None,
+        "Every demonstration in memory is saved in library_path (true when library_path is empty); false after a failed save until the next successful one".into(),
     );
     t.0
 }

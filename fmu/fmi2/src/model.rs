@@ -160,10 +160,17 @@ impl LogCategory {
 /// logged with status `fmi2Warning`, but a call that completed still returns `fmi2OK`:
 /// engines treat `fmi2Warning` from `fmi2DoStep` as a failed step, and every message
 /// carries its own status through the logger callback (FMI 2.0 §2.1.5).
+///
+/// A side effect of a completed call that failed (saving what was learned) is an
+/// [`Notes::errors`] line: logged with status `fmi2Error`, category `logStatusError`,
+/// while the call still returns `fmi2OK` — `fmi2Discard` would claim the step was not
+/// computed (FMI 2.0 §4.2.3), and `fmi2Error` would end the instance that holds the
+/// unsaved data. The model answers for it again at [`Model::terminate`].
 #[derive(Debug, Default)]
 pub struct Notes {
     pub warnings: Vec<String>,
     pub events: Vec<String>,
+    pub errors: Vec<String>,
 }
 
 impl Notes {
@@ -172,6 +179,9 @@ impl Notes {
     }
     pub fn event(&mut self, message: impl Into<String>) {
         self.events.push(message.into());
+    }
+    pub fn error(&mut self, message: impl Into<String>) {
+        self.errors.push(message.into());
     }
 }
 
@@ -182,7 +192,7 @@ impl Notes {
 /// validates values.
 pub trait Model: Sized + Send + Clone {
     /// The model's own name for a variable.
-    type Id: Copy;
+    type Id: Copy + PartialEq + std::fmt::Debug;
 
     /// The GUID written into modelDescription.xml and checked by `fmi2Instantiate`.
     fn guid() -> String;
@@ -194,6 +204,20 @@ pub trait Model: Sized + Send + Clone {
     /// The description of a log category in modelDescription.xml.
     fn log_category_description(category: LogCategory) -> &'static str {
         category.description()
+    }
+
+    /// `ModelStructure/Outputs` (FMI 2.0 §2.2.8): the inputs an output depends on
+    /// directly, at the same communication point; `None` leaves `dependencies` out
+    /// (it may depend on every input).
+    fn output_dependencies(_output: Self::Id) -> Option<Vec<Self::Id>> {
+        None
+    }
+
+    /// `ModelStructure/InitialUnknowns` (FMI 2.0 §2.2.8): the inputs and exact
+    /// parameters an output's value at the end of Initialization Mode is computed
+    /// from; `None` leaves `dependencies` out (it may depend on every known).
+    fn initial_dependencies(_output: Self::Id) -> Option<Vec<Self::Id>> {
+        None
     }
 
     /// Every variable, with `value_reference` equal to its index.
@@ -210,6 +234,12 @@ pub trait Model: Sized + Send + Clone {
     /// are the values they will have at `fmi2ExitInitializationMode`, computed from the
     /// parameters and inputs set so far (FMI 2.0 §2.2.8, InitialUnknowns; §4.2.4).
     fn update_initial_outputs(&mut self, notes: &mut Notes) -> Result<(), Failure>;
+
+    /// Called by `fmi2Terminate`: the last chance to finish what the model owes (a
+    /// failure answers `fmi2Error`, so the master learns of it before freeing).
+    fn terminate(&mut self, _notes: &mut Notes) -> Result<(), Failure> {
+        Ok(())
+    }
 
     /// Called by `fmi2ExitInitializationMode`: parameters are final.
     fn exit_initialization(&mut self, notes: &mut Notes) -> Result<(), Failure>;
