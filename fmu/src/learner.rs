@@ -37,7 +37,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::demonstration::{Demonstration, DemonstrationError};
+use crate::demonstration::{DEFAULT_TRIM_SPEED, Demonstration, DemonstrationError};
 use crate::dmp::{CartesianDmp, DmpRollout, DmpSettings, smoothstep};
 use crate::event::Event;
 use crate::gp::{AmplitudeTreatment, GpSettings, TrajectoryGp};
@@ -68,6 +68,11 @@ pub const END_TOLERANCE: f64 = 1e-9;
 pub struct Parameters {
     pub u_trig: f64,
     pub n_samples: usize,
+    /// `demo.trim_speed`: idle head and tail of a recording, as a fraction of its peak
+    /// speed ([`crate::demonstration::moving_span`]). A saved state without it predates
+    /// trimming.
+    #[serde(default)]
+    pub trim_speed: f64,
     pub duration: f64,
     pub dmp: DmpSettings,
     pub gp: GpSettings,
@@ -86,6 +91,7 @@ impl Default for Parameters {
         Self {
             u_trig: 0.09,
             n_samples: 100,
+            trim_speed: DEFAULT_TRIM_SPEED,
             duration: 3.0,
             dmp: DmpSettings::default(),
             gp: GpSettings::default(),
@@ -585,11 +591,12 @@ impl Learner {
             .iter()
             .map(|p| Vector3::from(*p))
             .collect();
-        let demo = match Demonstration::resample(
+        let demo = match Demonstration::resample_moving(
             &recording.times,
             &positions,
             unit_quaternion(recording.final_orientation),
             self.parameters.n_samples,
+            self.parameters.trim_speed,
         ) {
             Ok(demo) => demo,
             Err(e) => {
@@ -1073,6 +1080,7 @@ impl Model for Learner {
         let (p, i, o) = (&self.parameters, &self.inputs, &self.outputs);
         match id {
             Var::UTrig => p.u_trig,
+            Var::TrimSpeed => p.trim_speed,
             Var::Duration => p.duration,
             Var::DmpAlphaY => p.dmp.alpha_y,
             Var::DmpBetaY => p.dmp.beta_y,
@@ -1141,6 +1149,7 @@ impl Model for Learner {
         match id {
             Var::UTrig => p.u_trig = value,
             Var::Duration => p.duration = value,
+            Var::TrimSpeed => p.trim_speed = value,
             Var::DmpAlphaY => p.dmp.alpha_y = value,
             Var::DmpBetaY => p.dmp.beta_y = value,
             Var::DmpAlphaZ => p.dmp.alpha_z = value,

@@ -272,6 +272,8 @@ fn check_path(what: &'static str, path: &str) -> Result<(), LimitError> {
 pub fn check_parameters(p: &Parameters) -> Result<(), LimitError> {
     check_positive("u_trig", p.u_trig, f64::MAX)?;
     check_range("n_samples", p.n_samples, MIN_N_SAMPLES, MAX_N_SAMPLES)?;
+    // Above half the peak speed the "idle" ends would be the movement itself.
+    check_real("demo.trim_speed", p.trim_speed, 0.0, 0.5)?;
     check_real("duration", p.duration, MIN_DURATION, MAX_DURATION)?;
     check_range("dmp.n_basis", p.dmp.n_basis, 1, MAX_N_BASIS)?;
     check_positive("dmp.alpha_y", p.dmp.alpha_y, MAX_DMP_GAIN)?;

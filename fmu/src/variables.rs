@@ -19,6 +19,7 @@ pub const N_JOINTS: usize = 7;
 pub enum Var {
     UTrig,
     NSamples,
+    TrimSpeed,
     Duration,
     DmpNBasis,
     DmpAlphaY,
@@ -204,6 +205,14 @@ pub fn table() -> Vec<Variable> {
         Integer(p.n_samples as i32),
         None,
         "Samples per trajectory N",
+    );
+    t.parameter(
+        Var::TrimSpeed,
+        "demo.trim_speed",
+        false,
+        Real(p.trim_speed),
+        None,
+        "Before resampling, the head and tail of a recording slower than this fraction (0 to 0.5) of its peak hand speed are trimmed as idle (a pause before releasing teach); 0 keeps the whole recording",
     );
     t.parameter(
         Var::Duration,

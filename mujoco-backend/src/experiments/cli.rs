@@ -8,18 +8,22 @@ use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 use super::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
 use super::protocol::{
-    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, run_assembly, run_contextual,
-    run_coverage, run_sensitivity,
+    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
+    run_contextual, run_coverage, run_sensitivity,
 };
 use crate::ik::HandKinematics;
 use crate::pose::Pose;
 use crate::rehearsal::rehearse;
 use crate::render::{Polyline, render_png};
-use crate::report::data::{Execution, Point3, Policy, Render, ReportData, Setting, Target};
-use crate::report::{ReportOptions, write_report};
+use crate::report::data::{
+    CalibrationPair, ContextualResult, CoverageResult, Execution, Point3, Policy, Render,
+    ReportData, SeedOutcome, Setting, Target,
+};
+use crate::report::{ReportOptions, coverage_volumes, write_report};
 use crate::scene::{self, Goal};
 use crate::session::SessionConfig;
 use crate::sim::ArmSim;
@@ -36,12 +40,20 @@ const TABLE_TRAINING: [&str; 5] = [
     "train_pole_2",
 ];
 const TABLE_FAR_TEST: &str = "test_far";
-/// E3's goals are drawn in this box of the free workspace (m, world frame): within the
-/// arm's comfortable reach, above the floor.
-const COVERAGE_BOX: [(f64, f64); 3] = [(0.30, 0.65), (-0.45, 0.45), (0.15, 0.65)];
-/// E3's initial demonstrations go to a small region, as in the paper's Fig. 8(a).
-const INITIAL_BOX: [(f64, f64); 3] = [(0.42, 0.55), (-0.12, 0.12), (0.30, 0.42)];
+/// E3's 18 new goals are drawn in this box around the arm (m, world frame), which
+/// holds its reachable workspace above the floor; draws the teacher cannot
+/// demonstrate are discarded (see [`demonstrable_goals`]).
+const COVERAGE_BOX: [(f64, f64); 3] = [(0.25, 0.75), (-0.50, 0.50), (0.12, 0.70)];
+/// E3's initial goals lie this far from the hand's start (m), in spread directions,
+/// so that the six demonstrations' hull is of the paper's size (Fig. 8a: 0.036 m³).
+const INITIAL_DISTANCE: (f64, f64) = (0.35, 0.45);
+/// Smallest angle (degrees) between the directions of two initial goals.
+const INITIAL_SPREAD_DEG: f64 = 30.0;
 const RENDER_SIZE: (u32, u32) = (960, 720);
+/// Where the model's settings came from, for the report: the amplitude treatment and
+/// prior and u_trig were chosen in closed loop on E1 seeds 1-10 and E2/E3 seeds 1-6;
+/// the trim threshold from the minimum-jerk profile, not from data.
+pub const TUNING_SEEDS: &str = "amplitude treatment and prior chosen on E1 seeds 1-10 and E2/E3 seeds 1-6; demo.trim_speed = 0.02 from the minimum-jerk speed profile, not fitted";
 
 /// Which parts of the report to run.
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,8 +74,10 @@ pub enum Experiment {
 /// JSON and CSV). Its path is printed at the end. The same seed gives the same report.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ReportArgs {
-    /// Seed of the teacher's variability, the random policy and E3's goals.
-    #[arg(long, default_value_t = 1)]
+    /// Seed of the teacher's variability, the random policy and E3's goals. The
+    /// default keeps the reported seeds (11-20) apart from the seeds on which the
+    /// model's settings were chosen (see [`TUNING_SEEDS`]).
+    #[arg(long, default_value_t = 11)]
     pub seed: u64,
     /// E1 runs per policy; run r starts from object r (the paper: 10).
     #[arg(long, default_value_t = 10)]
@@ -106,6 +120,13 @@ pub struct ReportArgs {
     /// Duration of every demonstration and generated movement, s.
     #[arg(long, default_value_t = 4.0)]
     pub duration: f64,
+    /// E2 and E3 run at this many seeds, `--seed` and the next ones; the figures show
+    /// `--seed`'s run, every seed enters the calibration and the per-seed tables.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: usize,
+    /// Worker threads for the independent runs (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
     /// Skip the MuJoCo renders of the scenes.
     #[arg(long)]
     pub no_renders: bool,
@@ -167,7 +188,60 @@ fn box_point(rng: &mut ChaCha8Rng, region: &[(f64, f64); 3]) -> Point3 {
 /// Final hand error (m) under which a rehearsed demonstration counts as reaching.
 const REHEARSAL_TOLERANCE_M: f64 = 0.005;
 /// Goals drawn per goal kept, at most, before the box is called unreachable.
-const DRAWS_PER_GOAL: usize = 20;
+const DRAWS_PER_GOAL: usize = 60;
+/// Rehearsals a goal must pass before it is used.
+const REHEARSALS: usize = 5;
+
+/// Where E3's goals are drawn.
+#[derive(Debug, Clone, Copy)]
+enum GoalRegion {
+    /// Uniformly in a box (world frame).
+    Box([(f64, f64); 3]),
+    /// At a distance in `distance` from the hand's start, in uniformly random
+    /// directions at least `spread_deg` apart.
+    Shell {
+        distance: (f64, f64),
+        spread_deg: f64,
+    },
+}
+
+impl GoalRegion {
+    /// One draw; `None` when no direction far enough from the goals already kept
+    /// turned up in [`DIRECTION_DRAWS`] tries.
+    fn draw(&self, rng: &mut ChaCha8Rng, home: &Point3, kept: &[Target]) -> Option<Point3> {
+        match *self {
+            GoalRegion::Box(region) => Some(box_point(rng, &region)),
+            GoalRegion::Shell {
+                distance,
+                spread_deg,
+            } => {
+                let home = nalgebra::Vector3::from(*home);
+                let spread = spread_deg.to_radians().cos();
+                for _ in 0..DIRECTION_DRAWS {
+                    let v = nalgebra::Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+                    if !(0.1..=1.0).contains(&v.norm()) {
+                        continue;
+                    }
+                    let direction = v.normalize();
+                    let apart = kept.iter().all(|t| {
+                        (nalgebra::Vector3::from(t.position) - home)
+                            .normalize()
+                            .dot(&direction)
+                            < spread
+                    });
+                    if apart {
+                        let r = rng.random_range(distance.0..distance.1);
+                        return Some((home + direction * r).into());
+                    }
+                }
+                None
+            }
+        }
+    }
+}
+
+/// Random directions tried per draw of a spread goal.
+const DIRECTION_DRAWS: usize = 1000;
 
 /// `count` goals drawn in `region` of the free scene that the teacher can
 /// demonstrate: each is rehearsed through MuJoCo first (as a person would only point
@@ -175,7 +249,7 @@ const DRAWS_PER_GOAL: usize = 20;
 fn demonstrable_goals(
     prefix: &str,
     count: usize,
-    region: &[(f64, f64); 3],
+    region: GoalRegion,
     rng: &mut ChaCha8Rng,
     teacher_settings: TeacherSettings,
     period: f64,
@@ -185,19 +259,26 @@ fn demonstrable_goals(
     let start = sim.layout().start_posture(sim.model());
     let mut kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
     sim.reset();
-    let orientation = sim.hand_pose().orientation;
+    let hand = sim.hand_pose();
+    let (orientation, home) = (hand.orientation, hand.position.into());
     let mut goals = Vec::new();
     for _ in 0..count * DRAWS_PER_GOAL {
         if goals.len() == count {
             return Ok(goals);
         }
-        let position = box_point(rng, region);
+        let Some(position) = region.draw(rng, &home, &goals) else {
+            break;
+        };
         let goal = Goal {
             name: format!("{prefix} {}", goals.len() + 1),
             pose: Pose::new(nalgebra::Vector3::from(position), orientation),
         };
-        let reached = rehearse(&mut sim, &teacher, &mut kinematics, &goal, period, 0.3, rng)
-            .is_ok_and(|r| r.metrics.final_position_error < REHEARSAL_TOLERANCE_M);
+        // Several rehearsals, each with its own random variation: a goal at the edge of
+        // reach that only some variations get to would fail the real demonstration.
+        let reached = (0..REHEARSALS).all(|_| {
+            rehearse(&mut sim, &teacher, &mut kinematics, &goal, period, 0.3, rng)
+                .is_ok_and(|r| r.metrics.final_position_error < REHEARSAL_TOLERANCE_M)
+        });
         if reached {
             goals.push(Target {
                 name: goal.name,
@@ -231,18 +312,22 @@ struct Runner<'a> {
 }
 
 impl Runner<'_> {
-    /// Opens `scene` with the report's seed and u_trig.
+    /// Opens `scene` with `seed` and the report's u_trig for `experiment`'s run 0.
     fn open_with(
         &self,
         scene: &str,
+        experiment: &str,
+        seed: u64,
         policy: Policy,
         model: &ModelVariant,
     ) -> Result<MujocoLoop, ExperimentError> {
         self.open(
             scene,
             &LoopRequest {
+                experiment,
+                run: 0,
                 policy,
-                seed: self.args.seed,
+                seed,
                 u_trig: self.args.u_trig,
                 model,
             },
@@ -304,6 +389,109 @@ fn render(
     })
 }
 
+/// E2 at one seed: the five training blocks taught, every test block attempted.
+fn contextual_for_seed(
+    context: &Runner,
+    seed: u64,
+    model: &ModelVariant,
+) -> Result<(ContextualResult, Vec<CalibrationPair>)> {
+    let mut closed_loop = context.open_with("table", "E2", seed, Policy::MostUncertain, model)?;
+    let goals = scene_targets(closed_loop.session());
+    let (training, tests): (Vec<Target>, Vec<Target>) = goals
+        .into_iter()
+        .partition(|t| TABLE_TRAINING.contains(&t.name.as_str()));
+    let far_test = tests.iter().position(|t| t.name == TABLE_FAR_TEST);
+    let obstacles = scene_obstacles(closed_loop.session());
+    Ok(run_contextual(
+        &mut closed_loop,
+        &training,
+        &tests,
+        far_test,
+        obstacles,
+        context.args.u_trig,
+        PairSource {
+            experiment: "E2",
+            model: &model.name,
+            seed,
+            run: 0,
+        },
+    )?)
+}
+
+/// E3 at one seed: its own initial and new goals, each rehearsed to be demonstrable.
+fn coverage_for_seed(
+    context: &Runner,
+    seed: u64,
+    model: &ModelVariant,
+) -> Result<(CoverageResult, Vec<CalibrationPair>)> {
+    let args = context.args;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let initial = demonstrable_goals(
+        "initial",
+        args.initial,
+        GoalRegion::Shell {
+            distance: INITIAL_DISTANCE,
+            spread_deg: INITIAL_SPREAD_DEG,
+        },
+        &mut rng,
+        context.session.teacher,
+        context.session.control_period,
+    )?;
+    let goals = demonstrable_goals(
+        "goal",
+        args.goals,
+        GoalRegion::Box(COVERAGE_BOX),
+        &mut rng,
+        context.session.teacher,
+        context.session.control_period,
+    )?;
+    let mut closed_loop = context.open_with("free", "E3", seed, Policy::MostUncertain, model)?;
+    Ok(run_coverage(
+        &mut closed_loop,
+        &initial,
+        &goals,
+        args.u_trig,
+        PairSource {
+            experiment: "E3",
+            model: &model.name,
+            seed,
+            run: 0,
+        },
+    )?)
+}
+
+fn contextual_outcome(seed: u64, contextual: &ContextualResult) -> SeedOutcome {
+    let flagged: Vec<String> = contextual
+        .tests
+        .iter()
+        .zip(&contextual.predictions)
+        .filter(|(_, p)| p.uncertainty >= contextual.u_trig)
+        .map(|(t, _)| t.name.clone())
+        .collect();
+    SeedOutcome {
+        experiment: "E2".into(),
+        seed,
+        executed: contextual.executions.len(),
+        requested: flagged.len(),
+        flagged,
+        volumes: None,
+    }
+}
+
+fn coverage_outcome(seed: u64, coverage: &CoverageResult) -> Result<SeedOutcome> {
+    Ok(SeedOutcome {
+        experiment: "E3".into(),
+        seed,
+        executed: coverage.generalised().count(),
+        requested: coverage.added().count(),
+        flagged: Vec::new(),
+        volumes: Some(
+            coverage_volumes(coverage)
+                .with_context(|| format!("E3 hull volumes at seed {seed}"))?,
+        ),
+    })
+}
+
 /// Runs everything `args` asks for and writes the report; returns its folder.
 pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     if !args.fmu.exists() {
@@ -315,6 +503,14 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     if !(args.u_trig.is_finite() && args.u_trig > 0.0) {
         bail!("--u-trig must be positive, got {}", args.u_trig);
     }
+    if args.seeds == 0 {
+        bail!("--seeds must be at least 1");
+    }
+    // The global pool can be built once per process; a second report in the same
+    // process keeps the first one's thread count.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build_global();
     let began = Instant::now();
     let now = SystemTime::now().duration_since(UNIX_EPOCH)?.as_secs();
     let dir = args.out.join(utc_stamp(now));
@@ -339,15 +535,15 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     let variants = model_variants();
     let fitted = variants[0].clone();
     let runs_total = if wants(Experiment::Assembly) {
-        3 * args.runs
+        Policy::ALL.len() * args.runs
     } else {
         0
     } + if wants(Experiment::Sensitivity) {
         variants.len() * args.sensitivity_u_trig.len() * args.sensitivity_runs
     } else {
         0
-    } + usize::from(wants(Experiment::Contextual))
-        + usize::from(wants(Experiment::Coverage));
+    } + args.seeds
+        * (usize::from(wants(Experiment::Contextual)) + usize::from(wants(Experiment::Coverage)));
     let progress = bar(runs_total as u64);
     let mut data = ReportData {
         command: std::env::args().collect::<Vec<_>>().join(" "),
@@ -361,6 +557,14 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             Setting {
                 name: "E1 runs per policy".into(),
                 value: args.runs.to_string(),
+            },
+            Setting {
+                name: "where the settings come from".into(),
+                value: TUNING_SEEDS.into(),
+            },
+            Setting {
+                name: "E2 and E3 seeds".into(),
+                value: format!("{}-{}", args.seed, args.seed + args.seeds as u64 - 1),
             },
             Setting {
                 name: "E1 request budget".into(),
@@ -384,12 +588,13 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         contextual: None,
         coverage: None,
         calibration: Vec::new(),
+        seed_outcomes: Vec::new(),
         sensitivity: Vec::new(),
         renders: Vec::new(),
     };
     let mut fig5_targets = Vec::new();
-    let mut new_assembly_loop = |request: LoopRequest| context.open("assembly", &request);
-    let mut on_run = |run: &crate::report::data::AssemblyRun| {
+    let new_assembly_loop = |request: LoopRequest| context.open("assembly", &request);
+    let on_run = |run: &crate::report::data::AssemblyRun| {
         progress.set_message(format!(
             "E1 {} run {}: {} requests",
             run.policy.label(),
@@ -401,7 +606,13 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
 
     if wants(Experiment::Assembly) || wants(Experiment::Sensitivity) {
         // The scene's goals are the candidates; a probe session reads them.
-        let probe = context.open_with("assembly", Policy::MostUncertain, &fitted)?;
+        let probe = context.open_with(
+            "assembly",
+            "probe",
+            args.seed,
+            Policy::MostUncertain,
+            &fitted,
+        )?;
         let targets = scene_targets(probe.session());
         drop(probe);
         fig5_targets = targets
@@ -411,6 +622,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             .map(|(i, _)| i)
             .collect();
         let settings = AssemblySettings {
+            experiment: "E1".into(),
             u_trig: args.u_trig,
             policies: Policy::ALL.to_vec(),
             runs: args.runs,
@@ -420,18 +632,19 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         };
         if wants(Experiment::Assembly) {
             let (assembly, pairs) = run_assembly(
-                &mut new_assembly_loop,
+                &new_assembly_loop,
                 &targets,
                 &settings,
                 &fitted,
                 args.seed,
-                &mut on_run,
+                &on_run,
             )?;
             data.calibration.extend(pairs);
             if !args.no_renders
                 && let Some(run) = assembly.runs.iter().find(|r| !r.executions.is_empty())
             {
-                let mut closed_loop = context.open_with("assembly", run.policy, &fitted)?;
+                let mut closed_loop =
+                    context.open_with("assembly", "render", args.seed, run.policy, &fitted)?;
                 data.renders.push(render(
                     &mut closed_loop,
                     &run.demonstrations,
@@ -449,9 +662,10 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         }
         if wants(Experiment::Sensitivity) {
             let (rows, pairs) = run_sensitivity(
-                &mut new_assembly_loop,
+                &new_assembly_loop,
                 &targets,
                 &AssemblySettings {
+                    experiment: "sensitivity".into(),
                     runs: args.sensitivity_runs,
                     ..settings
                 },
@@ -459,7 +673,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
                 &args.sensitivity_u_trig,
                 args.seed,
                 args.u_trig,
-                &mut on_run,
+                &on_run,
             )?;
             data.sensitivity = rows;
             // The default variant's pairs are already in from E1 when it ran.
@@ -471,85 +685,85 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         }
     }
 
+    let seeds: Vec<u64> = (0..args.seeds as u64).map(|k| args.seed + k).collect();
     if wants(Experiment::Contextual) {
         progress.set_message("E2 contextual (table scene)");
-        let mut closed_loop = context.open_with("table", Policy::MostUncertain, &fitted)?;
-        let goals = scene_targets(closed_loop.session());
-        let (training, tests): (Vec<Target>, Vec<Target>) = goals
-            .into_iter()
-            .partition(|t| TABLE_TRAINING.contains(&t.name.as_str()));
-        let far_test = tests.iter().position(|t| t.name == TABLE_FAR_TEST);
-        let obstacles = scene_obstacles(closed_loop.session());
-        let (contextual, pairs) = run_contextual(
-            &mut closed_loop,
-            &training,
-            &tests,
-            far_test,
-            obstacles,
-            args.u_trig,
-            &fitted.name,
-        )?;
-        data.calibration.extend(pairs);
-        if !args.no_renders {
-            data.renders.push(render(
-                &mut closed_loop,
-                &contextual.demonstrations,
-                &contextual.executions,
-                &dir,
-                "render_table.png",
-                "Table scene: demonstrations (red) and executed generalisations (blue)".into(),
-            )?);
+        let results = seeds
+            .par_iter()
+            .map(|&seed| {
+                let result = contextual_for_seed(&context, seed, &fitted);
+                progress.inc(1);
+                result
+            })
+            .collect::<Result<Vec<_>>>()?;
+        for (seed, (contextual, pairs)) in seeds.iter().zip(results) {
+            data.calibration.extend(pairs);
+            data.seed_outcomes
+                .push(contextual_outcome(*seed, &contextual));
+            if data.contextual.is_none() {
+                if !args.no_renders {
+                    let mut closed_loop = context.open_with(
+                        "table",
+                        "render",
+                        *seed,
+                        Policy::MostUncertain,
+                        &fitted,
+                    )?;
+                    data.renders.push(render(
+                        &mut closed_loop,
+                        &contextual.demonstrations,
+                        &contextual.executions,
+                        &dir,
+                        "render_table.png",
+                        "Table scene: demonstrations (red) and executed generalisations (blue)"
+                            .into(),
+                    )?);
+                }
+                data.contextual = Some(contextual);
+            }
         }
-        data.contextual = Some(contextual);
-        progress.inc(1);
     }
 
     if wants(Experiment::Coverage) {
         progress.set_message("E3 coverage (free workspace)");
-        let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
-        let initial = demonstrable_goals(
-            "initial",
-            args.initial,
-            &INITIAL_BOX,
-            &mut rng,
-            context.session.teacher,
-            context.session.control_period,
-        )?;
-        let goals = demonstrable_goals(
-            "goal",
-            args.goals,
-            &COVERAGE_BOX,
-            &mut rng,
-            context.session.teacher,
-            context.session.control_period,
-        )?;
-        let mut closed_loop = context.open_with("free", Policy::MostUncertain, &fitted)?;
-        let (coverage, pairs) = run_coverage(
-            &mut closed_loop,
-            &initial,
-            &goals,
-            args.u_trig,
-            &fitted.name,
-        )?;
-        data.calibration.extend(pairs);
-        if !args.no_renders {
-            let taught: Vec<Vec<Point3>> = coverage
-                .initial
-                .iter()
-                .cloned()
-                .chain(coverage.added().map(|g| g.path.clone()))
-                .collect();
-            data.renders.push(render(
-                &mut closed_loop,
-                &taught,
-                &coverage.executions,
-                &dir,
-                "render_free.png",
-                "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
-            )?);
+        let results = seeds
+            .par_iter()
+            .map(|&seed| {
+                let result = coverage_for_seed(&context, seed, &fitted);
+                progress.inc(1);
+                result
+            })
+            .collect::<Result<Vec<_>>>()?;
+        for (seed, (coverage, pairs)) in seeds.iter().zip(results) {
+            data.calibration.extend(pairs);
+            data.seed_outcomes.push(coverage_outcome(*seed, &coverage)?);
+            if data.coverage.is_none() {
+                if !args.no_renders {
+                    let taught: Vec<Vec<Point3>> = coverage
+                        .initial
+                        .iter()
+                        .cloned()
+                        .chain(coverage.added().map(|g| g.path.clone()))
+                        .collect();
+                    let mut closed_loop = context.open_with(
+                        "free",
+                        "render",
+                        *seed,
+                        Policy::MostUncertain,
+                        &fitted,
+                    )?;
+                    data.renders.push(render(
+                        &mut closed_loop,
+                        &taught,
+                        &coverage.executions,
+                        &dir,
+                        "render_free.png",
+                        "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
+                    )?);
+                }
+                data.coverage = Some(coverage);
+            }
         }
-        data.coverage = Some(coverage);
-        progress.inc(1);
     }
     progress.finish_with_message("experiments done, writing the report");
 

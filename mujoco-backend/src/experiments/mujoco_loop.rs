@@ -11,6 +11,7 @@ use super::protocol::{Attempt, ClosedLoop, LoopRequest, Ranking};
 use crate::learner::LearnerOutputs;
 use crate::path::HandPath;
 use crate::pose::Pose;
+use crate::report::calibration;
 use crate::report::data::{BoxObstacle, Contact, Execution, Point3, Prediction, Target};
 use crate::scene::{self, Goal};
 use crate::session::{ExecutionRecord, Session, SessionConfig, SessionError};
@@ -21,6 +22,8 @@ pub enum MujocoLoopError {
     Session(#[from] SessionError),
     #[error("predictions from the FMU's library: {0}")]
     Predictions(#[from] PredictionError),
+    #[error("comparing an executed path with the intended one: {0}")]
+    PathError(#[from] calibration::CalibrationError),
     #[error(
         "the FMU's candidate u ({fmu}) and the library's prediction ({library}) disagree for {target}"
     )]
@@ -45,7 +48,8 @@ pub struct MujocoLoop {
 
 impl MujocoLoop {
     /// Opens `scene` with the FMU at `fmu`; the FMU saves its library to
-    /// `<work_dir>/library-<seed>.json` (removed first if present).
+    /// `<work_dir>/library-<experiment>-<policy>-seed<seed>-run<run>.json` (removed
+    /// first if present), so that every run's library is kept.
     pub fn new(
         scene: &Path,
         fmu: &Path,
@@ -54,9 +58,11 @@ impl MujocoLoop {
         base: &SessionConfig,
     ) -> Result<Self, MujocoLoopError> {
         let library = work_dir.join(format!(
-            "library-{}-{}.json",
+            "library-{}-{}-seed{}-run{}.json",
+            request.experiment,
             request.policy.slug(),
-            request.seed
+            request.seed,
+            request.run
         ));
         let _ = std::fs::remove_file(&library);
         let mut parameters = base.parameters.clone();
@@ -101,6 +107,17 @@ impl MujocoLoop {
             })
     }
 
+    /// The FMU's `demo.trim_speed`: how it trims recordings, so the ground truth can be
+    /// trimmed the same way.
+    fn trim_speed(&mut self) -> Result<f64, MujocoLoopError> {
+        Ok(self
+            .session
+            .learner()
+            .fmu()
+            .get_real("demo.trim_speed")
+            .map_err(SessionError::from)?)
+    }
+
     /// Holds the arm for one control step so that the FMU's outputs are current.
     fn refresh(&mut self) -> Result<LearnerOutputs, SessionError> {
         let hold = self.session.sim().joint_positions();
@@ -140,14 +157,24 @@ fn positions(path: &HandPath) -> Vec<Point3> {
     path.poses.iter().map(|p| point(&p.position)).collect()
 }
 
-fn execution(target: &Target, record: &ExecutionRecord) -> Execution {
-    Execution {
+fn execution(
+    target: &Target,
+    record: &ExecutionRecord,
+    trim_speed: f64,
+) -> Result<Execution, MujocoLoopError> {
+    let executed = positions(&record.executed);
+    let intended = positions(&record.intended);
+    let (time_error_m, aligned_error_m) =
+        calibration::path_errors(&executed, &intended, trim_speed)?;
+    Ok(Execution {
         target: target.name.clone(),
         goal: target.position,
-        executed: positions(&record.executed),
-        intended: positions(&record.intended),
+        executed,
+        intended,
         final_error_m: record.metrics.final_position_error,
         path_deviation_m: record.metrics.path_deviation.max,
+        time_error_m,
+        aligned_error_m,
         contacts: record
             .metrics
             .contacts
@@ -159,7 +186,7 @@ fn execution(target: &Target, record: &ExecutionRecord) -> Execution {
                 normal_force_n: c.max_force,
             })
             .collect(),
-    }
+    })
 }
 
 impl ClosedLoop for MujocoLoop {
@@ -206,11 +233,16 @@ impl ClosedLoop for MujocoLoop {
         if record.execution.is_some() {
             self.session.return_to_start()?;
         }
+        let trim_speed = self.trim_speed()?;
         Ok(Attempt {
             uncertainty: record.uncertainty,
             confident: record.confident,
             generalised: record.execution.as_ref().map(|e| positions(&e.reference)),
-            execution: record.execution.as_ref().map(|e| execution(target, e)),
+            execution: record
+                .execution
+                .as_ref()
+                .map(|e| execution(target, e, trim_speed))
+                .transpose()?,
         })
     }
 
@@ -239,8 +271,11 @@ impl ClosedLoop for MujocoLoop {
         Ok(predictions)
     }
 
+    /// Trimmed with the FMU's own `demo.trim_speed`, so that the ground truth and the
+    /// demonstrations share a time base.
     fn intended(&mut self, target: &Target) -> Result<Vec<Point3>, MujocoLoopError> {
         let goal = self.goal(target);
-        Ok(positions(&self.session.intended_path(&goal)?))
+        let path = positions(&self.session.intended_path(&goal)?);
+        Ok(calibration::moving_part(&path, self.trim_speed()?))
     }
 }

@@ -5,8 +5,10 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use super::data::{
-    AssemblyResult, ContextualResult, CoverageResult, Execution, Policy, ReportData,
+    AssemblyResult, ContextualResult, CoverageResult, CoverageVolumes, Execution, Policy,
+    ReportData, SeedOutcome,
 };
+use super::honesty::{Headline, Interval, coverage_reading};
 use super::{DerivedNumbers, ModelCalibration};
 
 /// The paper's request count for the most-uncertain policy in every run (Sec. 4.1).
@@ -20,6 +22,11 @@ const PAPER_VOLUME_ADDED: f64 = 0.197;
 /// The target for honest uncertainty: fewer confident trajectories than this
 /// fraction may be more than `u_trig` off (issue 5).
 const CONFIDENT_BEYOND_TARGET: f64 = 0.05;
+/// A Gaussian's probability within ±1σ and ±2σ: the calibrated coverages.
+const CALIBRATED_COVERAGE: [f64; 2] = [0.682_689_492, 0.954_499_736];
+/// How far a coverage may be from calibrated and still read "calibrated" (the
+/// issue's target: ±5 percentage points).
+const COVERAGE_TOLERANCE: f64 = 0.05;
 
 /// Renders the report; `figures` and `data_files` are paths relative to the folder.
 pub fn render(
@@ -53,13 +60,19 @@ pub fn render(
         md.push('\n');
     }
     if let Some(assembly) = &data.assembly {
-        assembly_section(&mut md, assembly, figures);
+        assembly_section(&mut md, assembly, derived.fig5_run, figures);
     }
     if let Some(contextual) = &data.contextual {
         contextual_section(&mut md, contextual, figures);
     }
     if let (Some(coverage), Some(volumes)) = (&data.coverage, derived.coverage_volumes) {
         coverage_section(&mut md, coverage, volumes, figures);
+    }
+    if !data.seed_outcomes.is_empty() {
+        seeds_section(&mut md, data);
+    }
+    if !derived.headlines.is_empty() {
+        headline_section(&mut md, &derived.headlines, data.u_trig);
     }
     if !derived.calibration.is_empty() {
         calibration_section(&mut md, &derived.calibration, data.u_trig, figures);
@@ -106,6 +119,19 @@ fn mean(values: &[f64]) -> f64 {
 fn std_dev(values: &[f64]) -> f64 {
     let m = mean(values);
     (values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / values.len() as f64).sqrt()
+}
+
+/// The 95 % confidence interval of the mean of `values` (Student-t with n − 1
+/// degrees of freedom), as "[low, high]"; "–" for fewer than two values.
+fn mean_interval(values: &[f64], digits: usize) -> String {
+    let n = values.len();
+    if n < 2 {
+        return "–".into();
+    }
+    let m = mean(values);
+    let s = (values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+    let half = gpdmp::gp::student_t_central_quantile(0.95, n - 1) * s / (n as f64).sqrt();
+    format!("[{:.d$}, {:.d$}]", m - half, m + half, d = digits)
 }
 
 fn median(values: &[f64]) -> f64 {
@@ -156,7 +182,12 @@ fn mean_uncertainty_after(
     (!values.is_empty()).then(|| mean(&values))
 }
 
-fn assembly_section(md: &mut String, assembly: &AssemblyResult, figures: &[PathBuf]) {
+fn assembly_section(
+    md: &mut String,
+    assembly: &AssemblyResult,
+    fig5_run: Option<(Policy, usize, bool)>,
+    figures: &[PathBuf],
+) {
     let _ = writeln!(md, "## E1 — assembly scenario (Sec. 4.1, Figs. 4-6)\n");
     let _ = writeln!(
         md,
@@ -168,7 +199,7 @@ fn assembly_section(md: &mut String, assembly: &AssemblyResult, figures: &[PathB
     );
     let _ = writeln!(
         md,
-        "| policy | runs | requests, mean ± std (min-max) | runs all confident | requests to already-confident objects | paper |\n|---|---|---|---|---|---|"
+        "| policy | runs | requests, mean ± std (min-max) | 95% interval of the mean | runs all confident | requests to already-confident objects | paper |\n|---|---|---|---|---|---|---|"
     );
     for policy in Policy::ALL {
         let Some(counts) = policy_counts(assembly, policy) else {
@@ -180,17 +211,21 @@ fn assembly_section(md: &mut String, assembly: &AssemblyResult, figures: &[PathB
             Policy::UniformRandom => {
                 "much slower decrease; large variance after 5 requests (Fig. 6b)".into()
             }
+            Policy::UniformRandomUncertain => {
+                "not in the paper (draws only among u ≥ u_trig)".into()
+            }
             Policy::ExpectedReduction => "not in the paper".into(),
         };
         let _ = writeln!(
             md,
-            "| {} | {} | {:.1} ± {:.1} ({}-{}) | {}/{} | {} | {} |",
+            "| {} | {} | {:.1} ± {:.1} ({}-{}) | {} | {}/{} | {} | {} |",
             policy.label(),
             r.len(),
             mean(r),
             std_dev(r),
             r.iter().copied().fold(f64::MAX, f64::min),
             r.iter().copied().fold(0.0, f64::max),
+            mean_interval(r, 1),
             counts.all_confident,
             r.len(),
             counts.to_confident,
@@ -268,13 +303,19 @@ fn assembly_section(md: &mut String, assembly: &AssemblyResult, figures: &[PathB
         "fig4_predictions",
         "Fig. 4: predictions with 1-σ ellipses after 1, 2 and the final number of demonstrations (red: u ≥ u_trig, blue: confident)",
     );
-    link_figure(
-        md,
-        figures,
-        "fig5_screws_uncertainty",
-        "Fig. 5: the screws' uncertainty over the requests",
-    );
-    for (policy, letter) in Policy::ALL.into_iter().zip(['a', 'b', 'c']) {
+    let fig5 = match fig5_run {
+        Some((policy, run, true)) => format!(
+            "Fig. 5: the screws' uncertainty over the requests, {} run {run}, in which no screw was demonstrated",
+            policy.label()
+        ),
+        Some((policy, run, false)) => format!(
+            "Fig. 5: the screws' uncertainty over the requests, {} run {run} (every run demonstrated a screw)",
+            policy.label()
+        ),
+        None => "Fig. 5: the screws' uncertainty over the requests".to_owned(),
+    };
+    link_figure(md, figures, "fig5_screws_uncertainty", &fig5);
+    for (policy, letter) in Policy::ALL.into_iter().zip(['a', 'b', 'c', 'd']) {
         link_figure(
             md,
             figures,
@@ -521,13 +562,225 @@ fn coverage_section(
     );
 }
 
+/// E2 and E3 at every seed, beside the paper's numbers.
+fn seeds_section(md: &mut String, data: &ReportData) {
+    let of = |experiment: &str| -> Vec<&SeedOutcome> {
+        data.seed_outcomes
+            .iter()
+            .filter(|o| o.experiment == experiment)
+            .collect()
+    };
+    let row = |md: &mut String, name: &str, paper: &str, values: &[f64], digits: usize| {
+        let _ = writeln!(
+            md,
+            "| {name} | {paper} | {:.d$} | {} | {:.d$}-{:.d$} |",
+            mean(values),
+            mean_interval(values, digits),
+            values.iter().copied().fold(f64::MAX, f64::min),
+            values.iter().copied().fold(f64::MIN, f64::max),
+            d = digits
+        );
+    };
+    let _ = writeln!(
+        md,
+        "## E2 and E3 over seeds
+"
+    );
+    let _ = writeln!(
+        md,
+        "The sections above draw the report's own seed; here every seed (teacher's variability, E3's goals).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| quantity | paper | mean | 95% interval of the mean | range |\n|---|---|---|---|---|"
+    );
+    let e2 = of("E2");
+    if !e2.is_empty() {
+        let flagged: Vec<f64> = e2.iter().map(|o| o.requested as f64).collect();
+        row(
+            md,
+            "E2: test blocks flagged uncertain",
+            "1 (the far one)",
+            &flagged,
+            1,
+        );
+        let far = data
+            .contextual
+            .as_ref()
+            .and_then(|c| c.far_test.map(|i| c.tests[i].name.clone()));
+        if let Some(far) = far {
+            let only_far: Vec<f64> = e2
+                .iter()
+                .map(|o| f64::from(u8::from(o.flagged == [far.clone()])))
+                .collect();
+            row(
+                md,
+                "E2: share of seeds flagging only the far block",
+                "1",
+                &only_far,
+                2,
+            );
+        }
+    }
+    let e3 = of("E3");
+    if !e3.is_empty() {
+        let executed: Vec<f64> = e3.iter().map(|o| o.executed as f64).collect();
+        let requested: Vec<f64> = e3.iter().map(|o| o.requested as f64).collect();
+        row(
+            md,
+            "E3: goals executed with confidence",
+            &PAPER_CONFIDENT.to_string(),
+            &executed,
+            1,
+        );
+        row(
+            md,
+            "E3: demonstrations requested",
+            &PAPER_REQUESTED.to_string(),
+            &requested,
+            1,
+        );
+        let volumes: Vec<CoverageVolumes> = e3.iter().filter_map(|o| o.volumes).collect();
+        let initial: Vec<f64> = volumes.iter().map(|v| v.initial_m3).collect();
+        let generalised: Vec<f64> = volumes.iter().map(|v| v.generalised_m3).collect();
+        let ratio: Vec<f64> = volumes
+            .iter()
+            .filter(|v| v.initial_m3 > 0.0)
+            .map(|v| v.generalised_m3 / v.initial_m3)
+            .collect();
+        row(
+            md,
+            "E3: hull volume, initial (m³)",
+            &format!("{PAPER_VOLUME_INITIAL:.3}"),
+            &initial,
+            3,
+        );
+        row(
+            md,
+            "E3: hull volume, generalised (m³)",
+            &format!("{PAPER_VOLUME_GENERALISED:.3}"),
+            &generalised,
+            3,
+        );
+        row(
+            md,
+            "E3: generalised / initial hull",
+            &format!("{:.1}", PAPER_VOLUME_GENERALISED / PAPER_VOLUME_INITIAL),
+            &ratio,
+            1,
+        );
+    }
+    md.push('\n');
+}
+
+fn interval(i: &Interval, digits: usize) -> String {
+    format!(
+        "{:.d$} [{:.d$}, {:.d$}]",
+        i.estimate,
+        i.low,
+        i.high,
+        d = digits
+    )
+}
+
+fn percent(i: &Interval) -> String {
+    format!(
+        "{:.0}% [{:.0}, {:.0}]",
+        i.estimate * 100.0,
+        i.low * 100.0,
+        i.high * 100.0
+    )
+}
+
+fn headline_section(md: &mut String, headlines: &[Headline], u_trig: f64) {
+    let _ = writeln!(
+        md,
+        "## Is the uncertainty honest? The headline
+"
+    );
+    let _ = writeln!(
+        md,
+        "Only predictions the robot would act on count: **confident** (u < u_trig) predictions of targets \
+         **never demonstrated** in that run, **one per (seed, run, target)** — the last confident one, made with \
+         the most demonstrations. True error: against the teacher's noise-free intended path, raw at equal \
+         normalised time (both trimmed of idle head and tail as the FMU trims recordings) and time-aligned at \
+         equal arc length. Coverage: the share of (step, axis) errors inside the central intervals of the \
+         predictive distribution actually used (Student-t for marginalised amplitudes) that hold a Gaussian's \
+         1σ and 2σ probability; calibrated is {:.1}% and {:.1}%. Brackets: 95% percentile-bootstrap intervals \
+         over seeds. Readings: within ±{:.0} points of calibrated reads *calibrated*, below *overconfident*, \
+         above *underconfident*.\n",
+        CALIBRATED_COVERAGE[0] * 100.0,
+        CALIBRATED_COVERAGE[1] * 100.0,
+        COVERAGE_TOLERANCE * 100.0
+    );
+    let _ = writeln!(
+        md,
+        "| experiment | model | seeds | trajectories (confident predictions) | coverage 1σ | coverage 2σ | error / u, median | error / u, 90th pct | time-aligned error / u, median | > u_trig off | largest error (its u) |\n|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for h in headlines {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} | {} | {:.1} cm ({:.1} cm) |",
+            h.experiment,
+            h.model,
+            h.seeds,
+            h.trajectories,
+            h.confident_predictions,
+            percent(&h.coverage_1sigma),
+            percent(&h.coverage_2sigma),
+            interval(&h.ratio_median, 2),
+            interval(&h.ratio_p90, 2),
+            interval(&h.aligned_ratio_median, 2),
+            h.beyond_threshold,
+            h.largest_error * 100.0,
+            h.largest_error_u * 100.0
+        );
+    }
+    let readings: Vec<String> = headlines
+        .iter()
+        .map(|h| {
+            let at = |i: &Interval, k: usize| {
+                coverage_reading(i.estimate, CALIBRATED_COVERAGE[k], COVERAGE_TOLERANCE)
+            };
+            let threshold = if h.beyond_threshold == 0 {
+                format!(
+                    "none of its {} trajectories is more than u_trig = {:.0} cm off",
+                    h.trajectories,
+                    u_trig * 100.0
+                )
+            } else {
+                format!(
+                    "{} of its {} trajectories {} more than u_trig = {:.0} cm off",
+                    h.beyond_threshold,
+                    h.trajectories,
+                    if h.beyond_threshold == 1 { "is" } else { "are" },
+                    u_trig * 100.0
+                )
+            };
+            format!(
+                "{} (*{}*) is {} at 1σ ({:.0}%) and {} at 2σ ({:.0}%); {threshold}.",
+                h.experiment,
+                h.model,
+                at(&h.coverage_1sigma, 0),
+                h.coverage_1sigma.estimate * 100.0,
+                at(&h.coverage_2sigma, 1),
+                h.coverage_2sigma.estimate * 100.0
+            )
+        })
+        .collect();
+    let _ = writeln!(md, "\n**Reading.** {}\n", readings.join(" "));
+}
+
 fn calibration_section(
     md: &mut String,
     models: &[ModelCalibration],
     u_trig: f64,
     figures: &[PathBuf],
 ) {
-    let _ = writeln!(md, "## Beyond the paper: is the uncertainty honest?\n");
+    let _ = writeln!(
+        md,
+        "## All predictions of never-demonstrated targets, pooled\n"
+    );
     let _ = writeln!(
         md,
         "Every generalised trajectory's u (Eq. 5) against its true error: per step the summed absolute error of \
@@ -639,11 +892,13 @@ fn executions_section(md: &mut String, data: &ReportData) {
     let _ = writeln!(
         md,
         "Every movement the FMU executed in MuJoCo: final hand error against the goal, largest distance from the \
-         teacher's intended path, contacts between arm and obstacles.\n"
+         teacher's intended path, the mean summed axis error against it raw (equal normalised time, both trimmed \
+         of idle head and tail as the FMU trims recordings) and time-aligned (equal arc length), contacts between \
+         arm and obstacles.\n"
     );
     let _ = writeln!(
         md,
-        "| experiment | executions | final error, median (mm) | final error, max (mm) | path deviation, median (mm) | with contacts | max contact force (N) |\n|---|---|---|---|---|---|---|"
+        "| experiment | executions | final error, median (mm) | final error, max (mm) | path deviation, median (mm) | error raw, median (mm) | error time-aligned, median (mm) | with contacts | max contact force (N) |\n|---|---|---|---|---|---|---|---|---|"
     );
     for (name, executions) in &groups {
         let errors: Vec<f64> = executions
@@ -654,6 +909,11 @@ fn executions_section(md: &mut String, data: &ReportData) {
             .iter()
             .map(|e| e.path_deviation_m * 1000.0)
             .collect();
+        let raw: Vec<f64> = executions.iter().map(|e| e.time_error_m * 1000.0).collect();
+        let aligned: Vec<f64> = executions
+            .iter()
+            .map(|e| e.aligned_error_m * 1000.0)
+            .collect();
         let touching = executions.iter().filter(|e| !e.contacts.is_empty()).count();
         let force = executions
             .iter()
@@ -662,11 +922,13 @@ fn executions_section(md: &mut String, data: &ReportData) {
             .fold(0.0, f64::max);
         let _ = writeln!(
             md,
-            "| {name} | {} | {:.2} | {:.2} | {:.1} | {touching} | {force:.1} |",
+            "| {name} | {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {touching} | {force:.1} |",
             executions.len(),
             median(&errors),
             errors.iter().copied().fold(0.0, f64::max),
-            median(&deviations)
+            median(&deviations),
+            median(&raw),
+            median(&aligned)
         );
     }
     md.push('\n');
@@ -755,6 +1017,7 @@ mod tests {
             contextual: None,
             coverage: None,
             calibration: Vec::new(),
+            seed_outcomes: Vec::new(),
             sensitivity: Vec::new(),
             renders: Vec::new(),
         }
@@ -763,6 +1026,8 @@ mod tests {
     fn no_derived() -> DerivedNumbers {
         DerivedNumbers {
             coverage_volumes: None,
+            fig5_run: None,
+            headlines: Vec::new(),
             calibration: Vec::new(),
         }
     }
@@ -773,7 +1038,7 @@ mod tests {
         let md = render(&same, &no_derived(), &[], &[]);
         assert!(md.contains("exactly the paper's 5 in every run"), "{md}");
         assert!(
-            md.contains("| most uncertain | 3 | 5.0 ± 0.0 (5-5) | 3/3 | 0 |"),
+            md.contains("| most uncertain | 3 | 5.0 ± 0.0 (5-5) | [5.0, 5.0] | 3/3 | 0 |"),
             "{md}"
         );
 
@@ -801,11 +1066,20 @@ mod tests {
     }
 
     #[test]
+    fn the_mean_interval_is_the_student_t_one() {
+        let values: Vec<f64> = (1..=10).map(f64::from).collect();
+        // mean 5.5, s = 3.028, t(0.975, 9) = 2.262: ±2.17.
+        assert_eq!(mean_interval(&values, 1), "[3.3, 7.7]");
+        assert_eq!(mean_interval(&values[..1], 1), "–");
+    }
+
+    #[test]
     fn contextual_reading_says_whether_the_far_block_was_flagged() {
         let prediction = |u: f64| Prediction {
             mean: vec![[0.0; 3]; 2],
             std: vec![[u / 3.0; 3]; 2],
             uncertainty: u,
+            interval_half_widths: [1.0, 2.0],
         };
         let mut data = report(Vec::new());
         data.assembly = None;
