@@ -19,7 +19,7 @@
 //! maximiser of the likelihood times the prior `p(σ²) ∝ exp(−D ε² / (2σ²))`; the floor
 //! keeps outputs with zero residual — every demonstration's start — well defined.
 //! Sharing ℓ and ρ across time steps is what keeps the mean trajectories smooth:
-//! per-step hyperparameters were measured to give jagged means (DESIGN.md §5). The
+//! per-step hyperparameters were measured to give jagged means (docs/design.md §5). The
 //! noise is `ρ σ_{n,a}`: demonstrations are equally reproducible relative to how much
 //! the outputs vary.
 //!

@@ -1,6 +1,6 @@
 //! Kinematics of the arm: the serial chain read from a URDF, forward kinematics and
 //! the geometric Jacobian ([`Arm`]), and inverse kinematics ([`IkSolver`]) by damped
-//! least squares with a null-space pull towards a rest posture (DESIGN.md §2).
+//! least squares with a null-space pull towards a rest posture (docs/design.md §2).
 //!
 //! The FMU uses forward kinematics to record the hand while it is taught (the paper
 //! models Cartesian hand trajectories, Sec. 3.1) and inverse kinematics to turn the

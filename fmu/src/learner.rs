@@ -63,7 +63,7 @@ pub const SETTLE_TIME: f64 = 1.0;
 /// `duration` of it: far below any step, far above the rounding of summed steps.
 pub const END_TOLERANCE: f64 = 1e-9;
 
-/// The parameters of DESIGN.md §3, with the start values of modelDescription.xml.
+/// The parameters of docs/design.md §3, with the start values of modelDescription.xml.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Parameters {
     pub u_trig: f64,

@@ -1,4 +1,4 @@
-//! The FMU's variable table (DESIGN.md §3): the single source of truth for value
+//! The FMU's variable table (docs/design.md §3): the single source of truth for value
 //! references, types, causality, variability, start values and units. The FMI layer
 //! dispatches on it, `packaging` writes modelDescription.xml from it, and the GUID
 //! is a hash of it.

@@ -89,7 +89,7 @@ fn dmp_on_the_gp_mean_reaches_the_context_and_follows_the_mean() {
 
 #[test]
 fn shared_hyperparameters_keep_the_mean_as_smooth_as_the_demonstrations() {
-    // DESIGN.md §5: per-step hyperparameters gave means with second differences ~10x
+    // docs/design.md §5: per-step hyperparameters gave means with second differences ~10x
     // those of the demonstrations. With shared ones the mean is a fixed linear
     // combination of the demonstrations (plus the constant prior), so it cannot be
     // rougher than its weights allow.

@@ -1,5 +1,5 @@
 //! Loading `GpDmp.fmu` through the `fmi` crate (FMI 2.0 Co-Simulation) and typed access to
-//! its variables, looked up by name in its modelDescription.xml (DESIGN.md §3).
+//! its variables, looked up by name in its modelDescription.xml (docs/design.md §3).
 
 use std::collections::HashMap;
 use std::ffi::CString;
@@ -23,7 +23,7 @@ pub enum FmuError {
         #[source]
         source: fmi::Error,
     },
-    #[error("the FMU has no variable `{0}` (see DESIGN.md §3 for the contract)")]
+    #[error("the FMU has no variable `{0}` (see docs/design.md §3 for the contract)")]
     UnknownVariable(String),
     #[error("variable `{name}` is {actual}, not {expected}")]
     WrongType {

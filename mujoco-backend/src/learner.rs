@@ -1,5 +1,5 @@
 //! The learner FMU as the host drives it: typed inputs and outputs of `GpDmp.fmu`
-//! (DESIGN.md §3), with every value reference resolved by name when the FMU is loaded, so a
+//! (docs/design.md §3), with every value reference resolved by name when the FMU is loaded, so a
 //! contract mismatch is reported at once and by name.
 
 use std::path::Path;

@@ -1,4 +1,4 @@
-"""modelDescription.xml: fmpy's validation and the interface of DESIGN.md §3."""
+"""modelDescription.xml: fmpy's validation and the interface of docs/design.md §3."""
 
 from fmpy.validation import validate_fmu
 

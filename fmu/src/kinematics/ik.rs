@@ -1,5 +1,5 @@
 //! Inverse kinematics by damped least squares on the 6-D pose error, with a null-space
-//! pull towards a rest posture and joint limits respected (DESIGN.md §2).
+//! pull towards a rest posture and joint limits respected (docs/design.md §2).
 //!
 //! Each iteration takes the Levenberg-Marquardt step of Sugihara (2011, "Solvability-
 //! unconcerned inverse kinematics by the Levenberg-Marquardt method"): with pose error

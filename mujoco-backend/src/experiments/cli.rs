@@ -135,7 +135,7 @@ pub struct ReportArgs {
 /// The model variants compared: the FMU's default (fitted hyperparameters, per-step
 /// amplitudes marginalised: Student-t predictions), the same fit with plug-in
 /// maximum-likelihood amplitudes (the treatment before calibration, `gp.treatment = 1`),
-/// and the fixed initial hyperparameters (DESIGN.md §2, `gp.optimize`).
+/// and the fixed initial hyperparameters (docs/design.md §2, `gp.optimize`).
 fn model_variants() -> [ModelVariant; 3] {
     [
         ModelVariant {

@@ -13,7 +13,7 @@ use crate::report::data::{
     CoverageResult, Execution, Point3, Policy, Prediction, RequestStep, SensitivityRow, Target,
 };
 
-/// The learner's ranking of its candidate contexts (DESIGN.md §3 outputs).
+/// The learner's ranking of its candidate contexts (docs/design.md §3 outputs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ranking {
     /// `candidate_u[k]`: u of every candidate (Eq. 5).
@@ -129,7 +129,7 @@ fn executions_of<L: ClosedLoop>(
     Ok(executions)
 }
 
-/// A model variant: a name and the FMU parameters that make it (DESIGN.md §3).
+/// A model variant: a name and the FMU parameters that make it (docs/design.md §3).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelVariant {
     pub name: String,

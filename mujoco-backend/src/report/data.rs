@@ -41,7 +41,7 @@ pub struct Prediction {
     pub interval_half_widths: [f64; 2],
 }
 
-/// Which demonstration the learner asks for next (DESIGN.md §2).
+/// Which demonstration the learner asks for next (docs/design.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Policy {
     /// The paper's criterion (Sec. 4.1): the most uncertain candidate.

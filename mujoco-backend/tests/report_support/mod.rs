@@ -155,7 +155,7 @@ pub fn execute(target: &Target, rng: &mut ChaCha8Rng, touch: Option<&str>) -> Ex
 }
 
 /// The synthetic learner behind the [`ClosedLoop`] interface, with the FMU's three
-/// request policies (DESIGN.md §2).
+/// request policies (docs/design.md §2).
 pub struct SyntheticLoop {
     pub gp: Gp,
     pub policy: Policy,
