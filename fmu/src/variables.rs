@@ -3,11 +3,11 @@
 //! dispatches on it, `packaging` writes modelDescription.xml from it, and the GUID
 //! is a hash of it.
 
-use sha2::{Digest, Sha256};
-
 use crate::event::{Event, NO_EVENT};
 use crate::learner::Parameters;
-use fmi2_cs::model::{Causality, Initial, ScalarVariable, Start, ValueType, Variability};
+use fmi2_cs::model::{
+    Causality, Initial, ScalarVariable, Start, ValueType, Variability, table_guid,
+};
 
 /// Number of candidate contexts the FMU can rank (`candidate[1..32]`).
 pub const MAX_CANDIDATES: usize = 32;
@@ -585,41 +585,9 @@ pub fn initial_dependencies(output: Var) -> Vec<Var> {
     knowns
 }
 
-/// The GUID: a SHA-256 of every attribute of the table (descriptions included), in
-/// the 8-4-4-4-12 form. Any change of the interface changes it, and the
-/// modelDescription.xml written from the same table carries the same value.
+/// The GUID of the table (see [`table_guid`]).
 pub fn guid(table: &[Variable]) -> String {
-    let mut hash = Sha256::new();
-    hash.update(b"GpDmpActiveLearner/FMI2-CS\n");
-    for v in table {
-        let row = format!(
-            "{}|{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{}\n",
-            v.value_reference,
-            v.name,
-            v.value_type(),
-            v.causality,
-            v.variability,
-            v.initial,
-            v.start,
-            v.unit,
-            v.description
-        );
-        hash.update(row.as_bytes());
-    }
-    let hex: String = hash
-        .finalize()
-        .iter()
-        .take(16)
-        .map(|b| format!("{b:02x}"))
-        .collect();
-    format!(
-        "{{{}-{}-{}-{}-{}}}",
-        &hex[0..8],
-        &hex[8..12],
-        &hex[12..16],
-        &hex[16..20],
-        &hex[20..32]
-    )
+    table_guid("GpDmpActiveLearner", table)
 }
 
 #[cfg(test)]

@@ -2,10 +2,10 @@
 //! causality, start values and units; modelDescription.xml is written from it and the
 //! GUID is a hash of it.
 
-use fmi2_cs::model::{Causality, Initial, ScalarVariable, Start, ValueType, Variability};
+use fmi2_cs::model::{
+    Causality, Initial, ScalarVariable, Start, ValueType, Variability, table_guid,
+};
 use gpdmp_models::arm::HOME;
-use sha2::{Digest, Sha256};
-
 /// Joints of the arm.
 pub const N_JOINTS: usize = 7;
 /// The scene the FMU loads unless `scene` says otherwise.
@@ -212,31 +212,9 @@ pub fn table() -> Vec<Variable> {
     t.0
 }
 
-/// The GUID: a hash of the interface (names, value references, types, causality,
-/// variability), so any change of the interface changes it.
+/// The GUID of the table (see [`table_guid`]).
 pub fn guid(table: &[Variable]) -> String {
-    let mut hash = Sha256::new();
-    hash.update(b"MujocoArm/FMI2-CS\n");
-    for v in table {
-        hash.update(format!(
-            "{}|{}|{:?}|{:?}|{:?}\n",
-            v.value_reference,
-            v.name,
-            v.value_type(),
-            v.causality,
-            v.variability
-        ));
-    }
-    let h = hash.finalize();
-    let hex: String = h.iter().take(16).map(|b| format!("{b:02x}")).collect();
-    format!(
-        "{{{}-{}-{}-{}-{}}}",
-        &hex[0..8],
-        &hex[8..12],
-        &hex[12..16],
-        &hex[16..20],
-        &hex[20..32]
-    )
+    table_guid("MujocoArm", table)
 }
 
 #[cfg(test)]

@@ -263,3 +263,42 @@ pub trait Model: Sized + Send + Clone {
     /// (its resource folder).
     fn restore(&self, bytes: &[u8]) -> Result<Self, Failure>;
 }
+
+/// The GUID of an interface: a SHA-256 of the model's name and of every attribute of
+/// its table (descriptions included), in the 8-4-4-4-12 form. Any change of the
+/// interface changes it, and the modelDescription.xml written from the same table
+/// carries the same value, so `fmi2Instantiate` refuses a binary that does not match.
+pub fn table_guid<Id>(model_name: &str, table: &[ScalarVariable<Id>]) -> String {
+    use sha2::{Digest, Sha256};
+    let mut hash = Sha256::new();
+    hash.update(format!("{model_name}/FMI2-CS\n").as_bytes());
+    for v in table {
+        let row = format!(
+            "{}|{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{}\n",
+            v.value_reference,
+            v.name,
+            v.value_type(),
+            v.causality,
+            v.variability,
+            v.initial,
+            v.start,
+            v.unit,
+            v.description
+        );
+        hash.update(row.as_bytes());
+    }
+    let hex: String = hash
+        .finalize()
+        .iter()
+        .take(16)
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &hex[0..8],
+        &hex[8..12],
+        &hex[12..16],
+        &hex[16..20],
+        &hex[20..32]
+    )
+}
