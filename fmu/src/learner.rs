@@ -912,7 +912,7 @@ impl Learner {
         let ik_missed = (!solution.converged && !movement.ik_warned).then(|| {
             movement.ik_warned = true;
             format!(
-                "IK did not converge at phase {tau:.3}: position error {:.4} m, orientation error {:.4} rad",
+                "IK did not converge at phase {tau:.3}: position error {:.1e} m, orientation error {:.1e} rad",
                 solution.position_error, solution.orientation_error
             )
         });
