@@ -5,9 +5,7 @@
 
 use crate::event::{Event, NO_EVENT};
 use crate::learner::Parameters;
-use fmi2_cs::model::{
-    Causality, Initial, ScalarVariable, Start, ValueType, Variability, table_guid,
-};
+use fmi2_cs::model::{ScalarVariable, Start, TableBuilder, ValueType, Variability, table_guid};
 
 /// Number of candidate contexts the FMU can rank (`candidate[1..32]`).
 pub const MAX_CANDIDATES: usize = 32;
@@ -74,126 +72,18 @@ pub type Variable = ScalarVariable<Var>;
 const AXES: [&str; 3] = ["x", "y", "z"];
 const QUATERNION: [&str; 4] = ["qw", "qx", "qy", "qz"];
 
-/// Builds rows in order, assigning value references 0, 1, 2, …
-struct TableBuilder(Vec<Variable>);
-
-impl TableBuilder {
-    #[allow(clippy::too_many_arguments)]
-    fn add(
-        &mut self,
-        id: Var,
-        name: String,
-        causality: Causality,
-        variability: Variability,
-        start: Start,
-        unit: Option<&'static str>,
-        description: String,
-    ) {
-        let initial = match causality {
-            Causality::Output => Initial::Calculated,
-            Causality::Parameter | Causality::Input => Initial::Exact,
-        };
-        let value_reference = self.0.len() as u32;
-        self.0.push(ScalarVariable {
-            id,
-            name,
-            value_reference,
-            causality,
-            variability,
-            initial,
-            start,
-            unit,
-            description,
-        });
-    }
-
-    fn parameter(
-        &mut self,
-        id: Var,
-        name: &str,
-        tunable: bool,
-        start: Start,
-        unit: Option<&'static str>,
-        description: &str,
-    ) {
-        let variability = if tunable {
-            Variability::Tunable
-        } else {
-            Variability::Fixed
-        };
-        self.add(
-            id,
-            name.to_owned(),
-            Causality::Parameter,
-            variability,
-            start,
-            unit,
-            description.to_owned(),
-        );
-    }
-
-    fn input(
-        &mut self,
-        id: Var,
-        name: String,
-        start: Start,
-        unit: Option<&'static str>,
-        description: String,
-    ) {
-        let variability = discrete_unless_real(start.value_type());
-        self.add(
-            id,
-            name,
-            Causality::Input,
-            variability,
-            start,
-            unit,
-            description,
-        );
-    }
-
-    fn output(
-        &mut self,
-        id: Var,
-        name: String,
-        value_type: ValueType,
-        unit: Option<&'static str>,
-        description: String,
-    ) {
-        let variability = discrete_unless_real(value_type);
-        self.add(
-            id,
-            name,
-            Causality::Output,
-            variability,
-            Start::None(value_type),
-            unit,
-            description,
-        );
-    }
-}
-
-/// FMI 2.0 §2.2.7: only Real variables may be continuous.
-fn discrete_unless_real(value_type: ValueType) -> Variability {
-    if value_type == ValueType::Real {
-        Variability::Continuous
-    } else {
-        Variability::Discrete
-    }
-}
-
 /// The variable table, start values from [`Parameters::default`] and the inputs'
 /// rest values.
 pub fn table() -> Vec<Variable> {
     use Start::{Boolean, Integer, Real};
     let p = Parameters::default();
-    let mut t = TableBuilder(Vec::new());
+    let mut t = TableBuilder::default();
     let (m, rad, s) = (Some("m"), Some("rad"), Some("s"));
 
     t.parameter(
         Var::UTrig,
         "u_trig",
-        true,
+        Variability::Tunable,
         Real(p.u_trig),
         m,
         "Uncertainty threshold u_trig (Algorithm 1, line 4)",
@@ -201,7 +91,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::NSamples,
         "n_samples",
-        false,
+        Variability::Fixed,
         Integer(p.n_samples as i32),
         None,
         "Samples per trajectory N",
@@ -209,7 +99,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::TrimSpeed,
         "demo.trim_speed",
-        false,
+        Variability::Fixed,
         Real(p.trim_speed),
         None,
         "Before resampling, the head and tail of a recording slower than this fraction (0 to 0.5) of its peak hand speed are trimmed as idle (a pause before releasing teach); 0 keeps the whole recording",
@@ -217,7 +107,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::Duration,
         "duration",
-        true,
+        Variability::Tunable,
         Real(p.duration),
         s,
         "Duration of a generated movement",
@@ -225,7 +115,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::DmpNBasis,
         "dmp.n_basis",
-        false,
+        Variability::Fixed,
         Integer(p.dmp.n_basis as i32),
         None,
         "DMP basis functions per axis (Eq. 6)",
@@ -233,7 +123,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::DmpAlphaY,
         "dmp.alpha_y",
-        false,
+        Variability::Fixed,
         Real(p.dmp.alpha_y),
         None,
         "DMP spring gain alpha_y (Eq. 6)",
@@ -241,7 +131,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::DmpBetaY,
         "dmp.beta_y",
-        false,
+        Variability::Fixed,
         Real(p.dmp.beta_y),
         None,
         "DMP damper gain beta_y (Eq. 6)",
@@ -249,7 +139,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::DmpAlphaZ,
         "dmp.alpha_z",
-        false,
+        Variability::Fixed,
         Real(p.dmp.alpha_z),
         None,
         "DMP phase decay alpha_z (Eq. 6)",
@@ -257,7 +147,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::GpOptimize,
         "gp.optimize",
-        false,
+        Variability::Fixed,
         Boolean(p.gp.optimize),
         None,
         "Fit the GP hyperparameters by maximum likelihood, or use the given ones",
@@ -265,7 +155,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::GpTreatment,
         "gp.treatment",
-        false,
+        Variability::Fixed,
         Integer(p.gp.treatment.code()),
         None,
         "With gp.optimize, how the per-step signal amplitudes enter the predictions: 1 maximum-likelihood plug-in, Gaussian (Eq. 3-4 literally); 2 marginalised under a weak inverse-gamma prior, Student-t reported as the Gaussian sigma of equal expected absolute error",
@@ -279,7 +169,7 @@ pub fn table() -> Vec<Variable> {
         t.parameter(
             Var::GpLengthScale(i),
             &name,
-            false,
+            Variability::Fixed,
             Real(*length_scale),
             m,
             &description,
@@ -288,7 +178,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::GpSignalStd,
         "gp.signal_std",
-        false,
+        Variability::Fixed,
         Real(p.gp.initial.signal_std),
         m,
         "GP signal standard deviation (Eq. 1), initial or fixed",
@@ -296,16 +186,16 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::GpNoiseStd,
         "gp.noise_std",
-        false,
+        Variability::Fixed,
         Real(p.gp.initial.noise_std),
         m,
         "GP noise standard deviation (Eq. 2), initial or fixed",
     );
-    t.parameter(Var::LibraryPath, "library_path", false, Start::String(p.library_path.clone()), None, "Demonstration library file: loaded at initialisation, saved atomically after every new demonstration; empty keeps it in memory");
+    t.parameter(Var::LibraryPath, "library_path", Variability::Fixed, Start::String(p.library_path.clone()), None, "Demonstration library file: loaded at initialisation, saved atomically after every new demonstration; empty keeps it in memory");
     t.parameter(
         Var::RobotDescription,
         "robot_description",
-        false,
+        Variability::Fixed,
         Start::String(p.robot_description.clone()),
         None,
         "URDF of the arm; empty means the arm shipped in resources/",
@@ -313,7 +203,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::Policy,
         "policy",
-        true,
+        Variability::Tunable,
         Integer(p.policy),
         None,
         "Request policy: 1 most uncertain, 2 uniform random, 3 greatest expected reduction",
@@ -321,7 +211,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::Seed,
         "seed",
-        true,
+        Variability::Tunable,
         Integer(p.seed),
         None,
         "Seed of the random request policy",
@@ -329,7 +219,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::CandidatesN,
         "candidates.n",
-        true,
+        Variability::Tunable,
         Integer(p.candidates_n as i32),
         None,
         "Number of candidate contexts in use (0 to 32)",
@@ -341,7 +231,7 @@ pub fn table() -> Vec<Variable> {
             t.parameter(
                 Var::Candidate(k, a),
                 &name,
-                true,
+                Variability::Tunable,
                 Real(p.candidates[k][a]),
                 m,
                 &description,
@@ -379,17 +269,17 @@ pub fn table() -> Vec<Variable> {
     }
     t.input(
         Var::Execute,
-        "execute".into(),
+        "execute",
         Boolean(goal.execute),
         None,
-        "Rising edge: reach the goal if confident, else raise request_demo".into(),
+        "Rising edge: reach the goal if confident, else raise request_demo",
     );
     t.input(
         Var::Teach,
-        "teach".into(),
+        "teach",
         Boolean(goal.teach),
         None,
-        "While true the hand is recorded; the falling edge adds the demonstration".into(),
+        "While true the hand is recorded; the falling edge adds the demonstration",
     );
 
     for i in 0..N_JOINTS {
@@ -421,45 +311,45 @@ pub fn table() -> Vec<Variable> {
     }
     t.output(
         Var::Uncertainty,
-        "uncertainty".into(),
+        "uncertainty",
         ValueType::Real,
         m,
-        "Uncertainty u of the current goal (Eq. 5)".into(),
+        "Uncertainty u of the current goal (Eq. 5)",
     );
     t.output(
         Var::Confident,
-        "confident".into(),
+        "confident",
         ValueType::Boolean,
         None,
-        "u < u_trig".into(),
+        "u < u_trig",
     );
     t.output(
         Var::RequestDemo,
-        "request_demo".into(),
+        "request_demo",
         ValueType::Boolean,
         None,
-        "The learner asks for a demonstration of the current goal".into(),
+        "The learner asks for a demonstration of the current goal",
     );
     t.output(
         Var::Executing,
-        "executing".into(),
+        "executing",
         ValueType::Boolean,
         None,
-        "A generated movement is running".into(),
+        "A generated movement is running",
     );
     t.output(
         Var::Phase,
-        "phase".into(),
+        "phase",
         ValueType::Real,
         None,
-        "Phase of the running movement in [0, 1]".into(),
+        "Phase of the running movement in [0, 1]",
     );
     t.output(
         Var::NDemos,
-        "n_demos".into(),
+        "n_demos",
         ValueType::Integer,
         None,
-        "Demonstrations in the library".into(),
+        "Demonstrations in the library",
     );
     for k in 0..MAX_CANDIDATES {
         t.output(
@@ -472,47 +362,47 @@ pub fn table() -> Vec<Variable> {
     }
     t.output(
         Var::NextRequest,
-        "next_request".into(),
+        "next_request",
         ValueType::Integer,
         None,
-        "Candidate (1-based) the policy asks to demonstrate next; 0 = none".into(),
+        "Candidate (1-based) the policy asks to demonstrate next; 0 = none",
     );
     t.output(
         Var::AllConfident,
-        "all_confident".into(),
+        "all_confident",
         ValueType::Boolean,
         None,
-        "At least one candidate is set (candidates.n > 0) and every candidate is below u_trig; false with no candidates".into(),
+        "At least one candidate is set (candidates.n > 0) and every candidate is below u_trig; false with no candidates",
     );
     t.output(
         Var::IkResidual,
-        "ik_residual".into(),
+        "ik_residual",
         ValueType::Real,
         m,
-        "Position error of the inverse-kinematics solution".into(),
+        "Position error of the inverse-kinematics solution",
     );
     t.output(
         Var::Event,
-        "event".into(),
+        "event",
         ValueType::Integer,
         None,
         event_description(),
     );
     t.output(
         Var::EventCount,
-        "event_count".into(),
+        "event_count",
         ValueType::Integer,
         None,
-        "Events so far: rises by one with every refused command or rejected demonstration".into(),
+        "Events so far: rises by one with every refused command or rejected demonstration",
     );
     t.output(
         Var::LibrarySaved,
-        "library_saved".into(),
+        "library_saved",
         ValueType::Boolean,
         None,
-        "Every demonstration in memory is saved in library_path (true when library_path is empty); false after a failed save until the next successful one".into(),
+        "Every demonstration in memory is saved in library_path (true when library_path is empty); false after a failed save until the next successful one",
     );
-    t.0
+    t.finish()
 }
 
 /// The `event` output's description: the code table of [`Event`].
@@ -593,6 +483,7 @@ pub fn guid(table: &[Variable]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fmi2_cs::model::Causality;
     use std::collections::HashSet;
 
     #[test]

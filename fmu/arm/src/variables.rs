@@ -2,9 +2,7 @@
 //! causality, start values and units; modelDescription.xml is written from it and the
 //! GUID is a hash of it.
 
-use fmi2_cs::model::{
-    Causality, Initial, ScalarVariable, Start, ValueType, Variability, table_guid,
-};
+use fmi2_cs::model::{ScalarVariable, Start, TableBuilder, ValueType, Variability, table_guid};
 use gpdmp_models::arm::HOME;
 /// Joints of the arm.
 pub const N_JOINTS: usize = 7;
@@ -40,88 +38,13 @@ pub type Variable = ScalarVariable<Var>;
 const AXES: [&str; 3] = ["x", "y", "z"];
 const QUATERNION: [&str; 4] = ["qw", "qx", "qy", "qz"];
 
-/// Rows in order, value references 0, 1, 2, …
-#[derive(Default)]
-struct Table(Vec<Variable>);
-
-impl Table {
-    fn parameter(
-        &mut self,
-        id: Var,
-        name: &str,
-        start: Start,
-        unit: Option<&'static str>,
-        description: &str,
-    ) {
-        self.push(
-            id,
-            name.into(),
-            Causality::Parameter,
-            Variability::Fixed,
-            Initial::Exact,
-            start,
-            unit,
-            description,
-        );
-    }
-
-    fn output(
-        &mut self,
-        id: Var,
-        name: String,
-        value_type: ValueType,
-        unit: Option<&'static str>,
-        description: String,
-    ) {
-        let variability = match value_type {
-            ValueType::Real => Variability::Continuous,
-            _ => Variability::Discrete,
-        };
-        self.push(
-            id,
-            name,
-            Causality::Output,
-            variability,
-            Initial::Calculated,
-            Start::None(value_type),
-            unit,
-            &description,
-        );
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn push(
-        &mut self,
-        id: Var,
-        name: String,
-        causality: Causality,
-        variability: Variability,
-        initial: Initial,
-        start: Start,
-        unit: Option<&'static str>,
-        description: &str,
-    ) {
-        let value_reference = self.0.len() as u32;
-        self.0.push(ScalarVariable {
-            id,
-            name,
-            value_reference,
-            causality,
-            variability,
-            initial,
-            start,
-            unit,
-            description: description.to_owned(),
-        });
-    }
-}
-
 /// Every variable of the interface; indices are 0-based, names 1-based.
 pub fn table() -> Vec<Variable> {
-    let mut t = Table::default();
+    let mut t = TableBuilder::default();
     t.parameter(
         Var::Scene,
         "scene",
+        Variability::Fixed,
         Start::String(DEFAULT_SCENE.into()),
         None,
         "MJCF scene: free, assembly or table (shipped in resources/scenes/), or the path of an MJCF file (absolute, or relative to resources/) that includes the arm",
@@ -129,6 +52,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::Timestep,
         "physics.timestep",
+        Variability::Fixed,
         Start::Real(DEFAULT_TIMESTEP),
         Some("s"),
         "MuJoCo timestep; every communication step must be a whole number of them",
@@ -136,6 +60,7 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::KpScale,
         "servo.kp_scale",
+        Variability::Fixed,
         Start::Real(1.0),
         None,
         "Factor on every position servo's stiffness kp",
@@ -143,17 +68,15 @@ pub fn table() -> Vec<Variable> {
     t.parameter(
         Var::KvScale,
         "servo.kv_scale",
+        Variability::Fixed,
         Start::Real(1.0),
         None,
         "Factor on every position servo's damping kv",
     );
     for (i, home) in HOME.iter().enumerate() {
-        t.push(
+        t.input(
             Var::QRef(i),
             format!("q_ref[{}]", i + 1),
-            Causality::Input,
-            Variability::Continuous,
-            Initial::Exact,
             Start::Real(*home),
             Some("rad"),
             "Position servo reference of the joint, clamped to its range; a reference not set during initialisation is the scene's start posture",
@@ -197,19 +120,19 @@ pub fn table() -> Vec<Variable> {
     }
     t.output(
         Var::Contact,
-        "contact".into(),
+        "contact",
         ValueType::Boolean,
         None,
-        "The arm touched something other than itself during the last communication step".into(),
+        "The arm touched something other than itself during the last communication step",
     );
     t.output(
         Var::ContactForce,
-        "contact_force".into(),
+        "contact_force",
         ValueType::Real,
         Some("N"),
-        "Largest normal force of an arm contact during the last communication step".into(),
+        "Largest normal force of an arm contact during the last communication step",
     );
-    t.0
+    t.finish()
 }
 
 /// The GUID of the table (see [`table_guid`]).

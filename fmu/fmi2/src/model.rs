@@ -82,6 +82,123 @@ impl<Id> ScalarVariable<Id> {
     }
 }
 
+/// Builds a variable table in order, assigning value references 0, 1, 2, … (the
+/// layer dispatches on `value_reference` as an index). `initial` follows from the
+/// causality (outputs calculated, the rest exact) and the variability of inputs and
+/// outputs from the type (FMI 2.0 §2.2.7: only Real variables may be continuous).
+pub struct TableBuilder<Id>(Vec<ScalarVariable<Id>>);
+
+impl<Id> Default for TableBuilder<Id> {
+    fn default() -> Self {
+        Self(Vec::new())
+    }
+}
+
+impl<Id> TableBuilder<Id> {
+    pub fn parameter(
+        &mut self,
+        id: Id,
+        name: impl Into<String>,
+        variability: Variability,
+        start: Start,
+        unit: Option<&'static str>,
+        description: impl Into<String>,
+    ) {
+        self.push(
+            id,
+            name,
+            Causality::Parameter,
+            variability,
+            start,
+            unit,
+            description,
+        );
+    }
+
+    pub fn input(
+        &mut self,
+        id: Id,
+        name: impl Into<String>,
+        start: Start,
+        unit: Option<&'static str>,
+        description: impl Into<String>,
+    ) {
+        let variability = Self::by_type(start.value_type());
+        self.push(
+            id,
+            name,
+            Causality::Input,
+            variability,
+            start,
+            unit,
+            description,
+        );
+    }
+
+    pub fn output(
+        &mut self,
+        id: Id,
+        name: impl Into<String>,
+        value_type: ValueType,
+        unit: Option<&'static str>,
+        description: impl Into<String>,
+    ) {
+        let variability = Self::by_type(value_type);
+        let start = Start::None(value_type);
+        self.push(
+            id,
+            name,
+            Causality::Output,
+            variability,
+            start,
+            unit,
+            description,
+        );
+    }
+
+    /// The table, value references equal to indices.
+    pub fn finish(self) -> Vec<ScalarVariable<Id>> {
+        self.0
+    }
+
+    fn by_type(value_type: ValueType) -> Variability {
+        if value_type == ValueType::Real {
+            Variability::Continuous
+        } else {
+            Variability::Discrete
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn push(
+        &mut self,
+        id: Id,
+        name: impl Into<String>,
+        causality: Causality,
+        variability: Variability,
+        start: Start,
+        unit: Option<&'static str>,
+        description: impl Into<String>,
+    ) {
+        let initial = match causality {
+            Causality::Output => Initial::Calculated,
+            Causality::Parameter | Causality::Input => Initial::Exact,
+        };
+        let value_reference = self.0.len() as u32;
+        self.0.push(ScalarVariable {
+            id,
+            name: name.into(),
+            value_reference,
+            causality,
+            variability,
+            initial,
+            start,
+            unit,
+            description: description.into(),
+        });
+    }
+}
+
 /// Severity of a failed model call, mapped to `fmi2Discard`, `fmi2Error`, `fmi2Fatal`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Severity {
