@@ -87,6 +87,7 @@ use std::f64::consts::LN_10;
 use thiserror::Error;
 
 use crate::demonstration::Demonstration;
+use crate::sparse::{EXACT_MAX_DEMOS, SparsePosterior};
 
 /// ε of the amplitude estimate `σ̂² = rᵀK̃⁻¹r/D + ε²` (metres): the smallest signal
 /// standard deviation an output is given. 1 mm is below any meaningful reaching
@@ -331,12 +332,15 @@ pub struct TrajectoryGp {
     contexts: Vec<Vector3<f64>>,
     /// Constant prior mean: the mean start position (decision 3).
     prior_mean: Vector3<f64>,
-    /// Lower Cholesky factor L of K̃ (D×D).
+    /// Lower Cholesky factor L of K̃ (D×D); empty with a sparse posterior.
     chol: Mat<f64>,
     /// L⁻¹ T, D × 3N; column `3n + a` holds step n, axis a of every demonstration.
     whitened_targets: Mat<f64>,
     /// L⁻¹ 1 (D×1): whitens the constant prior mean.
     whitened_ones: Mat<f64>,
+    /// Above [`EXACT_MAX_DEMOS`] demonstrations at build: the DTC posterior
+    /// ([`crate::sparse`]), which then stands in for `chol` and the whitened targets.
+    sparse: Option<SparsePosterior>,
     /// Signal standard deviation σ_{n,a} per step.
     amplitudes: Vec<Vector3<f64>>,
     /// `(1/N) Σ_n Σ_a σ_{n,a}`: Eq. 5 of a context whose unit variance is 1.
@@ -379,16 +383,48 @@ impl TrajectoryGp {
         Self::build(n_samples, settings, kernel, demos.to_vec())
     }
 
+    /// Exact up to [`EXACT_MAX_DEMOS`] demonstrations, DTC above.
     fn build(
         n_samples: usize,
         settings: GpSettings,
         kernel: UnitKernel,
         demos: Vec<Demonstration>,
     ) -> Result<TrajectoryGp, GpError> {
+        let exact = demos.len() <= EXACT_MAX_DEMOS;
+        Self::build_posterior(n_samples, settings, kernel, demos, exact)
+    }
+
+    pub(crate) fn build_posterior(
+        n_samples: usize,
+        settings: GpSettings,
+        kernel: UnitKernel,
+        demos: Vec<Demonstration>,
+        exact: bool,
+    ) -> Result<TrajectoryGp, GpError> {
         if !kernel.is_valid() {
             return Err(GpError::InvalidKernel(kernel));
         }
         let contexts: Vec<_> = demos.iter().map(Demonstration::context).collect();
+        if !exact {
+            let sparse =
+                SparsePosterior::new(&kernel, &contexts, &target_matrix(&demos, n_samples))?;
+            let mut gp = TrajectoryGp {
+                settings,
+                n_samples,
+                kernel,
+                prior_mean: mean_start(&demos),
+                demos,
+                contexts,
+                chol: Mat::zeros(0, 0),
+                whitened_targets: Mat::zeros(0, 0),
+                whitened_ones: Mat::zeros(0, 0),
+                sparse: Some(sparse),
+                amplitudes: Vec::new(),
+                amplitude_mean_sum: 0.0,
+            };
+            gp.update_amplitudes();
+            return Ok(gp);
+        }
         let chol = cholesky(kernel_matrix(&kernel, &contexts))?;
         let mut whitened_targets = target_matrix(&demos, n_samples);
         solve_lower_triangular_in_place(chol.as_ref(), whitened_targets.as_mut(), Par::Seq);
@@ -405,6 +441,7 @@ impl TrajectoryGp {
             chol,
             whitened_targets,
             whitened_ones,
+            sparse: None,
             amplitudes: Vec::new(),
             amplitude_mean_sum: 0.0,
         };
@@ -415,7 +452,9 @@ impl TrajectoryGp {
     /// Adds a demonstration keeping the shared hyperparameters: the Cholesky factor is
     /// extended by one row (O(D²)), the whitened targets by one row (O(D·N)), and the
     /// amplitudes re-estimated in closed form (O(D·N)). Equal to
-    /// [`TrajectoryGp::fit_with_kernel`] on all demonstrations, up to rounding.
+    /// [`TrajectoryGp::fit_with_kernel`] on all demonstrations, up to rounding. With a
+    /// sparse posterior it costs O(m³ + m²·N) ([`crate::sparse`]) and keeps its
+    /// inducing contexts.
     pub fn add(&mut self, demo: &Demonstration) -> Result<(), GpError> {
         let d = self.demos.len();
         if demo.n_samples() != self.n_samples {
@@ -426,6 +465,19 @@ impl TrajectoryGp {
             });
         }
         let x = demo.context();
+        if let Some(sparse) = self.sparse.as_mut() {
+            let row: Vec<f64> = (0..3 * self.n_samples)
+                .map(|col| demo.positions()[col / 3][col % 3])
+                .collect();
+            sparse
+                .add(&self.kernel, &x, &row)
+                .map_err(|_| GpError::NotPositiveDefinite { index: d })?;
+            self.demos.push(demo.clone());
+            self.contexts.push(x);
+            self.prior_mean = mean_start(&self.demos);
+            self.update_amplitudes();
+            return Ok(());
+        }
         let mut l = Mat::from_fn(d, 1, |i, _| self.kernel.correlation(&self.contexts[i], &x));
         solve_lower_triangular_in_place(self.chol.as_ref(), l.as_mut(), Par::Seq);
         clear_upper_simd_state();
@@ -495,11 +547,22 @@ impl TrajectoryGp {
         Ok(())
     }
 
-    /// Recomputes σ_{n,a} from the whitened residuals β = L⁻¹(T − 1μ₀ᵀ).
+    /// The whitened targets and ones of the posterior in use.
+    fn whitened(&self) -> (&Mat<f64>, &Mat<f64>) {
+        match &self.sparse {
+            Some(sparse) => (sparse.whitened_targets(), sparse.whitened_ones()),
+            None => (&self.whitened_targets, &self.whitened_ones),
+        }
+    }
+
+    /// Recomputes σ_{n,a} from `s = rᵀK̃⁻¹r`: the whitened residuals β = L⁻¹(T − 1μ₀ᵀ)
+    /// give `s = βᵀβ`; the sparse posterior's give `s = (rᵀr − βᵀβ)/ρ²`.
     fn update_amplitudes(&mut self) {
         let d = self.demos.len();
         let fixed = self.settings.initial.signal_std;
-        let ones = self.whitened_ones.col_as_slice(0);
+        let (whitened_targets, whitened_ones) = self.whitened();
+        let ones = whitened_ones.col_as_slice(0);
+        let rho2 = self.kernel.noise_ratio * self.kernel.noise_ratio;
         self.amplitudes = (0..self.n_samples)
             .map(|n| {
                 Vector3::from_fn(|a, _| {
@@ -507,13 +570,18 @@ impl TrajectoryGp {
                         return fixed;
                     }
                     let mu = self.prior_mean[a];
-                    let s: f64 = self
-                        .whitened_targets
+                    let whitened: f64 = whitened_targets
                         .col_as_slice(3 * n + a)
                         .iter()
                         .zip(ones)
                         .map(|(t, o)| (t - o * mu).powi(2))
                         .sum();
+                    let s = match &self.sparse {
+                        None => whitened,
+                        Some(sparse) => {
+                            ((sparse.residual_squares(3 * n + a, mu) - whitened) / rho2).max(0.0)
+                        }
+                    };
                     match self.settings.treatment {
                         AmplitudeTreatment::MaximumLikelihood => {
                             (s / d as f64 + AMPLITUDE_FLOOR * AMPLITUDE_FLOOR).sqrt()
@@ -527,42 +595,52 @@ impl TrajectoryGp {
             self.amplitudes.iter().map(|s| s.sum()).sum::<f64>() / self.n_samples as f64;
     }
 
-    /// `V = L⁻¹ k̃(X, X*)` (D × C): the whitened cross-correlations of the contexts.
-    fn whitened_cross(&self, contexts: &[Vector3<f64>]) -> Mat<f64> {
+    /// The whitened cross-correlations of the contexts ([`Cross`]).
+    fn whitened_cross(&self, contexts: &[Vector3<f64>]) -> Cross {
+        if let Some(sparse) = &self.sparse {
+            let (p, r) = sparse.cross(&self.kernel, contexts);
+            let rho = self.kernel.noise_ratio;
+            let weights = Mat::from_fn(r.nrows(), r.ncols(), |i, j| r[(i, j)] / rho);
+            return Cross {
+                reduce: p,
+                restore: Some(r),
+                weights: Some(weights),
+            };
+        }
         let mut v = Mat::from_fn(self.demos.len(), contexts.len(), |i, c| {
             self.kernel.correlation(&self.contexts[i], &contexts[c])
         });
         solve_lower_triangular_in_place(self.chol.as_ref(), v.as_mut(), Par::Seq);
         clear_upper_simd_state();
-        v
-    }
-
-    /// Unit posterior variance `1 − vᵀv` of column `c` of `v` (Eq. 4 / σ²), clamped
-    /// at 0 against rounding.
-    fn unit_variance(v: &Mat<f64>, c: usize) -> f64 {
-        (1.0 - v.col_as_slice(c).iter().map(|x| x * x).sum::<f64>()).max(0.0)
+        Cross {
+            reduce: v,
+            restore: None,
+            weights: None,
+        }
     }
 
     /// Mean (Eq. 3) and standard deviation (√Eq. 4) of the trajectory for every
     /// context, in one batch: one triangular solve for all contexts, one product for
     /// all means. Non-finite contexts give non-finite predictions.
     pub fn predict(&self, contexts: &[Vector3<f64>]) -> Vec<TrajectoryPrediction> {
-        let v = self.whitened_cross(contexts);
+        let cross = self.whitened_cross(contexts);
+        let v = cross.weights();
+        let (whitened_targets, whitened_ones) = self.whitened();
         let mut means = Mat::zeros(contexts.len(), 3 * self.n_samples);
         matmul(
             means.as_mut(),
             Accum::Replace,
             v.transpose(),
-            self.whitened_targets.as_ref(),
+            whitened_targets.as_ref(),
             1.0,
             Par::Seq,
         );
         clear_upper_simd_state();
-        let ones = self.whitened_ones.col_as_slice(0);
+        let ones = whitened_ones.col_as_slice(0);
         (0..contexts.len())
             .map(|c| {
                 let along_ones: f64 = v.col_as_slice(c).iter().zip(ones).map(|(a, b)| a * b).sum();
-                let sd = Self::unit_variance(&v, c).sqrt();
+                let sd = cross.unit_variance(c).sqrt();
                 let mean = (0..self.n_samples)
                     .map(|n| {
                         Vector3::from_fn(|a, _| {
@@ -580,9 +658,9 @@ impl TrajectoryGp {
     /// Eq. 5 for every context without computing the means: because the outputs share
     /// `K̃`, `u(x*) = √(1 − vᵀv) · (1/N) Σ_n Σ_a σ_{n,a}`, O(D²) per context.
     pub fn uncertainties(&self, contexts: &[Vector3<f64>]) -> Vec<f64> {
-        let v = self.whitened_cross(contexts);
+        let cross = self.whitened_cross(contexts);
         (0..contexts.len())
-            .map(|c| Self::unit_variance(&v, c).sqrt() * self.amplitude_mean_sum)
+            .map(|c| cross.unit_variance(c).sqrt() * self.amplitude_mean_sum)
             .collect()
     }
 
@@ -591,10 +669,11 @@ impl TrajectoryGp {
     /// posterior covariance of output (n, a); policies use it to compute exactly how a
     /// demonstration at one context would shrink the variance at the others.
     pub fn posterior_unit_covariance(&self, contexts: &[Vector3<f64>]) -> Mat<f64> {
-        let v = self.whitened_cross(contexts);
+        let cross = self.whitened_cross(contexts);
         let mut cov = Mat::from_fn(contexts.len(), contexts.len(), |i, j| {
             self.kernel.correlation(&contexts[i], &contexts[j])
         });
+        let v = &cross.reduce;
         matmul(
             cov.as_mut(),
             Accum::Add,
@@ -603,6 +682,16 @@ impl TrajectoryGp {
             -1.0,
             Par::Seq,
         );
+        if let Some(r) = &cross.restore {
+            matmul(
+                cov.as_mut(),
+                Accum::Add,
+                r.transpose(),
+                r.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+        }
         clear_upper_simd_state();
         cov
     }
@@ -611,6 +700,18 @@ impl TrajectoryGp {
     /// posterior variance is 1, i.e. `u = scale · √(unit variance)`.
     pub fn uncertainty_scale(&self) -> f64 {
         self.amplitude_mean_sum
+    }
+
+    /// The number of inducing contexts of the sparse posterior ([`crate::sparse`]);
+    /// `None` when the posterior is exact.
+    pub fn n_inducing(&self) -> Option<usize> {
+        self.sparse.as_ref().map(SparsePosterior::n_inducing)
+    }
+
+    /// An exact posterior that has grown beyond [`EXACT_MAX_DEMOS`] by additions:
+    /// rebuilding it (on the re-fit worker) makes it sparse.
+    pub fn needs_rebuild(&self) -> bool {
+        self.sparse.is_none() && self.demos.len() > EXACT_MAX_DEMOS
     }
 
     /// Number of demonstrations D.
@@ -662,6 +763,40 @@ impl TrajectoryGp {
             length_scales: self.kernel.length_scales,
             signal_std,
             noise_std: self.kernel.noise_ratio * signal_std,
+        }
+    }
+}
+
+/// What predictions need of a set of contexts X*. Exact posterior: `reduce` is
+/// `V = L⁻¹ k̃(X, X*)` (D × C), which also weighs the whitened targets, and the unit
+/// posterior covariance is `k̃(X*, X*) − VᵀV`. Sparse posterior: `reduce` is `P`,
+/// `restore` is `R` and `weights` is `R/ρ` ([`crate::sparse`]); the covariance is
+/// `k̃(X*, X*) − PᵀP + RᵀR`.
+struct Cross {
+    reduce: Mat<f64>,
+    restore: Option<Mat<f64>>,
+    weights: Option<Mat<f64>>,
+}
+
+impl Cross {
+    /// The weights of the whitened targets for the means (Eq. 3).
+    fn weights(&self) -> &Mat<f64> {
+        self.weights.as_ref().unwrap_or(&self.reduce)
+    }
+
+    /// Unit posterior variance of context `c` (Eq. 4 / σ²), clamped at 0 against
+    /// rounding.
+    fn unit_variance(&self, c: usize) -> f64 {
+        let reduced = 1.0
+            - self
+                .reduce
+                .col_as_slice(c)
+                .iter()
+                .map(|x| x * x)
+                .sum::<f64>();
+        match &self.restore {
+            None => reduced.max(0.0),
+            Some(r) => (reduced + r.col_as_slice(c).iter().map(|x| x * x).sum::<f64>()).max(0.0),
         }
     }
 }
@@ -842,7 +977,7 @@ fn mean_start(demos: &[Demonstration]) -> Vector3<f64> {
 /// instead of 6, and the kernel exponentials in the fit ran ~10x slower. A
 /// compiler-generated AVX function clears the state on return, and faer's vectorised
 /// norm of a small column is one; this costs ~20 ns and needs no `unsafe`.
-fn clear_upper_simd_state() {
+pub(crate) fn clear_upper_simd_state() {
     const PROBE: [f64; 16] = [0.0; 16];
     std::hint::black_box(faer::ColRef::from_slice(&PROBE).squared_norm_l2());
 }
@@ -875,7 +1010,7 @@ fn kernel_matrix(kernel: &UnitKernel, contexts: &[Vector3<f64>]) -> Mat<f64> {
 /// The lower Cholesky factor of `k`, computed in `k`'s own storage: loading a library
 /// holds one D×D matrix, not three (the matrix, the factorisation's copy and the
 /// returned factor). The strict upper triangle is zeroed.
-fn cholesky(mut k: Mat<f64>) -> Result<Mat<f64>, GpError> {
+pub(crate) fn cholesky(mut k: Mat<f64>) -> Result<Mat<f64>, GpError> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::cholesky::llt::factor::{
         LltError, LltRegularization, cholesky_in_place, cholesky_in_place_scratch,

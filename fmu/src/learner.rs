@@ -46,6 +46,7 @@ use crate::library::Library;
 use crate::limits::{self, JOINT_LIMIT_TOLERANCE, LimitError, MAX_COORDINATE};
 use crate::policy::{RequestPolicy, next_request};
 use crate::refit::{BackgroundRefit, INLINE_REFIT_MAX_DEMOS};
+use crate::saver::LibrarySaver;
 use crate::variables::{self, MAX_CANDIDATES, N_JOINTS, Var, Variable};
 use fmi2_cs::model::{Failure, LogCategory, Model, Notes, ScalarVariable};
 
@@ -163,6 +164,10 @@ struct Session {
     rng: ChaCha8Rng,
     /// The re-fit running in the background, shared by clones of the learner.
     refit: Option<Arc<BackgroundRefit>>,
+    /// The thread saving `library_path` (none without a path), shared by clones.
+    saver: Option<Arc<LibrarySaver>>,
+    /// How many of the GPs' demonstrations the saver has been handed.
+    handed: usize,
 }
 
 /// The hand recorded while `teach` is high.
@@ -475,15 +480,28 @@ impl Learner {
             ));
         }
         self.outputs.n_demos = gp.n_demos() as i32;
+        let saver = self.start_saver(&gp);
         self.session = Some(Session {
             arm: Arc::new(arm),
             reach_ik: IkSolver::new(IkSettings::default()),
+            handed: gp.n_demos(),
             gp,
             rng: ChaCha8Rng::seed_from_u64(self.parameters.seed as u64),
             refit: None,
+            saver,
         });
         self.session_stale = false;
         Ok(())
+    }
+
+    /// The saving thread for `library_path`, holding what `gp` holds.
+    fn start_saver(&self, gp: &TrajectoryGp) -> Option<Arc<LibrarySaver>> {
+        (!self.parameters.library_path.is_empty()).then(|| {
+            Arc::new(LibrarySaver::start(
+                PathBuf::from(&self.parameters.library_path),
+                Library::from_gp(gp),
+            ))
+        })
     }
 
     /// The outputs at the end of initialisation, from the parameters and inputs set so
@@ -637,10 +655,10 @@ impl Learner {
             );
             return;
         }
-        if self.parameters.gp.optimize {
+        if self.parameters.gp.optimize || session.gp.needs_rebuild() {
             Self::start_refit(session, notes);
         }
-        let save_failure = self.save_library(notes);
+        self.request_save();
         let Some(session) = self.session.as_mut() else {
             return;
         };
@@ -657,10 +675,6 @@ impl Learner {
             context.y,
             context.z
         ));
-        if let Some(message) = save_failure {
-            let line = self.record_event(Event::LibrarySaveFailed, &message);
-            notes.error(line);
-        }
     }
 
     /// Re-fits the shared hyperparameters after a demonstration was added (see
@@ -724,45 +738,64 @@ impl Learner {
         }
     }
 
-    /// Saves the GPs' library to `library_path` (merged with what other writers saved
-    /// there, whose demonstrations are adopted). A failure keeps every demonstration
-    /// in memory, clears `library_saved` and is retried with the next demonstration;
-    /// its message is returned.
-    fn save_library(&mut self, notes: &mut Notes) -> Option<String> {
-        let session = self.session.as_mut()?;
-        if self.parameters.library_path.is_empty() {
-            return None;
-        }
-        let path = Path::new(&self.parameters.library_path);
-        match Library::from_gp(&session.gp).save(path) {
-            Ok(saved) => {
-                self.outputs.library_saved = true;
-                let adopted = saved.from_disk.len();
-                for demo in saved.from_disk {
-                    if let Err(e) = session.gp.add(&demo) {
-                        notes.warn(format!(
-                            "a demonstration another writer saved to {} is not taken: {e}",
-                            path.display()
-                        ));
-                    }
-                }
-                if adopted > 0 {
-                    notes.event(format!(
-                        "{adopted} demonstrations another writer saved to {} adopted",
-                        path.display()
-                    ));
-                    self.outputs.n_demos = session.gp.n_demos() as i32;
-                    self.stale = true;
-                    self.request_stale = true;
-                }
-                None
+    /// Hands the demonstrations added since the last request to the saver
+    /// ([`crate::saver`]); `library_saved` is false until a save covering them
+    /// succeeds.
+    fn request_save(&mut self) {
+        let Some(session) = self.session.as_mut() else {
+            return;
+        };
+        let Some(saver) = &session.saver else {
+            return;
+        };
+        let added = session.gp.demonstrations()[session.handed..].to_vec();
+        session.handed = session.gp.n_demos();
+        saver.request(added, session.gp.kernel());
+        self.outputs.library_saved = false;
+    }
+
+    /// Takes the outcome of the saves finished since the last step: adopts what other
+    /// writers saved to the library, and reports a failure as event 9 with an
+    /// error-status log line; the demonstrations stay in memory and are saved again
+    /// with the next one (or at `fmi2Terminate`).
+    fn finish_save(&mut self, notes: &mut Notes) {
+        let Some(session) = self.session.as_mut() else {
+            return;
+        };
+        let Some(saver) = session.saver.clone() else {
+            return;
+        };
+        let Some(outcome) = saver.take() else {
+            return;
+        };
+        let path = &self.parameters.library_path;
+        let adopted = outcome.adopted.len();
+        for demo in &outcome.adopted {
+            match session.gp.add(demo) {
+                // The saver's library already holds it.
+                Ok(()) => session.handed += 1,
+                Err(e) => notes.warn(format!(
+                    "a demonstration another writer saved to {path} is not taken: {e}"
+                )),
             }
-            Err(e) => {
+        }
+        if adopted > 0 {
+            notes.event(format!(
+                "{adopted} demonstrations another writer saved to {path} adopted"
+            ));
+            self.outputs.n_demos = session.gp.n_demos() as i32;
+            self.stale = true;
+            self.request_stale = true;
+        }
+        match outcome.error {
+            None => self.outputs.library_saved = outcome.current && !saver.pending(),
+            Some(e) => {
                 self.outputs.library_saved = false;
-                Some(format!(
-                    "demonstration kept in memory, but saving the library {} failed (retried with the next demonstration): {e}",
-                    path.display()
-                ))
+                let message = format!(
+                    "demonstrations kept in memory, but saving the library {path} failed (retried with the next demonstration): {e}"
+                );
+                let line = self.record_event(Event::LibrarySaveFailed, &message);
+                notes.error(line);
             }
         }
     }
@@ -1010,15 +1043,24 @@ impl Model for Learner {
     /// demonstrations only in memory are lost with the instance, and the master hears
     /// it as `fmi2Error` from `fmi2Terminate` (steps kept answering `fmi2OK`).
     fn terminate(&mut self, notes: &mut Notes) -> Result<(), Failure> {
+        let Some(saver) = self.session.as_ref().and_then(|s| s.saver.clone()) else {
+            return Ok(());
+        };
+        saver.wait_idle();
+        self.finish_save(notes);
         if self.outputs.library_saved {
             return Ok(());
         }
-        match self.save_library(notes) {
-            None => Ok(()),
-            Some(message) => Err(Failure::error(format!(
-                "{message}; the demonstrations not in the file are lost when the instance is freed"
-            ))),
+        self.request_save();
+        saver.wait_idle();
+        self.finish_save(notes);
+        if self.outputs.library_saved {
+            return Ok(());
         }
+        Err(Failure::error(format!(
+            "saving the library {} failed; the demonstrations not in the file are lost when the instance is freed",
+            self.parameters.library_path
+        )))
     }
 
     fn update_initial_outputs(&mut self, notes: &mut Notes) -> Result<(), Failure> {
@@ -1042,6 +1084,7 @@ impl Model for Learner {
         let hand = session.arm.forward(&self.inputs.q_meas);
         let held = clamp_to(self.inputs.q_meas, session.arm.limits());
         self.finish_refit(notes);
+        self.finish_save(notes);
         if self.stale {
             self.refresh();
         }
@@ -1260,10 +1303,19 @@ impl Model for Learner {
                 rng_word_pos: s.rng.get_word_pos(),
             }
         });
+        // Like the re-fit, a running save is waited for, and `library_saved` is what
+        // the instance reports at its next step.
+        let mut outputs = self.outputs.clone();
+        if let Some(saver) = self.session.as_ref().and_then(|s| s.saver.as_ref()) {
+            saver.wait_idle();
+            if let Some(saved) = saver.peek_saved() {
+                outputs.library_saved = saved;
+            }
+        }
         let snapshot = Snapshot {
             parameters: self.parameters.clone(),
             inputs: self.inputs.clone(),
-            outputs: self.outputs.clone(),
+            outputs,
             last_execute: self.last_execute,
             last_teach: self.last_teach,
             stale: self.stale || refitted,
@@ -1324,12 +1376,15 @@ impl Model for Learner {
             }
             let mut rng = ChaCha8Rng::from_seed(saved.rng_seed);
             rng.set_word_pos(saved.rng_word_pos);
+            let saver = learner.start_saver(&gp);
             learner.session = Some(Session {
                 arm: Arc::new(arm),
                 reach_ik: IkSolver::new(IkSettings::default()),
+                handed: gp.n_demos(),
                 gp,
                 rng,
                 refit: None,
+                saver,
             });
         }
         Ok(learner)

@@ -22,6 +22,8 @@ pub mod library;
 pub mod limits;
 pub mod policy;
 pub mod refit;
+pub mod saver;
+pub mod sparse;
 pub mod uncertainty;
 pub mod variables;
 
