@@ -890,9 +890,8 @@ impl Learner {
         self.outputs.request_demo = false;
         self.outputs.executing = true;
         self.outputs.phase = 0.0;
-        // The movement starts from the measured posture, inside the joint limits (a
-        // q_meas further out was refused above), so the IK never has to jump back in.
-        self.outputs.q_ref = rest;
+        // `q_ref` goes on from where it was held, not from `q_meas`: the first IK step
+        // is capped like every other, so it never jumps, whatever `q_meas` did.
         self.movement = Some(Movement {
             plan,
             rollout,
@@ -1772,6 +1771,30 @@ mod tests {
             previous = q;
         }
         assert!(learner.set_real(Var::QMeas(0), 1e300).is_err());
+    }
+
+    #[test]
+    fn q_ref_keeps_its_speed_bound_across_the_rising_edge_of_execute() {
+        let (mut learner, _) = taught_and_aimed();
+        let mut time = 5.0;
+        // Held at the end of the demonstration (Q_REACH), while q_meas reads Q_HOME:
+        // joint 0 is 0.6 rad away.
+        let mut previous = learner.outputs.q_ref;
+        assert!((previous[0] - learner.inputs.q_meas[0]).abs() > 0.5);
+        learner.set_boolean(Var::Execute, true).unwrap();
+        for k in 0..200 {
+            step(&mut learner, &mut time);
+            assert!(k > 0 || learner.outputs.executing, "the movement started");
+            let q = learner.outputs.q_ref;
+            for j in 0..N_JOINTS {
+                assert!(
+                    (q[j] - previous[j]).abs() <= MAX_JOINT_SPEED * H + 1e-12,
+                    "step {k}: joint {j} jumped {} rad",
+                    q[j] - previous[j]
+                );
+            }
+            previous = q;
+        }
     }
 
     #[test]

@@ -22,7 +22,8 @@
 //!
 //! - `format`: always `"gpdmp-library"`; anything else is not a library.
 //! - `version`: [`FORMAT_VERSION`]; other versions are refused, not guessed at.
-//! - `n_samples`: N, the number of points every demonstration is resampled to (≥ 2).
+//! - `n_samples`: N, the number of points every demonstration is resampled to
+//!   ([`crate::limits::MIN_N_SAMPLES`] to [`crate::limits::MAX_N_SAMPLES`]).
 //! - `gp`: the [`GpSettings`]: `optimize` (fit the shared hyperparameters or use
 //!   `initial` as they are), `initial` (length scales ℓ in m, `signal_std` σ_f in m,
 //!   `noise_std` σ_s in m — the fixed values, or the prior medians of the fit) and
@@ -194,12 +195,7 @@ fn invalid(location: impl Into<String>, problem: impl Into<String>) -> LibraryEr
 impl Library {
     /// An empty library.
     pub fn new(n_samples: usize, gp: GpSettings) -> Result<Library, LibraryError> {
-        if n_samples < 2 {
-            return Err(invalid(
-                "n_samples",
-                format!("must be at least 2, got {n_samples}"),
-            ));
-        }
+        limits::check_library_size(0, n_samples)?;
         gp.validate()?;
         Ok(Library {
             n_samples,
@@ -311,12 +307,6 @@ impl Library {
             });
         }
         let record: LibraryRecord = serde_json::from_slice(bytes).map_err(LibraryError::Syntax)?;
-        if record.n_samples < 2 {
-            return Err(invalid(
-                "n_samples",
-                format!("must be at least 2, got {}", record.n_samples),
-            ));
-        }
         limits::check_library_size(record.demonstrations.len(), record.n_samples)?;
         record
             .gp
@@ -852,7 +842,7 @@ mod tests {
         );
         assert_rejected(
             &edited("\"n_samples\": 12", "\"n_samples\": 1"),
-            "n_samples: must be at least 2",
+            "n_samples is 1, outside [4, 10000]",
         );
         // A position with two coordinates.
         let text = String::from_utf8(library().to_bytes()).unwrap();

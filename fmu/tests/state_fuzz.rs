@@ -4,10 +4,13 @@
 //! bytes flipped. Every mutant must be refused with an error or, if accepted, give an
 //! instance that steps through teaching and executing without a panic, a hang or an
 //! abort, with finite outputs and a state that restores again. Bounded to run in
-//! seconds.
+//! seconds; every case runs under a deadline ([`CASE_DEADLINE`]) on a thread of its
+//! own, so a mutant that makes the learner hang fails the test instead of stalling CI.
 
 use std::path::Path;
 use std::sync::OnceLock;
+use std::sync::mpsc::{RecvTimeoutError, channel};
+use std::time::Duration;
 
 use fmi2_cs::model::{Model, Notes};
 use gpdmp::learner::Learner;
@@ -19,6 +22,39 @@ use serde_json::Value;
 const Q_HOME: [f64; N_JOINTS] = [0.0, 0.5, 0.0, -1.2, 0.0, 0.9, 0.0];
 const Q_REACH: [f64; N_JOINTS] = [0.6, 0.9, 0.2, -0.8, 0.1, 0.7, 0.3];
 const H: f64 = 0.01;
+/// Longest a case may take: a case takes well under a second, in a debug build too.
+const CASE_DEADLINE: Duration = Duration::from_secs(30);
+
+/// Runs `case` on its own thread and waits at most `deadline` for it. A case past
+/// its deadline is a failure (its thread is left to the end of the process); a case
+/// that panicked is one too.
+fn within<T: Send + 'static>(
+    deadline: Duration,
+    case: impl FnOnce() -> T + Send + 'static,
+) -> Result<T, String> {
+    let (done, result) = channel();
+    std::thread::spawn(move || {
+        let _ = done.send(case());
+    });
+    match result.recv_timeout(deadline) {
+        Ok(value) => Ok(value),
+        Err(RecvTimeoutError::Timeout) => Err(format!(
+            "the case did not finish within {deadline:?}: a hang"
+        )),
+        Err(RecvTimeoutError::Disconnected) => Err("the case panicked".to_owned()),
+    }
+}
+
+#[test]
+fn the_watchdog_fails_a_case_that_hangs_and_passes_one_that_ends() {
+    let hang = within(Duration::from_millis(50), || {
+        std::thread::sleep(Duration::from_secs(3600))
+    });
+    assert!(hang.unwrap_err().contains("a hang"));
+    assert_eq!(within(Duration::from_secs(5), || 7), Ok(7));
+    let panicked = within(Duration::from_secs(5), || panic!("on purpose"));
+    assert_eq!(panicked, Err::<(), _>("the case panicked".to_owned()));
+}
 
 fn resources() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm")
@@ -233,6 +269,8 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: std::env::var("GPDMP_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256),
         failure_persistence: None,
+        // A hanging case costs CASE_DEADLINE per shrinking step.
+        max_shrink_time: 120_000,
         ..ProptestConfig::default()
     })]
 
@@ -247,9 +285,11 @@ proptest! {
         } else {
             mutate(state, &mutations)
         };
-        if let Ok(mut restored) = template().restore(&bytes) {
-            prop_assert_eq!(exercise(&mut restored), Ok(()));
-        }
+        let outcome = within(CASE_DEADLINE, move || match template().restore(&bytes) {
+            Ok(mut restored) => exercise(&mut restored),
+            Err(_) => Ok(()),
+        });
+        prop_assert_eq!(outcome.and_then(|r| r), Ok(()));
     }
 
     #[test]
@@ -257,8 +297,11 @@ proptest! {
         let mut doc: Value = serde_json::from_slice(seed_state()).unwrap();
         let library: Vec<u8> = serde_json::from_value(doc["session"]["library"].take()).unwrap();
         let bytes = mutate(&library, &mutations);
-        if let Ok(library) = Library::from_bytes(&bytes) {
-            let _ = library.to_gp();
-        }
+        let outcome = within(CASE_DEADLINE, move || {
+            if let Ok(library) = Library::from_bytes(&bytes) {
+                let _ = library.to_gp();
+            }
+        });
+        prop_assert_eq!(outcome, Ok(()));
     }
 }
