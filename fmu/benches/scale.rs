@@ -1,10 +1,13 @@
 //! Step time and load cost against the library size: for D demonstrations (default
 //! 100, 1 000, 3 000, 10 000) of N = 100 samples, the time and peak memory of
 //! initialising an instance on a library file of D demonstrations (reading it and
-//! rebuilding the GPs with the stored kernel), and the longest `fmi2DoStep` of one
-//! demonstration taught on top of it at 100 Hz — the falling edge of `teach` adds it,
-//! fits the hyperparameters (`gp.optimize`: on a worker thread above 50
-//! demonstrations) and saves the library; the save alone is timed again afterwards.
+//! rebuilding the GPs with the stored kernel: exact up to 1 000, the sparse posterior
+//! above), then every `fmi2DoStep` of one cycle at 100 Hz: teaching a demonstration
+//! (its falling edge adds it and hands the save to the saver thread; with
+//! `gp.optimize` the re-fit runs on a worker above 50 demonstrations), stepping on
+//! until the save and the re-fit have finished and the re-fit is swapped in, and
+//! executing a movement to a goal. It reports the falling-edge step and the slowest
+//! step of each phase, and how long the save and the re-fit took in the background.
 //!
 //! `cargo bench -p gpdmp --bench scale [-- SIZES...]`. Each size runs in a fresh
 //! process, so the peak resident memory (VmHWM) is that size's alone.
@@ -18,6 +21,7 @@ use gpdmp::demonstration::Demonstration;
 use gpdmp::gp::GpSettings;
 use gpdmp::learner::Learner;
 use gpdmp::library::Library;
+use gpdmp::limits::MAX_DEMONSTRATIONS;
 use gpdmp::variables::Var;
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
@@ -73,12 +77,8 @@ fn peak_resident_mib() -> f64 {
     kib / 1024.0
 }
 
-fn measure(size: usize) {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("library.json");
-    write_library(&path, size);
-    let file_mib = std::fs::metadata(&path).unwrap().len() as f64 / (1 << 20) as f64;
-
+/// An initialised instance on the library at `path`, and how long initialising took.
+fn initialised(path: &Path) -> (Learner, std::time::Duration) {
     let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
     let mut learner = Learner::instantiate(Some(&resources)).unwrap();
     learner
@@ -92,18 +92,38 @@ fn measure(size: usize) {
     }
     let started = Instant::now();
     learner.exit_initialization(&mut Notes::default()).unwrap();
-    let load = started.elapsed();
+    (learner, started.elapsed())
+}
+
+fn measure(size: usize) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("library.json");
+    write_library(&path, size);
+    let file_mib = std::fs::metadata(&path).unwrap().len() as f64 / (1 << 20) as f64;
+    let (mut learner, load) = initialised(&path);
     let load_peak = peak_resident_mib();
+    // A full library takes no more: the cycle runs on one demonstration fewer.
+    let cycle = size.min(MAX_DEMONSTRATIONS - 1);
+    if cycle < size {
+        drop(learner);
+        write_library(&path, cycle);
+        learner = initialised(&path).0;
+    }
 
     let mut time = 0.0;
-    let mut longest = (0.0f64, "");
-    let mut step = |learner: &mut Learner, label: &'static str| {
-        let started = Instant::now();
-        learner.do_step(time, H, &mut Notes::default()).unwrap();
-        let took = started.elapsed().as_secs_f64();
-        if took > longest.0 {
-            longest = (took, label);
+    let mut slowest = Slowest::default();
+    let mut step = |learner: &mut Learner, phase: Phase| {
+        let (started, cpu) = (Instant::now(), thread_cpu_seconds());
+        let mut notes = Notes::default();
+        learner.do_step(time, H, &mut notes).unwrap();
+        for line in notes.errors.iter().chain(&notes.warnings) {
+            eprintln!("D = {size}: {line}");
         }
+        slowest.record(
+            phase,
+            started.elapsed().as_secs_f64(),
+            thread_cpu_seconds() - cpu,
+        );
         time += H;
     };
     learner.set_boolean(Var::Teach, true).unwrap();
@@ -113,31 +133,94 @@ fn measure(size: usize) {
             let q = Q_HOME[j] + (Q_REACH[j] - Q_HOME[j]) * s;
             learner.set_real(Var::QMeas(j), q).unwrap();
         }
-        step(&mut learner, "recording");
+        step(&mut learner, Phase::Recording);
     }
     learner.set_boolean(Var::Teach, false).unwrap();
-    let started = Instant::now();
-    step(&mut learner, "falling edge");
-    let falling = started.elapsed();
-    for _ in 0..100 {
-        step(&mut learner, "after the falling edge");
+    step(&mut learner, Phase::FallingEdge);
+    let background = Instant::now();
+    let mut steps = 0usize;
+    while learner.background_work_pending() {
+        step(&mut learner, Phase::Background);
+        // Paced (as a master waiting for another FMU would), so the loop does not
+        // take the core the workers need.
+        std::thread::sleep(std::time::Duration::from_millis(1));
+        steps += 1;
+        assert!(
+            background.elapsed().as_secs() < 900,
+            "the background work does not end"
+        );
     }
-    assert_eq!(learner.get_integer(Var::NDemos) as usize, size + 1);
-    // The save alone, as the falling edge does it (merge with the file, write, fsync).
-    let library = Library::load(&path).unwrap();
-    let started = Instant::now();
-    library.save(&path).unwrap();
-    let save = started.elapsed();
+    let background = background.elapsed().as_secs_f64();
+    assert_eq!(learner.get_integer(Var::NDemos) as usize, cycle + 1);
+    assert!(learner.get_boolean(Var::LibrarySaved));
+    // Execute to a goal near the demonstrated ones, whatever the uncertainty.
+    learner.set_real(Var::UTrig, 10.0).unwrap();
+    for (a, x) in [0.45, 0.1, 0.3].iter().enumerate() {
+        learner.set_real(Var::GoalPosition(a), *x).unwrap();
+    }
+    learner.set_boolean(Var::Execute, true).unwrap();
+    step(&mut learner, Phase::Execute);
+    assert!(learner.get_boolean(Var::Executing));
+    while learner.get_boolean(Var::Executing) {
+        step(&mut learner, Phase::Execute);
+    }
+    let ms = |(wall, cpu): (f64, f64)| format!("{:6.2}/{:6.2}", wall * 1e3, cpu * 1e3);
     println!(
-        "D = {size:>6}: file {file_mib:7.1} MiB, initialisation {:8.3} s, peak {load_peak:7.0} MiB; \
-         falling-edge step {:8.4} s (of which saving {:6.4} s), longest step {:8.4} s ({}), peak {:7.0} MiB",
+        "D = {size:>6} ({cycle} in the cycle): file {file_mib:6.1} MiB, init {:7.3} s, peak {load_peak:6.0} MiB | \
+         slowest step in ms (wall/thread CPU): recording {}, falling edge {}, background {} \
+         ({steps} steps, {background:5.1} s until saved and re-fitted), execute {}; \
+         {} steps over 20 ms wall | peak {:6.0} MiB",
         load.as_secs_f64(),
-        falling.as_secs_f64(),
-        save.as_secs_f64(),
-        longest.0,
-        longest.1,
+        ms(slowest.recording),
+        ms(slowest.falling_edge),
+        ms(slowest.background),
+        ms(slowest.execute),
+        slowest.over_budget,
         peak_resident_mib()
     );
+}
+
+#[derive(Clone, Copy)]
+enum Phase {
+    Recording,
+    FallingEdge,
+    Background,
+    Execute,
+}
+
+/// The longest step of each phase: wall-clock and the step thread's CPU time (s).
+/// On a loaded machine the wall clock includes time the thread waited for a core.
+#[derive(Default)]
+struct Slowest {
+    recording: (f64, f64),
+    falling_edge: (f64, f64),
+    background: (f64, f64),
+    execute: (f64, f64),
+    over_budget: usize,
+}
+
+impl Slowest {
+    fn record(&mut self, phase: Phase, wall: f64, cpu: f64) {
+        let slot = match phase {
+            Phase::Recording => &mut self.recording,
+            Phase::FallingEdge => &mut self.falling_edge,
+            Phase::Background => &mut self.background,
+            Phase::Execute => &mut self.execute,
+        };
+        *slot = (slot.0.max(wall), slot.1.max(cpu));
+        self.over_budget += usize::from(wall > 0.020);
+    }
+}
+
+/// CPU time of the calling thread (s).
+fn thread_cpu_seconds() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime only writes the timespec it is given.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
 }
 
 fn main() {

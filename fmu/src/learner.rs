@@ -974,6 +974,19 @@ impl Learner {
     }
 }
 
+impl Learner {
+    /// Whether a background re-fit or save is running or its result has not been taken
+    /// by a step yet. For benchmarks and tests: the FMU's outputs say what was saved.
+    pub fn background_work_pending(&self) -> bool {
+        self.session.as_ref().is_some_and(|s| {
+            s.refit.is_some()
+                || s.saver
+                    .as_ref()
+                    .is_some_and(|saver| saver.pending() || saver.peek_saved().is_some())
+        })
+    }
+}
+
 impl Model for Learner {
     type Id = Var;
 

@@ -4,6 +4,7 @@ whose log lines are captured, a scripted demonstration."""
 
 import os
 import shutil
+import time
 from ctypes import byref
 from pathlib import Path
 
@@ -134,6 +135,24 @@ def teach(slave, q_from, q_to, duration=1.5, h=0.01):
         slave.step(h)
     slave.set(teach=False)
     slave.step(h)
+
+
+LIBRARY_SAVE_FAILED = 9
+
+
+def settle(slave, timeout=30.0, h=0.01):
+    """Steps the idle slave until the save a demonstration handed to the FMU's saver
+    thread has reported (the outcome shows at a later step): `library_saved` turns
+    true, or event 9 (save failed) is raised. Returns `library_saved`."""
+    count = slave.get("event_count")
+    deadline = time.monotonic() + timeout
+    while not slave.get("library_saved"):
+        if slave.get("event_count") != count and slave.get("event") == LIBRARY_SAVE_FAILED:
+            return False
+        assert time.monotonic() < deadline, "the library save did not report"
+        time.sleep(0.002)
+        slave.step(h)
+    return True
 
 
 def copy_fmu_dir(unzipped, target: Path):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from gpdmp_fmu import Q_HOME, Q_REACH, copy_fmu_dir, teach
+from gpdmp_fmu import Q_HOME, Q_REACH, copy_fmu_dir, settle, teach
 
 ERROR, WARNING = 3, 1
 
@@ -162,7 +162,7 @@ def test_library_is_saved_and_loaded_by_the_next_instance(make_slave, tmp_path):
     first.set_q(Q_HOME)
     first.step()
     teach(first, Q_HOME, Q_REACH)
-    assert first.get("n_demos") == 1 and library.exists()
+    assert first.get("n_demos") == 1 and settle(first) and library.exists()
     second = make_slave(name="second").instantiate().initialize(library_path=str(library))
     assert second.get("n_demos") == 1
     assert second.get("uncertainty") == pytest.approx(first.get("uncertainty"), abs=1e-12)

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from gpdmp_fmu import Q_HOME, Q_REACH, teach
+from gpdmp_fmu import Q_HOME, Q_REACH, settle, teach
 
 OK = 0
 DURATION = 3.0
@@ -55,6 +55,7 @@ def test_n_demos_in_initialization_mode_is_the_loaded_library(make_slave, tmp_pa
     first.set_q(Q_HOME)
     first.step()
     teach(first, Q_HOME, Q_REACH)
+    assert settle(first)
     second = in_initialization(make_slave, library_path=str(library))
     assert second.get("n_demos") == 1
     near = second.get("uncertainty")

@@ -16,11 +16,10 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from gpdmp_fmu import Q_HOME, Q_REACH, teach
+from gpdmp_fmu import LIBRARY_SAVE_FAILED, Q_HOME, Q_REACH, settle, teach
 
 HERE = Path(__file__).parent
 ERROR = 3
-LIBRARY_SAVE_FAILED = 9
 INVALID_GOAL_ORIENTATION = 2
 
 
@@ -90,6 +89,7 @@ def test_a_symlinked_library_is_written_through_the_link(make_slave, tmp_path):
     slave = make_slave().instantiate().initialize(library_path=str(link))
     slave.set_q(Q_HOME)
     teach_one(slave)
+    assert settle(slave)
     assert link.is_symlink()
     assert demos_in(target) == 1
 
@@ -110,10 +110,13 @@ def test_a_read_only_library_is_kept_and_the_failure_is_visible(make_slave, tmp_
         slave.set_q(Q_HOME + (Q_REACH - Q_HOME) * 0.6 * k / 50)
         slave.step()
     slave.set(teach=False)
-    # The step completed (fmi2OK, as engines need), its save did not: an error-status
-    # log line, the outputs, and fmi2Error from fmi2Terminate if it still fails then.
+    # The step completed (fmi2OK, as engines need) and handed the save to the saver
+    # thread; at a later step its failure shows: an error-status log line, the
+    # outputs, and fmi2Error from fmi2Terminate if it still fails then.
     assert slave.fmu.fmi2DoStep(slave.fmu.component, slave.time, 0.01, 1) == 0
     slave.time += 0.01
+    assert not slave.get("library_saved"), "not saved until the saver reports"
+    assert not settle(slave)
     assert any(s == 3 and "read-only" in m for s, _, m in slave.log), slave.log
     assert slave.get("n_demos") == 2, "the demonstration is kept in memory"
     assert not slave.get("library_saved")
@@ -124,7 +127,7 @@ def test_a_read_only_library_is_kept_and_the_failure_is_visible(make_slave, tmp_
     # Writable again: the next demonstration saves both.
     path.chmod(0o644)
     teach_one(slave, scale=0.8)
-    assert slave.get("library_saved")
+    assert settle(slave)
     assert demos_in(path) == 3
 
 
@@ -162,7 +165,9 @@ def test_two_instances_on_one_library_lose_no_demonstration(make_slave, tmp_path
         slave.set_q(Q_HOME)
     for k in range(3):
         teach_one(a, scale=0.5 + 0.1 * k)
+        assert settle(a)
         teach_one(b, to=Q_HOME + np.array([-0.5, 0.3, 0.1, 0.4, 0.0, -0.2, 0.0]), scale=0.5 + 0.1 * k)
+        assert settle(b)
     assert demos_in(path) == 6
     # Each instance adopted the other's demonstrations when it saved.
     assert b.get("n_demos") == 6
@@ -197,7 +202,7 @@ def test_a_full_disk_is_visible_and_nothing_is_lost(make_slave, tiny_disk):
     slave = make_slave().instantiate().initialize(library_path=str(path), n_samples=100)
     slave.set_q(Q_HOME)
     teach_one(slave)
-    assert slave.get("library_saved") and demos_in(path) == 1
+    assert settle(slave) and demos_in(path) == 1
     filler = tiny_disk / "filler"
     fd = os.open(filler, os.O_WRONLY | os.O_CREAT)
     try:
@@ -210,13 +215,13 @@ def test_a_full_disk_is_visible_and_nothing_is_lost(make_slave, tiny_disk):
     before = path.read_bytes()
     teach_one(slave, scale=0.6)
     assert slave.get("n_demos") == 2
-    assert not slave.get("library_saved")
+    assert not settle(slave)
     assert slave.get("event") == LIBRARY_SAVE_FAILED
     assert path.read_bytes() == before, "the old library is intact"
     assert [p.name for p in tiny_disk.iterdir() if p.name.startswith(".")] == [], "no temporary left"
     filler.unlink()
     teach_one(slave, scale=0.8)
-    assert slave.get("library_saved")
+    assert settle(slave)
     assert demos_in(path) == 3
 
 

@@ -85,7 +85,8 @@ def test_fast_movement_respects_the_joint_speed_bound_and_settles_on_the_goal(ma
     slave.set_q(Q_HOME)
     slave.step()
     teach(slave, Q_HOME, Q_REACH)
-    slave.set_q(Q_HOME)
+    # Taught back home too, so q_ref is held at home, where q_meas is.
+    teach(slave, Q_REACH, Q_HOME)
     goal, quat = arm.forward(Q_REACH)
     slave.set(goal__x=goal[0], goal__y=goal[1], goal__z=goal[2])
     slave.set(goal__qw=quat[0], goal__qx=quat[1], goal__qy=quat[2], goal__qz=quat[3])
@@ -98,9 +99,8 @@ def test_fast_movement_respects_the_joint_speed_bound_and_settles_on_the_goal(ma
         trace.append(slave.q_ref())
         if not slave.get("executing") or steps > 200:
             break
-    # trace[0] is the pose held after teaching; this open loop moved q_meas home
-    # without the arm following q_ref, so the start from q_meas is not a jump.
-    jumps = np.abs(np.diff(np.array(trace[1:]), axis=0)).max()
+    # From the pose held after teaching on, the rising edge included.
+    jumps = np.abs(np.diff(np.array(trace), axis=0)).max()
     assert jumps <= 1.9 * 0.01 + 1e-9, jumps
     assert steps > 30, "the speed bound makes it take longer than 0.3 s"
     position, _ = arm.forward(trace[-1])

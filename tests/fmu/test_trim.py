@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from gpdmp_fmu import Q_HOME, Q_REACH, smooth
+from gpdmp_fmu import Q_HOME, Q_REACH, settle, smooth
 
 H = 0.01
 
@@ -32,6 +32,7 @@ def taught_positions(make_slave, library, trim_speed, head, tail):
     slave.set(teach=False)
     slave.step(H)
     assert slave.get("n_demos") == 1, slave.log
+    assert settle(slave)
     demos = json.loads(library.read_text())["demonstrations"]
     return np.array(demos[0]["positions"])
 
