@@ -400,7 +400,7 @@ pub fn table() -> Vec<Variable> {
         "library_saved",
         ValueType::Boolean,
         None,
-        "Every demonstration in memory is saved in library_path (true when library_path is empty); false after a failed save until the next successful one",
+        "Every demonstration in memory is saved in library_path (true when library_path is empty); false from a new demonstration until the save in the background has written it (reported at a later step), and after a failed save until the next successful one",
     );
     t.finish()
 }

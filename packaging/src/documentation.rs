@@ -143,11 +143,14 @@ FMI 2.0 §4.2.4 does not allow, an unknown value reference, a value that is not 
 out of range: the old value is kept) and an initialisation that cannot be done (no URDF,
 an unreadable library), which leaves the instance in the error state until
 <code>fmi2Reset</code>. <code>fmi2Fatal</code> answers an internal error (a caught panic).
-A demonstration that cannot be saved to <code>library_path</code> does not fail its step
-either: it is logged with status <code>fmi2Error</code> (category
-<code>logStatusError</code>), <code>library_saved</code> turns false, the demonstration
-stays in memory and is saved with the next one, and <code>fmi2Terminate</code> tries once
-more and answers <code>fmi2Error</code> if demonstrations would be lost with the instance.
+The library is saved on a thread of its own, so the step that adds a demonstration does
+not wait for the disk: <code>library_saved</code> is false until that save has written it,
+which shows at a later step. A demonstration that cannot be saved to
+<code>library_path</code> does not fail a step either: it is logged with status
+<code>fmi2Error</code> (category <code>logStatusError</code>) and event 9,
+<code>library_saved</code> stays false, the demonstration stays in memory and is saved
+with the next one, and <code>fmi2Terminate</code> waits for the saver, tries once more
+and answers <code>fmi2Error</code> if demonstrations would be lost with the instance.
 <code>fmi2Discard</code> is never returned by <code>fmi2DoStep</code>: it would mean that
 only part of the step was computed. Outputs change only inside <code>fmi2DoStep</code>,
 so no output depends directly on an input (<code>ModelStructure/Outputs</code> declare
