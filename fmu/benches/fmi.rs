@@ -10,9 +10,9 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use fmi2_cs::ffi::{fmi2CallbackFunctions, fmi2CoSimulation, fmi2Component, fmi2OK, fmi2Status};
-use gpdmp::exports::*;
-use gpdmp::kinematics::Arm;
-use gpdmp::variables::{Variable, guid, table};
+use gpdmp_core::kinematics::Arm;
+use gpdmp_fmu::exports::*;
+use gpdmp_fmu::variables::{Variable, guid, table};
 
 const Q_HOME: [f64; 7] = [0.0, 0.5, 0.0, -1.2, 0.0, 0.9, 0.0];
 const Q_REACH: [f64; 7] = [0.6, 0.9, 0.2, -0.8, 0.1, 0.7, 0.3];

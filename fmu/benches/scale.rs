@@ -6,7 +6,7 @@
 //! fits the hyperparameters (`gp.optimize`: on a worker thread above 50
 //! demonstrations) and saves the library; the save alone is timed again afterwards.
 //!
-//! `cargo bench -p gpdmp --bench scale [-- SIZES...]`. Each size runs in a fresh
+//! `cargo bench -p gpdmp-fmu --bench scale [-- SIZES...]`. Each size runs in a fresh
 //! process, so the peak resident memory (VmHWM) is that size's alone.
 
 use std::path::Path;
@@ -14,11 +14,11 @@ use std::process::Command;
 use std::time::Instant;
 
 use fmi2_cs::model::{Model, Notes};
-use gpdmp::demonstration::Demonstration;
-use gpdmp::gp::GpSettings;
-use gpdmp::learner::Learner;
-use gpdmp::library::Library;
-use gpdmp::variables::Var;
+use gpdmp_core::demonstration::Demonstration;
+use gpdmp_core::gp::GpSettings;
+use gpdmp_core::library::Library;
+use gpdmp_fmu::learner::Learner;
+use gpdmp_fmu::variables::Var;
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -37,15 +37,17 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::demonstration::{DEFAULT_TRIM_SPEED, Demonstration, DemonstrationError};
-use crate::dmp::{CartesianDmp, DmpRollout, DmpSettings, smoothstep};
+use gpdmp_core::demonstration::{DEFAULT_TRIM_SPEED, Demonstration, DemonstrationError};
+use gpdmp_core::dmp::{CartesianDmp, DmpRollout, DmpSettings, smoothstep};
+use gpdmp_core::gp::{AmplitudeTreatment, GpSettings, TrajectoryGp};
+use gpdmp_core::kinematics::{Arm, IkSettings, IkSolver};
+use gpdmp_core::library::Library;
+use gpdmp_core::limits::{self, JOINT_LIMIT_TOLERANCE, LimitError, MAX_COORDINATE};
+use gpdmp_core::policy::{RequestPolicy, next_request};
+use gpdmp_core::refit::{self, BackgroundRefit, INLINE_REFIT_MAX_DEMOS};
+
+use crate::checks;
 use crate::event::Event;
-use crate::gp::{AmplitudeTreatment, GpSettings, TrajectoryGp};
-use crate::kinematics::{Arm, IkSettings, IkSolver};
-use crate::library::Library;
-use crate::limits::{self, JOINT_LIMIT_TOLERANCE, LimitError, MAX_COORDINATE};
-use crate::policy::{RequestPolicy, next_request};
-use crate::refit::{BackgroundRefit, INLINE_REFIT_MAX_DEMOS};
 use crate::variables::{self, MAX_CANDIDATES, N_JOINTS, Var, Variable};
 use fmi2_cs::model::{Failure, LogCategory, Model, Notes, ScalarVariable};
 
@@ -69,7 +71,7 @@ pub struct Parameters {
     pub u_trig: f64,
     pub n_samples: usize,
     /// `demo.trim_speed`: idle head and tail of a recording, as a fraction of its peak
-    /// speed ([`crate::demonstration::moving_span`]). A saved state without it predates
+    /// speed ([`gpdmp_core::demonstration::moving_span`]). A saved state without it predates
     /// trimming.
     #[serde(default)]
     pub trim_speed: f64,
@@ -246,14 +248,14 @@ struct Snapshot {
 }
 
 impl Snapshot {
-    /// The bounds of [`crate::limits`] on every part of a state, and the consistency
+    /// The bounds of [`gpdmp_core::limits`] on every part of a state, and the consistency
     /// between its parts: the library's N is the parameters', `n_demos` its size, the
     /// recording's arrays of one length, the movement's numbers finite.
     fn validate(&self, library: Option<&Library>) -> Result<(), LimitError> {
         let invalid = |what: &'static str, problem: String| LimitError::Invalid { what, problem };
-        limits::check_parameters(&self.parameters)?;
-        limits::check_inputs(&self.inputs)?;
-        limits::check_outputs(&self.outputs)?;
+        checks::check_parameters(&self.parameters)?;
+        checks::check_inputs(&self.inputs)?;
+        checks::check_outputs(&self.outputs)?;
         if let Some(library) = library {
             if library.n_samples() != self.parameters.n_samples {
                 return Err(invalid(
@@ -664,12 +666,12 @@ impl Learner {
     }
 
     /// Re-fits the shared hyperparameters after a demonstration was added (see
-    /// [`crate::refit`]): at once for a small library, else on the worker, unless one
+    /// [`gpdmp_core::refit`]): at once for a small library, else on the worker, unless one
     /// is already running (its result is topped up and re-fitted again when it lands).
     fn start_refit(session: &mut Session, notes: &mut Notes) {
         let settings = *session.gp.settings();
         if session.gp.n_demos() <= INLINE_REFIT_MAX_DEMOS {
-            match crate::refit::refit(
+            match refit::refit(
                 session.gp.demonstrations(),
                 settings,
                 &AtomicBool::new(false),
@@ -1141,7 +1143,7 @@ impl Model for Learner {
         }
     }
 
-    /// Every value goes through [`limits::check_parameters`] / [`limits::check_inputs`]:
+    /// Every value goes through [`checks::check_parameters`] / [`checks::check_inputs`]:
     /// the values a setter would leave are checked as a whole, and a refused value
     /// leaves the old one.
     fn set_real(&mut self, id: Var, value: f64) -> Result<(), Failure> {
@@ -1162,8 +1164,8 @@ impl Model for Learner {
             Var::QMeas(j) => i.q_meas[j] = value,
             _ => return Err(Failure::error("not a settable Real")),
         }
-        limits::check_parameters(&p)
-            .and_then(|()| limits::check_inputs(&i))
+        checks::check_parameters(&p)
+            .and_then(|()| checks::check_inputs(&i))
             .map_err(refused)?;
         (self.parameters, self.inputs) = (p, i);
         self.initial_stale = true;
@@ -1196,7 +1198,7 @@ impl Model for Learner {
             Var::CandidatesN => p.candidates_n = count(value),
             _ => return Err(Failure::error("not a settable Integer")),
         }
-        limits::check_parameters(&p).map_err(refused)?;
+        checks::check_parameters(&p).map_err(refused)?;
         self.parameters = p;
         if id == Var::Seed
             && let Some(session) = self.session.as_mut()
@@ -1762,7 +1764,7 @@ mod tests {
         let path = dir.path().join("library.json");
         let mut library = Library::new(100, GpSettings::default()).unwrap();
         let start = Vector3::new(0.3, 0.0, 0.4);
-        for k in 0..crate::refit::INLINE_REFIT_MAX_DEMOS + 5 {
+        for k in 0..INLINE_REFIT_MAX_DEMOS + 5 {
             let goal = Vector3::new(0.35 + 0.006 * k as f64, 0.2 - 0.008 * k as f64, 0.2);
             let positions = (0..100)
                 .map(|i| start + (goal - start) * (i as f64 / 99.0))

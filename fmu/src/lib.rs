@@ -1,28 +1,17 @@
-//! gpdmp: active incremental learning of reaching movement primitives.
+//! gpdmp-fmu: the GpDmp FMU, the learner of [`gpdmp_core`] (Maeda et al., CoRL 2017)
+//! as an FMI 2.0 Co-Simulation model.
 //!
-//! Implements Maeda, Ewerton, Osa, Busch and Peters, "Active Incremental Learning of
-//! Robot Movement Primitives" (CoRL 2017). Gaussian processes, one per time step and
-//! axis, map a goal (the context) to a distribution over hand trajectories (Eq. 1-4);
-//! the trajectory uncertainty (Eq. 5) against a threshold decides between generalising
-//! with a DMP trained on the GP mean (Eq. 6) and requesting a demonstration
-//! (Algorithm 1).
-//!
-//! The model modules are plain safe Rust; the shared FMI 2.0 Co-Simulation layer
-//! (`fmi2-cs`) exports [`learner::Learner`] from the cdylib as [`exports`].
+//! [`learner::Learner`] runs Algorithm 1 of the paper from co-simulation steps,
+//! [`variables`] is its variable table, [`event`] the table of its events and
+//! [`checks`] the core's bounds applied to its parameters, inputs and outputs. The
+//! shared FMI 2.0 Co-Simulation layer (`fmi2-cs`) exports [`learner::Learner`] from the
+//! cdylib as [`exports`].
 
 #![forbid(unsafe_code)]
 
-pub mod demonstration;
-pub mod dmp;
+pub mod checks;
 pub mod event;
-pub mod gp;
-pub mod kinematics;
 pub mod learner;
-pub mod library;
-pub mod limits;
-pub mod policy;
-pub mod refit;
-pub mod uncertainty;
 pub mod variables;
 
 /// GpDmp.fmu's FMI 2.0 Co-Simulation C API: the shared layer's 34 functions for

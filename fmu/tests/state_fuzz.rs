@@ -10,9 +10,9 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use fmi2_cs::model::{Model, Notes};
-use gpdmp::learner::Learner;
-use gpdmp::library::Library;
-use gpdmp::variables::{MAX_CANDIDATES, N_JOINTS, Var};
+use gpdmp_core::library::Library;
+use gpdmp_fmu::learner::Learner;
+use gpdmp_fmu::variables::{MAX_CANDIDATES, N_JOINTS, Var};
 use proptest::prelude::*;
 use serde_json::Value;
 

@@ -30,7 +30,7 @@ pub struct LearnerOutputs {
     pub all_confident: bool,
     pub ik_residual: f64,
     /// Code of the FMU's latest event (a refused command or a rejected demonstration;
-    /// `gpdmp::event::Event`), 0 before the first.
+    /// `gpdmp_fmu::event::Event`), 0 before the first.
     pub event: i32,
     /// Events so far: a rise since the last step means the step refused something.
     pub event_count: i32,

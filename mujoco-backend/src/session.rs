@@ -16,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use thiserror::Error;
 
-use gpdmp::event::Event;
+use gpdmp_fmu::event::Event;
 
 use crate::fmu::{FmuError, Value};
 use crate::ik::HandKinematics;

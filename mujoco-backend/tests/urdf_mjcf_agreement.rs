@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use gpdmp::kinematics::Arm;
+use gpdmp_core::kinematics::Arm;
 use gpdmp_host::ik::HandKinematics;
 use gpdmp_host::scene;
 use gpdmp_host::sim::{ArmSim, JointVector, N_JOINTS};

@@ -6,14 +6,14 @@
 use std::fmt::Write;
 
 use fmi2_cs::model::{Causality, Start, Variability};
-use gpdmp::event::{Event, NO_EVENT};
-use gpdmp::variables::Variable;
+use gpdmp_fmu::event::{Event, NO_EVENT};
+use gpdmp_fmu::variables::Variable;
 
 use crate::model_description::MODEL_NAME;
 
 /// The `library` module's source: its `# File format` doc section is the format's
 /// specification.
-const LIBRARY_SOURCE: &str = include_str!("../../fmu/src/library.rs");
+const LIBRARY_SOURCE: &str = include_str!("../../fmu/core/src/library.rs");
 
 /// Escapes text for HTML element content and attribute values.
 fn escape(text: &str) -> String {
@@ -242,7 +242,7 @@ pub fn documentation(table: &[Variable], guid: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gpdmp::variables::{guid, table};
+    use gpdmp_fmu::variables::{guid, table};
 
     #[test]
     fn lists_every_variable_and_event_and_the_file_format() {

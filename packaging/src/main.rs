@@ -97,15 +97,15 @@ fn add_file(
 fn main() -> Result<()> {
     let root = workspace_root();
     let target = target_dir(&root);
-    let library_path = build_library(&root, &target, "gpdmp", "libgpdmp.so")?;
+    let library_path = build_library(&root, &target, "gpdmp-fmu", "libgpdmp_fmu.so")?;
     let library = fs::read(&library_path)
         .with_context(|| format!("cannot read {}", library_path.display()))?;
     let urdf_path = root.join("models/arm/lwr.urdf");
     let urdf = fs::read(&urdf_path)
         .with_context(|| format!("cannot read the arm's URDF {}", urdf_path.display()))?;
 
-    let table = gpdmp::variables::table();
-    let guid = gpdmp::variables::guid(&table);
+    let table = gpdmp_fmu::variables::table();
+    let guid = gpdmp_fmu::variables::guid(&table);
     let tool = concat!("gpdmp-packaging ", env!("CARGO_PKG_VERSION"));
     let xml =
         model_description(&table, &guid, tool).context("cannot write modelDescription.xml")?;
@@ -134,7 +134,7 @@ fn main() -> Result<()> {
     )?;
     add_file(
         &mut zip,
-        &format!("resources/{}", gpdmp::learner::URDF_RESOURCE),
+        &format!("resources/{}", gpdmp_fmu::learner::URDF_RESOURCE),
         &urdf,
         deflate,
     )?;

@@ -4,8 +4,8 @@
 use std::io;
 
 use fmi2_cs::model_description::{Description, model_description as write};
-use gpdmp::learner::Learner;
-use gpdmp::variables::Variable;
+use gpdmp_fmu::learner::Learner;
+use gpdmp_fmu::variables::Variable;
 
 pub const MODEL_NAME: &str = "GpDmpActiveLearner";
 pub const MODEL_IDENTIFIER: &str = "GpDmp";
@@ -31,7 +31,7 @@ pub fn model_description(
 mod tests {
     use super::*;
     use fmi2_cs::model::Causality;
-    use gpdmp::variables::{guid, table};
+    use gpdmp_fmu::variables::{guid, table};
 
     fn xml() -> String {
         let table = table();

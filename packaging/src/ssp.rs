@@ -144,7 +144,7 @@ pub fn system_structure(gpdmp_source: &str, arm_source: &str) -> io::Result<Stri
     let gpdmp = Element {
         name: "gpdmp",
         source: gpdmp_source.to_owned(),
-        table: gpdmp::variables::table(),
+        table: gpdmp_fmu::variables::table(),
     };
     let arm = Element {
         name: "arm",

@@ -10,8 +10,8 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, Instance};
 use fmi::traits::{FmiImport, FmiStatus};
 use fmi::{CS, fmi2::Fmi2Error};
-use gpdmp::event::Event;
-use gpdmp::kinematics::Arm;
+use gpdmp_core::kinematics::Arm;
+use gpdmp_fmu::event::Event;
 use nalgebra::Vector3;
 
 const Q_HOME: [f64; 7] = [0.0, 0.5, 0.0, -1.2, 0.0, 0.9, 0.0];
@@ -353,7 +353,7 @@ fn run_raw(
 ) -> (i32, f64, [f64; 7]) {
     use std::ffi::CString;
     let vr = |n: &str| {
-        gpdmp::variables::table()
+        gpdmp_fmu::variables::table()
             .iter()
             .find(|v| v.name == n)
             .unwrap()

@@ -4,7 +4,7 @@ Written from the equations, not from the Rust code: one plain GP per time step a
 dense `numpy.linalg.solve` instead of a shared Cholesky factor, and brute-force
 re-conditioning for the expected-reduction policy.
 
-Model (gpdmp/fmu/src/gp.rs module doc): the prior mean is the mean start position of the
+Model (gpdmp/fmu/core/src/gp/mod.rs module doc): the prior mean is the mean start position of the
 demonstrations, constant over time; k(a, b) = s_f^2 exp(-1/2 sum_j (a_j - b_j)^2 / l_j^2);
 observations carry noise s_n^2.
 

@@ -1,5 +1,5 @@
 """Checks of the numpy reference itself against hand-derived closed forms, so that the
-Rust cross-check (fmu/tests/core_reference.rs) compares against something trustworthy."""
+Rust cross-check (fmu/core/tests/core_reference.rs) compares against something trustworthy."""
 
 import numpy as np
 

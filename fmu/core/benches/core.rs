@@ -5,9 +5,9 @@
 use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use gpdmp::demonstration::Demonstration;
-use gpdmp::dmp::{CartesianDmp, DmpSettings};
-use gpdmp::gp::{GpSettings, TrajectoryGp};
+use gpdmp_core::demonstration::Demonstration;
+use gpdmp_core::dmp::{CartesianDmp, DmpSettings};
+use gpdmp_core::gp::{GpSettings, TrajectoryGp};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

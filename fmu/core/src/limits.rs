@@ -24,9 +24,9 @@
 //! | joint positions                   | finite, \|q\| ≤ [`MAX_JOINT_ANGLE`] rad |
 //! | file paths                        | ≤ [`MAX_PATH_BYTES`] bytes     |
 //!
-//! [`check_parameters`], [`check_inputs`] and [`check_outputs`] apply the bounds to
-//! the learner's values as a whole: a setter checks the values it would leave, and a
-//! restored state is checked before it is used.
+//! The FMU binding applies these bounds to its parameters, inputs and outputs as a
+//! whole: a setter checks the values it would leave, and a restored state is checked
+//! before it is used.
 //!
 //! Files are only read when they are regular files: a FIFO, a device (`/dev/zero`), a
 //! socket or a directory is refused without blocking on it, and no more than the
@@ -38,10 +38,6 @@ use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
 
 use thiserror::Error;
-
-use crate::learner::{Inputs, Outputs, Parameters};
-use crate::policy::RequestPolicy;
-use crate::variables::MAX_CANDIDATES;
 
 /// Largest library file read (bytes): 10 000 demonstrations of 100 samples written
 /// by [`crate::library::Library::to_bytes`] take about 90 MB.
@@ -254,85 +250,20 @@ pub fn check_real(what: &'static str, value: f64, min: f64, max: f64) -> Result<
 }
 
 /// `value` finite, positive and at most `max`.
-fn check_positive(what: &'static str, value: f64, max: f64) -> Result<(), LimitError> {
+pub fn check_positive(what: &'static str, value: f64, max: f64) -> Result<(), LimitError> {
     check_real(what, value, f64::MIN_POSITIVE, max)
 }
 
-fn check_coordinates(what: &'static str, values: &[f64]) -> Result<(), LimitError> {
+/// Every coordinate finite and within ±[`MAX_COORDINATE`] m.
+pub fn check_coordinates(what: &'static str, values: &[f64]) -> Result<(), LimitError> {
     values
         .iter()
         .try_for_each(|v| check_real(what, *v, -MAX_COORDINATE, MAX_COORDINATE))
 }
 
-fn check_path(what: &'static str, path: &str) -> Result<(), LimitError> {
+/// A file path of at most [`MAX_PATH_BYTES`] bytes.
+pub fn check_path(what: &'static str, path: &str) -> Result<(), LimitError> {
     check_range(what, path.len(), 0, MAX_PATH_BYTES)
-}
-
-/// Every parameter within its documented bounds (the module table).
-pub fn check_parameters(p: &Parameters) -> Result<(), LimitError> {
-    check_positive("u_trig", p.u_trig, f64::MAX)?;
-    check_range("n_samples", p.n_samples, MIN_N_SAMPLES, MAX_N_SAMPLES)?;
-    // Above half the peak speed the "idle" ends would be the movement itself.
-    check_real("demo.trim_speed", p.trim_speed, 0.0, 0.5)?;
-    check_real("duration", p.duration, MIN_DURATION, MAX_DURATION)?;
-    check_range("dmp.n_basis", p.dmp.n_basis, 1, MAX_N_BASIS)?;
-    check_positive("dmp.alpha_y", p.dmp.alpha_y, MAX_DMP_GAIN)?;
-    check_positive("dmp.beta_y", p.dmp.beta_y, MAX_DMP_GAIN)?;
-    check_positive("dmp.alpha_z", p.dmp.alpha_z, MAX_PHASE_DECAY)?;
-    let h = &p.gp.initial;
-    for l in h.length_scales {
-        check_real("gp.length_scale", l, MIN_GP_SCALE, MAX_GP_SCALE)?;
-    }
-    check_real("gp.signal_std", h.signal_std, MIN_GP_SCALE, MAX_GP_SCALE)?;
-    check_real("gp.noise_std", h.noise_std, MIN_GP_SCALE, MAX_GP_SCALE)?;
-    check_range("gp.max_fit_steps", p.gp.max_fit_steps, 2, MAX_N_SAMPLES)?;
-    check_path("library_path", &p.library_path)?;
-    check_path("robot_description", &p.robot_description)?;
-    RequestPolicy::try_from(p.policy).map_err(|e| LimitError::Invalid {
-        what: "policy",
-        problem: e.to_string(),
-    })?;
-    check_range("candidates.n", p.candidates_n, 0, MAX_CANDIDATES)?;
-    check_coordinates("candidate", p.candidates.as_flattened())
-}
-
-/// Every input finite and within its bounds. The goal quaternion's norm is checked
-/// where it is used (a zero quaternion is a refused command, not a bad state).
-pub fn check_inputs(i: &Inputs) -> Result<(), LimitError> {
-    check_coordinates("goal", &i.goal_position)?;
-    for c in i.goal_orientation {
-        check_real("goal orientation component", c, -f64::MAX, f64::MAX)?;
-    }
-    for q in i.q_meas {
-        check_real("q_meas", q, -MAX_JOINT_ANGLE, MAX_JOINT_ANGLE)?;
-    }
-    Ok(())
-}
-
-/// Every output finite, with one `candidate_u` per candidate slot.
-pub fn check_outputs(o: &Outputs) -> Result<(), LimitError> {
-    check_range(
-        "the number of candidate_u values",
-        o.candidate_u.len(),
-        MAX_CANDIDATES,
-        MAX_CANDIDATES,
-    )?;
-    let reals = o
-        .q_ref
-        .iter()
-        .chain(&o.x_ref_position)
-        .chain(&o.x_ref_orientation)
-        .chain(&o.candidate_u)
-        .chain([&o.uncertainty, &o.phase, &o.ik_residual]);
-    for v in reals {
-        check_real("output", *v, -f64::MAX, f64::MAX)?;
-    }
-    check_range(
-        "n_demos",
-        usize::try_from(o.n_demos).unwrap_or(usize::MAX),
-        0,
-        MAX_DEMONSTRATIONS,
-    )
 }
 
 /// The size of a library: N within its bounds, D ≤ [`MAX_DEMONSTRATIONS`] and
@@ -357,7 +288,6 @@ pub fn check_library_size(demonstrations: usize, n_samples: usize) -> Result<(),
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dmp::DmpSettings;
 
     #[test]
     fn a_fifo_is_refused_without_blocking() {
@@ -405,119 +335,6 @@ mod tests {
             check_xml_depth(&nested(15_000)),
             Err(LimitError::TooDeep { .. })
         ));
-    }
-
-    #[test]
-    fn the_defaults_pass_and_each_bound_is_enforced() {
-        let p = Parameters::default();
-        assert_eq!(check_parameters(&p), Ok(()));
-        assert_eq!(check_inputs(&Inputs::default()), Ok(()));
-        let o = Outputs {
-            candidate_u: vec![0.0; MAX_CANDIDATES],
-            ..Outputs::default()
-        };
-        assert_eq!(check_outputs(&o), Ok(()));
-        let bad: Vec<(&str, Parameters)> = vec![
-            (
-                "n_samples",
-                Parameters {
-                    n_samples: 1_000_000_000_000,
-                    ..p.clone()
-                },
-            ),
-            (
-                "duration",
-                Parameters {
-                    duration: 1e-300,
-                    ..p.clone()
-                },
-            ),
-            (
-                "duration",
-                Parameters {
-                    duration: 1e300,
-                    ..p.clone()
-                },
-            ),
-            (
-                "u_trig",
-                Parameters {
-                    u_trig: f64::NAN,
-                    ..p.clone()
-                },
-            ),
-            (
-                "dmp.n_basis",
-                Parameters {
-                    dmp: DmpSettings {
-                        n_basis: 1_000_000_000,
-                        ..p.dmp
-                    },
-                    ..p.clone()
-                },
-            ),
-            (
-                "dmp.alpha_z",
-                Parameters {
-                    dmp: DmpSettings {
-                        alpha_z: 1e300,
-                        ..p.dmp
-                    },
-                    ..p.clone()
-                },
-            ),
-            (
-                "policy",
-                Parameters {
-                    policy: 9,
-                    ..p.clone()
-                },
-            ),
-            (
-                "candidates.n",
-                Parameters {
-                    candidates_n: MAX_CANDIDATES + 1,
-                    ..p.clone()
-                },
-            ),
-            (
-                "candidate",
-                Parameters {
-                    candidates: [[1e300; 3]; MAX_CANDIDATES],
-                    ..p.clone()
-                },
-            ),
-            (
-                "library_path",
-                Parameters {
-                    library_path: "x".repeat(MAX_PATH_BYTES + 1),
-                    ..p.clone()
-                },
-            ),
-        ];
-        for (what, parameters) in bad {
-            let err = check_parameters(&parameters).unwrap_err();
-            assert!(err.to_string().starts_with(what), "{what}: {err}");
-        }
-        let goal = Inputs {
-            goal_position: [0.5, f64::INFINITY, 0.0],
-            ..Inputs::default()
-        };
-        assert!(check_inputs(&goal).is_err());
-        let q = Inputs {
-            q_meas: [1e300; 7],
-            ..Inputs::default()
-        };
-        assert!(check_inputs(&q).is_err());
-        assert!(
-            check_outputs(&Outputs::default()).is_err(),
-            "candidate_u = []"
-        );
-        let nan = Outputs {
-            uncertainty: f64::NAN,
-            ..o
-        };
-        assert!(check_outputs(&nan).is_err());
     }
 
     #[test]

@@ -2,10 +2,10 @@
 //! DMP on the GP mean → rollout to the context; and the active request loop on a
 //! synthetic teacher.
 
-use gpdmp::demonstration::Demonstration;
-use gpdmp::dmp::{CartesianDmp, DmpSettings};
-use gpdmp::gp::{GpSettings, TrajectoryGp};
-use gpdmp::policy::{RequestPolicy, next_request};
+use gpdmp_core::demonstration::Demonstration;
+use gpdmp_core::dmp::{CartesianDmp, DmpSettings};
+use gpdmp_core::gp::{GpSettings, TrajectoryGp};
+use gpdmp_core::policy::{RequestPolicy, next_request};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -1,10 +1,10 @@
 //! Property tests of the learner core over random demonstrations, contexts and step
 //! sequences.
 
-use gpdmp::demonstration::Demonstration;
-use gpdmp::dmp::{CartesianDmp, DmpSettings};
-use gpdmp::gp::{GpSettings, Hyperparameters, TrajectoryGp};
-use gpdmp::library::Library;
+use gpdmp_core::demonstration::Demonstration;
+use gpdmp_core::dmp::{CartesianDmp, DmpSettings};
+use gpdmp_core::gp::{GpSettings, Hyperparameters, TrajectoryGp};
+use gpdmp_core::library::Library;
 use nalgebra::{UnitQuaternion, Vector3};
 use proptest::prelude::*;
 

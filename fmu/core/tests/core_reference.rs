@@ -7,19 +7,19 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use gpdmp::demonstration::Demonstration;
-use gpdmp::gp::{
+use gpdmp_core::demonstration::Demonstration;
+use gpdmp_core::gp::{
     AMPLITUDE_FLOOR, AmplitudeTreatment, GpSettings, Hyperparameters, MARGINAL_PRIOR_DOF,
     MARGINAL_PRIOR_STD, PRIOR_LOG_STD, TrajectoryGp,
 };
-use gpdmp::policy::expected_totals;
+use gpdmp_core::policy::expected_totals;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde_json::{Value, json};
 
 const TOLERANCE: f64 = 1e-9;
 
 fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 /// Reaches from around a home position with goal-dependent detours and a little

@@ -3,13 +3,13 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use gpdmp::kinematics::Arm;
+use gpdmp_core::kinematics::Arm;
 use nalgebra::{Matrix3, Matrix4, Rotation3, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn arm() -> Arm {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/arm/lwr.urdf");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/arm/lwr.urdf");
     Arm::from_urdf_file(path, "tool").expect("the shipped URDF loads")
 }
 

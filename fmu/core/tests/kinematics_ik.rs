@@ -2,7 +2,7 @@
 //! random reachable targets, joint limits, continuity along a moving target, the
 //! null-space pull towards the rest posture, and bad targets.
 
-use gpdmp::kinematics::{Arm, IkSettings, IkSolution, IkSolver};
+use gpdmp_core::kinematics::{Arm, IkSettings, IkSolution, IkSolver};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 const HOME: [f64; 7] = [0.0, 0.6, 0.0, 1.3, 0.0, std::f64::consts::PI - 1.9, 0.0];
 
 fn arm() -> Arm {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/arm/lwr.urdf");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/arm/lwr.urdf");
     Arm::from_urdf_file(path, "tool").expect("the shipped URDF loads")
 }
 

@@ -1,6 +1,6 @@
 //! Every way the URDF loader refuses a description, with the error that says why.
 
-use gpdmp::kinematics::{Arm, KinematicsError, MAX_JOINTS};
+use gpdmp_core::kinematics::{Arm, KinematicsError, MAX_JOINTS};
 
 /// A robot made of the given links and joints.
 fn robot(links: &[&str], joints: &str) -> String {

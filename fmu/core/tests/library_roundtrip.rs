@@ -3,9 +3,9 @@
 //! would add every earlier demonstration a second time (seen in closed loop: the
 //! file then predicted a smaller u than the FMU that wrote it).
 
-use gpdmp::demonstration::Demonstration;
-use gpdmp::gp::{GpSettings, TrajectoryGp};
-use gpdmp::library::Library;
+use gpdmp_core::demonstration::Demonstration;
+use gpdmp_core::gp::{GpSettings, TrajectoryGp};
+use gpdmp_core::library::Library;
 use nalgebra::{UnitQuaternion, Vector3};
 
 #[test]

@@ -8,9 +8,9 @@
 use std::path::Path;
 use std::process::Command;
 
-use gpdmp::demonstration::Demonstration;
-use gpdmp::gp::GpSettings;
-use gpdmp::library::Library;
+use gpdmp_core::demonstration::Demonstration;
+use gpdmp_core::gp::GpSettings;
+use gpdmp_core::library::Library;
 use nalgebra::{UnitQuaternion, Vector3};
 
 const WRITER: &str = "GPDMP_LIBRARY_WRITER";

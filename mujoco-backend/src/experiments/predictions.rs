@@ -10,8 +10,8 @@
 
 use std::path::{Path, PathBuf};
 
-use gpdmp::library::Library;
-use gpdmp::uncertainty::trajectory_uncertainty;
+use gpdmp_core::library::Library;
+use gpdmp_core::uncertainty::trajectory_uncertainty;
 use nalgebra::Vector3;
 
 use crate::report::data::{Prediction, Target};

@@ -77,13 +77,13 @@ pub fn resample(path: &[Point3], n: usize) -> Result<Vec<Point3>, CalibrationErr
 }
 
 /// The moving part of a path sampled at a constant period, exactly as the FMU keeps
-/// it of a recording before it resamples ([`gpdmp::demonstration::trim_idle`] with
+/// it of a recording before it resamples ([`gpdmp_core::demonstration::trim_idle`] with
 /// the FMU parameter `demo.trim_speed`).
 pub fn moving_part(path: &[Point3], trim_speed: f64) -> Vec<Point3> {
     let times: Vec<f64> = (0..path.len()).map(|k| k as f64).collect();
     let positions: Vec<nalgebra::Vector3<f64>> =
         path.iter().map(|p| nalgebra::Vector3::from(*p)).collect();
-    let (_, kept) = gpdmp::demonstration::trim_idle(&times, &positions, trim_speed);
+    let (_, kept) = gpdmp_core::demonstration::trim_idle(&times, &positions, trim_speed);
     kept.iter().map(|p| [p.x, p.y, p.z]).collect()
 }
 
@@ -171,7 +171,7 @@ pub fn path_errors(
 /// How many of a prediction's (step, axis) errors lie within the central intervals
 /// that hold a Gaussian's 1σ and 2σ probability (68.3 % and 95.4 %) of the predictive
 /// distribution actually used: `half_widths` are those intervals' half-widths in units
-/// of the reported σ (`gpdmp::gp::PredictiveShape::interval_half_width`).
+/// of the reported σ (`gpdmp_core::gp::PredictiveShape::interval_half_width`).
 pub fn interval_hits(
     predicted: &[Point3],
     std: &[Point3],

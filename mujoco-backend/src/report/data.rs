@@ -37,7 +37,7 @@ pub struct Prediction {
     pub uncertainty: f64,
     /// Half-widths, in units of `std`, of the central intervals holding a Gaussian's
     /// 1σ and 2σ probability under the predictive distribution actually used (the
-    /// Student-t of the marginalised amplitudes: `gpdmp::gp::PredictiveShape`).
+    /// Student-t of the marginalised amplitudes: `gpdmp_core::gp::PredictiveShape`).
     pub interval_half_widths: [f64; 2],
 }
 

@@ -8,7 +8,7 @@
 //! - per-step coverage: the share of (step, axis) errors within the central intervals
 //!   that hold a Gaussian's 1σ and 2σ probability (68.3 %, 95.4 %) under the
 //!   predictive distribution actually used (Student-t for the marginalised amplitudes,
-//!   `gpdmp::gp::PredictiveShape`);
+//!   `gpdmp_core::gp::PredictiveShape`);
 //! - each experiment on its own, and 95 % intervals from a percentile bootstrap over
 //!   seeds (runs of one seed share a teacher and are not independent of each other's
 //!   errors; seeds are).

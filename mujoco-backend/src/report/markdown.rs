@@ -130,7 +130,7 @@ fn mean_interval(values: &[f64], digits: usize) -> String {
     }
     let m = mean(values);
     let s = (values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
-    let half = gpdmp::gp::student_t_central_quantile(0.95, n - 1) * s / (n as f64).sqrt();
+    let half = gpdmp_core::gp::student_t_central_quantile(0.95, n - 1) * s / (n as f64).sqrt();
     format!("[{:.d$}, {:.d$}]", m - half, m + half, d = digits)
 }
 
