@@ -6,5 +6,5 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 bash packaging/setup.sh
 cargo run --release --locked -p gpdmp-packaging --bin package-fmu
-cargo build --release --locked -p gpdmp-host --bin gpdmp
+cargo build --release --locked -p gpdmp-cli --bin gpdmp
 target/release/gpdmp report "$@"

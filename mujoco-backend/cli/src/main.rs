@@ -3,24 +3,26 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod report;
+
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
-use gpdmp_host::ik::HandKinematics;
-use gpdmp_host::metrics::MovementMetrics;
-use gpdmp_host::path::HandPath;
-use gpdmp_host::pose::Pose;
-use gpdmp_host::rehearsal::rehearse;
-use gpdmp_host::render::{Marker, Polyline, render_png};
-use gpdmp_host::scene::{self, Goal};
-use gpdmp_host::session::{AttemptRecord, Session, SessionConfig, TeachRecord};
-use gpdmp_host::sim::ArmSim;
-use gpdmp_host::teacher::{Teacher, TeacherSettings};
+use gpdmp_sim::ik::HandKinematics;
+use gpdmp_sim::metrics::MovementMetrics;
+use gpdmp_sim::path::HandPath;
+use gpdmp_sim::pose::Pose;
+use gpdmp_sim::rehearsal::rehearse;
+use gpdmp_sim::render::{Marker, Polyline, render_png};
+use gpdmp_sim::scene::{self, Goal};
+use gpdmp_sim::session::{AttemptRecord, Session, SessionConfig, TeachRecord};
+use gpdmp_sim::sim::ArmSim;
+use gpdmp_sim::teacher::{Teacher, TeacherSettings};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector3;
 use rand::SeedableRng;
 use serde::Serialize;
 
-const DEFAULT_FMU: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../target/fmu/GpDmp.fmu");
+const DEFAULT_FMU: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/fmu/GpDmp.fmu");
 
 /// The MuJoCo closed loop of gpdmp: a simulated 7-DoF arm, a simulated human teacher and
 /// the learner GpDmp.fmu (Maeda et al., CoRL 2017), coupled through FMI 2.0 Co-Simulation.
@@ -51,7 +53,7 @@ enum Command {
     /// in the loop, and MuJoCo alone for comparison.
     Bench(BenchArgs),
     /// Run the paper's experiments and the analyses beyond it; write a report folder.
-    Report(gpdmp_host::experiments::cli::ReportArgs),
+    Report(report::ReportArgs),
     /// Run the loop with the arm as an FMU too (MujocoArm.fmu, as an SSP tool runs it): teach
     /// a demonstration through the arm's physics, then execute a goal 3 cm from its end.
     TwoFmus(TwoFmusArgs),
@@ -63,7 +65,7 @@ struct TwoFmusArgs {
     #[arg(long, default_value = DEFAULT_FMU)]
     fmu: PathBuf,
     /// The packaged arm.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../target/fmu/MujocoArm.fmu"))]
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/fmu/MujocoArm.fmu"))]
     arm: PathBuf,
     /// Print the outcome as JSON.
     #[arg(long)]
@@ -179,13 +181,13 @@ fn main() -> Result<()> {
         Command::Render(args) => run_render(args),
         Command::Goals(args) => run_goals(args),
         Command::Bench(args) => run_bench(args),
-        Command::Report(args) => gpdmp_host::experiments::cli::run(&args).map(drop),
+        Command::Report(args) => report::run(&args).map(drop),
         Command::TwoFmus(args) => run_two_fmus(&args),
     }
 }
 
 fn run_two_fmus(args: &TwoFmusArgs) -> Result<()> {
-    let outcome = gpdmp_host::two_fmus::run_scenario(&args.fmu, &args.arm)
+    let outcome = gpdmp_sim::two_fmus::run_scenario(&args.fmu, &args.arm)
         .context("the two-FMU scenario failed")?;
     if args.json {
         println!("{}", serde_json::to_string(&outcome)?);

@@ -6,15 +6,17 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 
-use super::predictions::{PredictionError, library_predictions};
-use super::protocol::{Attempt, ClosedLoop, LoopRequest, Ranking};
-use crate::learner::LearnerOutputs;
-use crate::path::HandPath;
-use crate::pose::Pose;
-use crate::report::calibration;
-use crate::report::data::{BoxObstacle, Contact, Execution, Point3, Prediction, Target};
-use crate::scene::{self, Goal};
-use crate::session::{ExecutionRecord, Session, SessionConfig, SessionError};
+use gpdmp_experiments::predictions::{PredictionError, library_predictions};
+use gpdmp_experiments::protocol::{Attempt, ClosedLoop, LoopRequest, Ranking};
+use gpdmp_experiments::report::calibration;
+use gpdmp_experiments::report::data::{
+    BoxObstacle, Contact, Execution, Point3, Prediction, Target,
+};
+use gpdmp_sim::learner::LearnerOutputs;
+use gpdmp_sim::path::HandPath;
+use gpdmp_sim::pose::Pose;
+use gpdmp_sim::scene::{self, Goal};
+use gpdmp_sim::session::{ExecutionRecord, Session, SessionConfig, SessionError};
 
 #[derive(Debug, thiserror::Error)]
 pub enum MujocoLoopError {

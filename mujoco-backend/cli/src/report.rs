@@ -10,27 +10,27 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
-use super::protocol::{
+use gpdmp_cli::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
+use gpdmp_experiments::protocol::{
     AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
     run_contextual, run_coverage, run_sensitivity,
 };
-use crate::ik::HandKinematics;
-use crate::pose::Pose;
-use crate::rehearsal::rehearse;
-use crate::render::{Polyline, render_png};
-use crate::report::data::{
+use gpdmp_experiments::report::data::{
     CalibrationPair, ContextualResult, CoverageResult, Execution, Point3, Policy, Render,
     ReportData, SeedOutcome, Setting, Target,
 };
-use crate::report::{ReportOptions, coverage_volumes, write_report};
-use crate::scene::{self, Goal};
-use crate::session::SessionConfig;
-use crate::sim::ArmSim;
-use crate::teacher::{Teacher, TeacherSettings};
+use gpdmp_experiments::report::{ReportOptions, coverage_volumes, write_report};
+use gpdmp_sim::ik::HandKinematics;
+use gpdmp_sim::pose::Pose;
+use gpdmp_sim::rehearsal::rehearse;
+use gpdmp_sim::render::{Polyline, render_png};
+use gpdmp_sim::scene::{self, Goal};
+use gpdmp_sim::session::SessionConfig;
+use gpdmp_sim::sim::ArmSim;
+use gpdmp_sim::teacher::{Teacher, TeacherSettings};
 
-const DEFAULT_FMU: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../target/fmu/GpDmp.fmu");
-const DEFAULT_OUT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../reports");
+const DEFAULT_FMU: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/fmu/GpDmp.fmu");
+const DEFAULT_OUT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../reports");
 /// The table scene's goals (models/scenes/table.xml): five taught, the rest tested.
 const TABLE_TRAINING: [&str; 5] = [
     "train_table_1",
@@ -594,7 +594,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     };
     let mut fig5_targets = Vec::new();
     let new_assembly_loop = |request: LoopRequest| context.open("assembly", &request);
-    let on_run = |run: &crate::report::data::AssemblyRun| {
+    let on_run = |run: &gpdmp_experiments::report::data::AssemblyRun| {
         progress.set_message(format!(
             "E1 {} run {}: {} requests",
             run.policy.label(),

@@ -3,19 +3,19 @@
 
 use std::path::{Path, PathBuf};
 
-use gpdmp_host::experiments::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
-use gpdmp_host::experiments::protocol::{
+use gpdmp_cli::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
+use gpdmp_experiments::protocol::{
     AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
     run_contextual, run_coverage,
 };
-use gpdmp_host::report::data::{Policy, Target};
-use gpdmp_host::scene::scene_path;
-use gpdmp_host::session::SessionConfig;
+use gpdmp_experiments::report::data::{Policy, Target};
+use gpdmp_sim::scene::scene_path;
+use gpdmp_sim::session::SessionConfig;
 
 const U_TRIG: f64 = 0.09;
 
 fn fmu() -> PathBuf {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu/GpDmp.fmu");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu/GpDmp.fmu");
     assert!(
         path.exists(),
         "{} is missing: build it with the packaging step first",

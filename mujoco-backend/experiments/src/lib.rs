@@ -1,7 +1,11 @@
-//! The paper's experiments (Sec. 4) and the analyses beyond it, producing the
-//! records of [`crate::report::data`].
+//! gpdmp-experiments: the paper's experiments (Sec. 4) and the analyses beyond it,
+//! behind the [`protocol::ClosedLoop`] seam, and the report written from their records
+//! ([`report::data`]). Nothing here links MuJoCo: the closed loop is whatever implements
+//! `ClosedLoop` (the MuJoCo session in the `gpdmp` command, a synthetic learner in the
+//! tests).
 
-pub mod cli;
-pub mod mujoco_loop;
+#![forbid(unsafe_code)]
+
 pub mod predictions;
 pub mod protocol;
+pub mod report;

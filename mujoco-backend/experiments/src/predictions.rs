@@ -5,7 +5,7 @@
 //! The FMU's interface exposes u (Eq. 5) per candidate but not the per-step mean and
 //! σ that Fig. 4 draws and that the true error needs, so the report rebuilds the GP
 //! with the FMU's own model code from the file the FMU wrote; control still goes
-//! through FMI only. [`super::mujoco_loop`] checks the recomputed u against the FMU's
+//! through FMI only. The MuJoCo loop of the `gpdmp` command (`gpdmp_cli::mujoco_loop`) checks the recomputed u against the FMU's
 //! `candidate_u`.
 
 use std::path::{Path, PathBuf};

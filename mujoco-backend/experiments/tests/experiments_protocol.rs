@@ -3,11 +3,11 @@
 
 mod report_support;
 
-use gpdmp_host::experiments::protocol::{
+use gpdmp_experiments::protocol::{
     AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
     run_contextual, run_coverage, run_sensitivity,
 };
-use gpdmp_host::report::data::{Policy, Target};
+use gpdmp_experiments::report::data::{Policy, Target};
 use report_support::{SyntheticLoop, U_TRIG, assembly_targets};
 
 fn settings(runs: usize) -> AssemblySettings {

@@ -9,14 +9,14 @@ use std::path::Path;
 
 mod report_support;
 
-use gpdmp_host::experiments::protocol::{
+use gpdmp_experiments::protocol::{
     AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
     run_contextual, run_coverage, run_sensitivity,
 };
-use gpdmp_host::report::data::{
+use gpdmp_experiments::report::data::{
     AssemblyRun, BoxObstacle, Point3, Policy, ReportData, Setting, Target,
 };
-use gpdmp_host::report::{ReportOptions, write_report};
+use gpdmp_experiments::report::{ReportOptions, write_report};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use report_support::{SyntheticLoop, U_TRIG, assembly_targets};

@@ -1,4 +1,4 @@
-//! gpdmp-host: drives `GpDmp.fmu` (the arm is controlled only through FMI 2.0
+//! gpdmp-sim: the simulated world that drives `GpDmp.fmu` (the arm is controlled only through FMI 2.0
 //! Co-Simulation) in closed loop with a MuJoCo 7-DoF arm and a simulated human teacher, as in
 //! Sec. 4 of Maeda et al., "Active Incremental Learning of Robot Movement Primitives"
 //! (CoRL 2017).
@@ -22,7 +22,6 @@
 
 pub use gpdmp_arm_sim::{pose, sim};
 
-pub mod experiments;
 pub mod fmu;
 pub mod ik;
 pub mod learner;
@@ -30,7 +29,6 @@ pub mod metrics;
 pub mod path;
 pub mod rehearsal;
 pub mod render;
-pub mod report;
 pub mod scene;
 pub mod session;
 pub mod teacher;

@@ -22,7 +22,7 @@ pub const SCENES: [&str; 3] = ["assembly", "table", "free"];
 pub fn scene_path(scene: &str) -> PathBuf {
     if SCENES.contains(&scene) {
         Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../models/scenes")
+            .join("../../models/scenes")
             .join(format!("{scene}.xml"))
     } else {
         PathBuf::from(scene)

@@ -3,16 +3,16 @@
 
 use std::path::PathBuf;
 
-use gpdmp_host::fmu::FmuError;
-use gpdmp_host::pose::Pose;
-use gpdmp_host::scene::{self, Goal};
-use gpdmp_host::session::{Session, SessionConfig, SessionError};
+use gpdmp_sim::fmu::FmuError;
+use gpdmp_sim::pose::Pose;
+use gpdmp_sim::scene::{self, Goal};
+use gpdmp_sim::session::{Session, SessionConfig, SessionError};
 use nalgebra::Vector3;
 
 fn fmu_path() -> PathBuf {
     let path = PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../target/fmu/GpDmp.fmu"
+        "/../../target/fmu/GpDmp.fmu"
     ));
     assert!(
         path.is_file(),

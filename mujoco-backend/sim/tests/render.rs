@@ -4,10 +4,10 @@ use std::collections::HashMap;
 use std::fs::File;
 use std::path::Path;
 
-use gpdmp_host::render::{Marker, Polyline, RenderError, render_png};
-use gpdmp_host::scene;
-use gpdmp_host::sim::ArmSim;
-use gpdmp_host::teacher::{Teacher, TeacherSettings};
+use gpdmp_sim::render::{Marker, Polyline, RenderError, render_png};
+use gpdmp_sim::scene;
+use gpdmp_sim::sim::ArmSim;
+use gpdmp_sim::teacher::{Teacher, TeacherSettings};
 use mujoco_rs::renderer::png;
 
 fn read_rgb(path: &Path) -> (Vec<u8>, u32, u32) {

@@ -2,12 +2,12 @@
 //! teacher's demonstration of it, played through MuJoCo's servos, ends at the goal without
 //! touching anything; a careless straight reach under the table is caught as contacts.
 
-use gpdmp_host::ik::HandKinematics;
-use gpdmp_host::pose::Pose;
-use gpdmp_host::rehearsal::{Rehearsal, rehearse};
-use gpdmp_host::scene::{self, Goal};
-use gpdmp_host::sim::ArmSim;
-use gpdmp_host::teacher::{Teacher, TeacherError, TeacherSettings};
+use gpdmp_sim::ik::HandKinematics;
+use gpdmp_sim::pose::Pose;
+use gpdmp_sim::rehearsal::{Rehearsal, rehearse};
+use gpdmp_sim::scene::{self, Goal};
+use gpdmp_sim::sim::ArmSim;
+use gpdmp_sim::teacher::{Teacher, TeacherError, TeacherSettings};
 use nalgebra::Vector3;
 use rand::SeedableRng;
 

@@ -6,11 +6,11 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use gpdmp_host::two_fmus::run_scenario;
+use gpdmp_sim::two_fmus::run_scenario;
 use nalgebra::Vector3;
 
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 fn fmu(name: &str) -> PathBuf {

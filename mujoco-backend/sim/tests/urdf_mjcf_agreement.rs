@@ -5,14 +5,14 @@
 use std::path::Path;
 
 use gpdmp::kinematics::Arm;
-use gpdmp_host::ik::HandKinematics;
-use gpdmp_host::scene;
-use gpdmp_host::sim::{ArmSim, JointVector, N_JOINTS};
+use gpdmp_sim::ik::HandKinematics;
+use gpdmp_sim::scene;
+use gpdmp_sim::sim::{ArmSim, JointVector, N_JOINTS};
 use rand::{RngExt, SeedableRng};
 
 #[test]
 fn urdf_and_mjcf_forward_kinematics_agree_on_1000_random_postures() {
-    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm/lwr.urdf");
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/arm/lwr.urdf");
     let arm = Arm::from_urdf_file(&urdf, "tool").expect("the shipped URDF parses");
     assert_eq!(arm.n_joints(), N_JOINTS);
     let sim = ArmSim::load(&scene::scene_path("free")).unwrap();
@@ -45,7 +45,7 @@ fn urdf_and_mjcf_forward_kinematics_agree_on_1000_random_postures() {
 
 #[test]
 fn both_descriptions_have_the_same_joint_limits() {
-    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm/lwr.urdf");
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/arm/lwr.urdf");
     let arm = Arm::from_urdf_file(&urdf, "tool").unwrap();
     let sim = ArmSim::load(&scene::scene_path("free")).unwrap();
     for (i, ((lo, hi), [mlo, mhi])) in arm

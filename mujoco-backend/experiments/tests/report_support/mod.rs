@@ -3,8 +3,8 @@
 //! teacher, producing data of the same shape as the closed-loop experiments.
 #![allow(dead_code)] // each test crate uses a different part
 
-use gpdmp_host::experiments::protocol::{Attempt, ClosedLoop, Ranking};
-use gpdmp_host::report::data::{Contact, Execution, Point3, Policy, Prediction, Target};
+use gpdmp_experiments::protocol::{Attempt, ClosedLoop, Ranking};
+use gpdmp_experiments::report::data::{Contact, Execution, Point3, Policy, Prediction, Target};
 use nalgebra::{DMatrix, DVector};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
