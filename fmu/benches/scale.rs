@@ -9,7 +9,7 @@
 //! executing a movement to a goal. It reports the falling-edge step and the slowest
 //! step of each phase, and how long the save and the re-fit took in the background.
 //!
-//! `cargo bench -p gpdmp --bench scale [-- SIZES...]`. Each size runs in a fresh
+//! `cargo bench -p gpdmp-fmu --bench scale [-- SIZES...]`. Each size runs in a fresh
 //! process, so the peak resident memory (VmHWM) is that size's alone.
 
 use std::path::Path;
@@ -17,12 +17,12 @@ use std::process::Command;
 use std::time::Instant;
 
 use fmi2_cs::model::{Model, Notes};
-use gpdmp::demonstration::Demonstration;
-use gpdmp::gp::GpSettings;
-use gpdmp::learner::Learner;
-use gpdmp::library::Library;
-use gpdmp::limits::MAX_DEMONSTRATIONS;
-use gpdmp::variables::Var;
+use gpdmp_core::demonstration::Demonstration;
+use gpdmp_core::gp::GpSettings;
+use gpdmp_core::library::Library;
+use gpdmp_core::limits::MAX_DEMONSTRATIONS;
+use gpdmp_fmu::learner::Learner;
+use gpdmp_fmu::variables::Var;
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -13,9 +13,9 @@ use std::sync::mpsc::{RecvTimeoutError, channel};
 use std::time::Duration;
 
 use fmi2_cs::model::{Model, Notes};
-use gpdmp::learner::Learner;
-use gpdmp::library::Library;
-use gpdmp::variables::{MAX_CANDIDATES, N_JOINTS, Var};
+use gpdmp_core::library::Library;
+use gpdmp_fmu::learner::Learner;
+use gpdmp_fmu::variables::{MAX_CANDIDATES, N_JOINTS, Var};
 use proptest::prelude::*;
 use serde_json::Value;
 

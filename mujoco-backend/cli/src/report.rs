@@ -1,0 +1,793 @@
+//! `gpdmp report`: runs the paper's experiments and the analyses beyond it in MuJoCo
+//! with the FMU in the loop, and writes a new report folder.
+
+use std::path::{Path, PathBuf};
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use gpdmp_cli::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
+use gpdmp_experiments::protocol::{
+    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
+    run_contextual, run_coverage, run_sensitivity,
+};
+use gpdmp_experiments::report::data::{
+    CalibrationPair, ContextualResult, CoverageResult, Execution, Point3, Policy, Render,
+    ReportData, SeedOutcome, Setting, Target,
+};
+use gpdmp_experiments::report::{ReportOptions, coverage_volumes, write_report};
+use gpdmp_sim::ik::HandKinematics;
+use gpdmp_sim::pose::Pose;
+use gpdmp_sim::rehearsal::rehearse;
+use gpdmp_sim::render::{Polyline, render_png};
+use gpdmp_sim::scene::{self, Goal};
+use gpdmp_sim::session::SessionConfig;
+use gpdmp_sim::sim::ArmSim;
+use gpdmp_sim::teacher::{Teacher, TeacherSettings};
+
+const DEFAULT_FMU: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/fmu/GpDmp.fmu");
+const DEFAULT_OUT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../reports");
+/// The table scene's goals (models/scenes/table.xml): five taught, the rest tested.
+const TABLE_TRAINING: [&str; 5] = [
+    "train_table_1",
+    "train_table_2",
+    "train_table_3",
+    "train_pole_1",
+    "train_pole_2",
+];
+const TABLE_FAR_TEST: &str = "test_far";
+/// E3's 18 new goals are drawn in this box around the arm (m, world frame), which
+/// holds its reachable workspace above the floor; draws the teacher cannot
+/// demonstrate are discarded (see [`demonstrable_goals`]).
+const COVERAGE_BOX: [(f64, f64); 3] = [(0.25, 0.75), (-0.50, 0.50), (0.12, 0.70)];
+/// E3's initial goals lie this far from the hand's start (m), in spread directions,
+/// so that the six demonstrations' hull is of the paper's size (Fig. 8a: 0.036 m³).
+const INITIAL_DISTANCE: (f64, f64) = (0.35, 0.45);
+/// Smallest angle (degrees) between the directions of two initial goals.
+const INITIAL_SPREAD_DEG: f64 = 30.0;
+const RENDER_SIZE: (u32, u32) = (960, 720);
+/// Where the model's settings came from, for the report: the amplitude treatment and
+/// prior and u_trig were chosen in closed loop on E1 seeds 1-10 and E2/E3 seeds 1-6;
+/// the trim threshold from the minimum-jerk profile, not from data.
+pub const TUNING_SEEDS: &str = "amplitude treatment and prior chosen on E1 seeds 1-10 and E2/E3 seeds 1-6; demo.trim_speed = 0.02 from the minimum-jerk speed profile, not fitted";
+
+/// Which parts of the report to run.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Experiment {
+    /// E1, Sec. 4.1: 10 objects, three request policies.
+    Assembly,
+    /// E2, Sec. 4.2: blocks on a table and on a pole.
+    Contextual,
+    /// E3, Sec. 4.3: coverage on demand in a free workspace.
+    Coverage,
+    /// Request counts against u_trig and the hyperparameter treatment.
+    Sensitivity,
+}
+
+/// Run the paper's three experiments (Sec. 4) in MuJoCo with GpDmp.fmu in the loop,
+/// measure what the paper did not (calibration of u, executed movements, sensitivity)
+/// and write a report folder (report.md, figures as SVG and PNG, renders, raw data as
+/// JSON and CSV). Its path is printed at the end. The same seed gives the same report.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ReportArgs {
+    /// Seed of the teacher's variability, the random policy and E3's goals. The
+    /// default keeps the reported seeds (11-20) apart from the seeds on which the
+    /// model's settings were chosen (see [`TUNING_SEEDS`]).
+    #[arg(long, default_value_t = 11)]
+    pub seed: u64,
+    /// E1 runs per policy; run r starts from object r (the paper: 10).
+    #[arg(long, default_value_t = 10)]
+    pub runs: usize,
+    /// Uncertainty threshold u_trig, m (the paper: 0.09).
+    #[arg(long, default_value_t = 0.09)]
+    pub u_trig: f64,
+    /// The parts to run, comma-separated.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "assembly,contextual,coverage,sensitivity"
+    )]
+    pub only: Vec<Experiment>,
+    /// Folder in which the report folder (named by the UTC time) is created.
+    #[arg(long, default_value = DEFAULT_OUT)]
+    pub out: PathBuf,
+    /// The packaged learner.
+    #[arg(long, default_value = DEFAULT_FMU)]
+    pub fmu: PathBuf,
+    /// E1 request budget per run.
+    #[arg(long, default_value_t = 20)]
+    pub max_requests: usize,
+    /// E1 runs per policy that execute every object in MuJoCo at the end.
+    #[arg(long, default_value_t = 1)]
+    pub executed_runs: usize,
+    /// u_trig values of the sensitivity table, m, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "0.06,0.09,0.12")]
+    pub sensitivity_u_trig: Vec<f64>,
+    /// E1 runs (most-uncertain policy) per setting of the sensitivity table.
+    #[arg(long, default_value_t = 3)]
+    pub sensitivity_runs: usize,
+    /// E3: initial demonstrations (the paper: 6).
+    #[arg(long, default_value_t = 6)]
+    pub initial: usize,
+    /// E3: new goals (the paper: 18).
+    #[arg(long, default_value_t = 18)]
+    pub goals: usize,
+    /// Duration of every demonstration and generated movement, s.
+    #[arg(long, default_value_t = 4.0)]
+    pub duration: f64,
+    /// E2 and E3 run at this many seeds, `--seed` and the next ones; the figures show
+    /// `--seed`'s run, every seed enters the calibration and the per-seed tables.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: usize,
+    /// Worker threads for the independent runs (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Skip the MuJoCo renders of the scenes.
+    #[arg(long)]
+    pub no_renders: bool,
+}
+
+/// The model variants compared: the FMU's default (fitted hyperparameters, per-step
+/// amplitudes marginalised: Student-t predictions), the same fit with plug-in
+/// maximum-likelihood amplitudes (the treatment before calibration, `gp.treatment = 1`),
+/// and the fixed initial hyperparameters (docs/design.md §2, `gp.optimize`).
+fn model_variants() -> [ModelVariant; 3] {
+    [
+        ModelVariant {
+            name: "fitted, marginalised amplitudes".into(),
+            parameters: vec![
+                ("gp.optimize".into(), "true".into()),
+                ("gp.treatment".into(), "2".into()),
+            ],
+        },
+        ModelVariant {
+            name: "fitted, plug-in amplitudes".into(),
+            parameters: vec![
+                ("gp.optimize".into(), "true".into()),
+                ("gp.treatment".into(), "1".into()),
+            ],
+        },
+        ModelVariant {
+            name: "fixed hyperparameters".into(),
+            parameters: vec![("gp.optimize".into(), "false".into())],
+        },
+    ]
+}
+
+/// `YYYYmmdd-HHMMSS` in UTC for a time since the Unix epoch (civil calendar from the
+/// day count, after H. Hinnant's `civil_from_days`).
+pub fn utc_stamp(seconds: u64) -> String {
+    let days = (seconds / 86_400) as i64;
+    let time = seconds % 86_400;
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}{month:02}{day:02}-{:02}{:02}{:02}",
+        time / 3600,
+        time % 3600 / 60,
+        time % 60
+    )
+}
+
+fn box_point(rng: &mut ChaCha8Rng, region: &[(f64, f64); 3]) -> Point3 {
+    std::array::from_fn(|axis| rng.random_range(region[axis].0..region[axis].1))
+}
+
+/// Final hand error (m) under which a rehearsed demonstration counts as reaching.
+const REHEARSAL_TOLERANCE_M: f64 = 0.005;
+/// Goals drawn per goal kept, at most, before the box is called unreachable.
+const DRAWS_PER_GOAL: usize = 60;
+/// Rehearsals a goal must pass before it is used.
+const REHEARSALS: usize = 5;
+
+/// Where E3's goals are drawn.
+#[derive(Debug, Clone, Copy)]
+enum GoalRegion {
+    /// Uniformly in a box (world frame).
+    Box([(f64, f64); 3]),
+    /// At a distance in `distance` from the hand's start, in uniformly random
+    /// directions at least `spread_deg` apart.
+    Shell {
+        distance: (f64, f64),
+        spread_deg: f64,
+    },
+}
+
+impl GoalRegion {
+    /// One draw; `None` when no direction far enough from the goals already kept
+    /// turned up in [`DIRECTION_DRAWS`] tries.
+    fn draw(&self, rng: &mut ChaCha8Rng, home: &Point3, kept: &[Target]) -> Option<Point3> {
+        match *self {
+            GoalRegion::Box(region) => Some(box_point(rng, &region)),
+            GoalRegion::Shell {
+                distance,
+                spread_deg,
+            } => {
+                let home = nalgebra::Vector3::from(*home);
+                let spread = spread_deg.to_radians().cos();
+                for _ in 0..DIRECTION_DRAWS {
+                    let v = nalgebra::Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+                    if !(0.1..=1.0).contains(&v.norm()) {
+                        continue;
+                    }
+                    let direction = v.normalize();
+                    let apart = kept.iter().all(|t| {
+                        (nalgebra::Vector3::from(t.position) - home)
+                            .normalize()
+                            .dot(&direction)
+                            < spread
+                    });
+                    if apart {
+                        let r = rng.random_range(distance.0..distance.1);
+                        return Some((home + direction * r).into());
+                    }
+                }
+                None
+            }
+        }
+    }
+}
+
+/// Random directions tried per draw of a spread goal.
+const DIRECTION_DRAWS: usize = 1000;
+
+/// `count` goals drawn in `region` of the free scene that the teacher can
+/// demonstrate: each is rehearsed through MuJoCo first (as a person would only point
+/// at places they can guide the arm to); unreachable draws are discarded.
+fn demonstrable_goals(
+    prefix: &str,
+    count: usize,
+    region: GoalRegion,
+    rng: &mut ChaCha8Rng,
+    teacher_settings: TeacherSettings,
+    period: f64,
+) -> Result<Vec<Target>> {
+    let mut sim = ArmSim::load(&scene::scene_path("free")).context("loading the free scene")?;
+    let teacher = Teacher::new(scene::obstacles(&sim), teacher_settings);
+    let start = sim.layout().start_posture(sim.model());
+    let mut kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
+    sim.reset();
+    let hand = sim.hand_pose();
+    let (orientation, home) = (hand.orientation, hand.position.into());
+    let mut goals = Vec::new();
+    for _ in 0..count * DRAWS_PER_GOAL {
+        if goals.len() == count {
+            return Ok(goals);
+        }
+        let Some(position) = region.draw(rng, &home, &goals) else {
+            break;
+        };
+        let goal = Goal {
+            name: format!("{prefix} {}", goals.len() + 1),
+            pose: Pose::new(nalgebra::Vector3::from(position), orientation),
+        };
+        // Several rehearsals, each with its own random variation: a goal at the edge of
+        // reach that only some variations get to would fail the real demonstration.
+        let reached = (0..REHEARSALS).all(|_| {
+            rehearse(&mut sim, &teacher, &mut kinematics, &goal, period, 0.3, rng)
+                .is_ok_and(|r| r.metrics.final_position_error < REHEARSAL_TOLERANCE_M)
+        });
+        if reached {
+            goals.push(Target {
+                name: goal.name,
+                position,
+            });
+        }
+    }
+    if goals.len() == count {
+        return Ok(goals);
+    }
+    bail!(
+        "only {} of {count} {prefix} goals in {region:?} could be demonstrated",
+        goals.len()
+    )
+}
+
+fn bar(len: u64) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] [{bar:30}] {pos}/{len} {msg}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+struct Runner<'a> {
+    args: &'a ReportArgs,
+    work: PathBuf,
+    session: SessionConfig,
+}
+
+impl Runner<'_> {
+    /// Opens `scene` with `seed` and the report's u_trig for `experiment`'s run 0.
+    fn open_with(
+        &self,
+        scene: &str,
+        experiment: &str,
+        seed: u64,
+        policy: Policy,
+        model: &ModelVariant,
+    ) -> Result<MujocoLoop, ExperimentError> {
+        self.open(
+            scene,
+            &LoopRequest {
+                experiment,
+                run: 0,
+                policy,
+                seed,
+                u_trig: self.args.u_trig,
+                model,
+            },
+        )
+    }
+
+    fn open(&self, scene: &str, request: &LoopRequest) -> Result<MujocoLoop, ExperimentError> {
+        MujocoLoop::new(
+            &scene::scene_path(scene),
+            &self.args.fmu,
+            &self.work,
+            request,
+            &self.session,
+        )
+        .map_err(|e| ExperimentError::Loop {
+            during: format!("opening the {scene} scene"),
+            source: Box::new(e),
+        })
+    }
+}
+
+/// Renders `closed_loop`'s scene with demonstrations (red) and executed paths (blue)
+/// into `dir/file`; returns the report's entry for it.
+fn render(
+    closed_loop: &mut MujocoLoop,
+    demonstrations: &[Vec<Point3>],
+    executions: &[Execution],
+    dir: &Path,
+    file: &str,
+    caption: String,
+) -> Result<Render> {
+    let polyline = |path: &Vec<Point3>, rgba: [f32; 4]| Polyline {
+        points: path.iter().map(|p| nalgebra::Vector3::from(*p)).collect(),
+        rgba,
+        radius: 0.004,
+    };
+    let paths: Vec<Polyline> = demonstrations
+        .iter()
+        .map(|p| polyline(p, [0.85, 0.15, 0.15, 1.0]))
+        .chain(
+            executions
+                .iter()
+                .map(|e| polyline(&e.executed, [0.15, 0.35, 0.85, 1.0])),
+        )
+        .collect();
+    let out = dir.join(file);
+    render_png(
+        closed_loop.session_mut().sim_mut(),
+        None,
+        &paths,
+        &[],
+        RENDER_SIZE,
+        &out,
+    )
+    .with_context(|| format!("rendering {}", out.display()))?;
+    Ok(Render {
+        caption,
+        file: PathBuf::from(file),
+    })
+}
+
+/// E2 at one seed: the five training blocks taught, every test block attempted.
+fn contextual_for_seed(
+    context: &Runner,
+    seed: u64,
+    model: &ModelVariant,
+) -> Result<(ContextualResult, Vec<CalibrationPair>)> {
+    let mut closed_loop = context.open_with("table", "E2", seed, Policy::MostUncertain, model)?;
+    let goals = scene_targets(closed_loop.session());
+    let (training, tests): (Vec<Target>, Vec<Target>) = goals
+        .into_iter()
+        .partition(|t| TABLE_TRAINING.contains(&t.name.as_str()));
+    let far_test = tests.iter().position(|t| t.name == TABLE_FAR_TEST);
+    let obstacles = scene_obstacles(closed_loop.session());
+    Ok(run_contextual(
+        &mut closed_loop,
+        &training,
+        &tests,
+        far_test,
+        obstacles,
+        context.args.u_trig,
+        PairSource {
+            experiment: "E2",
+            model: &model.name,
+            seed,
+            run: 0,
+        },
+    )?)
+}
+
+/// E3 at one seed: its own initial and new goals, each rehearsed to be demonstrable.
+fn coverage_for_seed(
+    context: &Runner,
+    seed: u64,
+    model: &ModelVariant,
+) -> Result<(CoverageResult, Vec<CalibrationPair>)> {
+    let args = context.args;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let initial = demonstrable_goals(
+        "initial",
+        args.initial,
+        GoalRegion::Shell {
+            distance: INITIAL_DISTANCE,
+            spread_deg: INITIAL_SPREAD_DEG,
+        },
+        &mut rng,
+        context.session.teacher,
+        context.session.control_period,
+    )?;
+    let goals = demonstrable_goals(
+        "goal",
+        args.goals,
+        GoalRegion::Box(COVERAGE_BOX),
+        &mut rng,
+        context.session.teacher,
+        context.session.control_period,
+    )?;
+    let mut closed_loop = context.open_with("free", "E3", seed, Policy::MostUncertain, model)?;
+    Ok(run_coverage(
+        &mut closed_loop,
+        &initial,
+        &goals,
+        args.u_trig,
+        PairSource {
+            experiment: "E3",
+            model: &model.name,
+            seed,
+            run: 0,
+        },
+    )?)
+}
+
+fn contextual_outcome(seed: u64, contextual: &ContextualResult) -> SeedOutcome {
+    let flagged: Vec<String> = contextual
+        .tests
+        .iter()
+        .zip(&contextual.predictions)
+        .filter(|(_, p)| p.uncertainty >= contextual.u_trig)
+        .map(|(t, _)| t.name.clone())
+        .collect();
+    SeedOutcome {
+        experiment: "E2".into(),
+        seed,
+        executed: contextual.executions.len(),
+        requested: flagged.len(),
+        flagged,
+        volumes: None,
+    }
+}
+
+fn coverage_outcome(seed: u64, coverage: &CoverageResult) -> Result<SeedOutcome> {
+    Ok(SeedOutcome {
+        experiment: "E3".into(),
+        seed,
+        executed: coverage.generalised().count(),
+        requested: coverage.added().count(),
+        flagged: Vec::new(),
+        volumes: Some(
+            coverage_volumes(coverage)
+                .with_context(|| format!("E3 hull volumes at seed {seed}"))?,
+        ),
+    })
+}
+
+/// Runs everything `args` asks for and writes the report; returns its folder.
+pub fn run(args: &ReportArgs) -> Result<PathBuf> {
+    if !args.fmu.exists() {
+        bail!(
+            "{} does not exist: build it first (cargo run -p gpdmp-packaging --bin package-fmu)",
+            args.fmu.display()
+        );
+    }
+    if !(args.u_trig.is_finite() && args.u_trig > 0.0) {
+        bail!("--u-trig must be positive, got {}", args.u_trig);
+    }
+    if args.seeds == 0 {
+        bail!("--seeds must be at least 1");
+    }
+    // The global pool can be built once per process; a second report in the same
+    // process keeps the first one's thread count.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build_global();
+    let began = Instant::now();
+    let now = SystemTime::now().duration_since(UNIX_EPOCH)?.as_secs();
+    let dir = args.out.join(utc_stamp(now));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let dir = dir.canonicalize().unwrap_or(dir);
+    let work = dir.join("libraries");
+    std::fs::create_dir_all(&work)?;
+    let context = Runner {
+        args,
+        work,
+        session: SessionConfig {
+            seed: args.seed,
+            teacher: TeacherSettings {
+                duration: args.duration,
+                ..TeacherSettings::default()
+            },
+            parameters: vec![("duration".into(), args.duration.to_string())],
+            ..SessionConfig::default()
+        },
+    };
+    let wants = |e: Experiment| args.only.contains(&e);
+    let variants = model_variants();
+    let fitted = variants[0].clone();
+    let runs_total = if wants(Experiment::Assembly) {
+        Policy::ALL.len() * args.runs
+    } else {
+        0
+    } + if wants(Experiment::Sensitivity) {
+        variants.len() * args.sensitivity_u_trig.len() * args.sensitivity_runs
+    } else {
+        0
+    } + args.seeds
+        * (usize::from(wants(Experiment::Contextual)) + usize::from(wants(Experiment::Coverage)));
+    let progress = bar(runs_total as u64);
+    let mut data = ReportData {
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        seed: args.seed,
+        u_trig: args.u_trig,
+        settings: vec![
+            Setting {
+                name: "FMU".into(),
+                value: args.fmu.display().to_string(),
+            },
+            Setting {
+                name: "E1 runs per policy".into(),
+                value: args.runs.to_string(),
+            },
+            Setting {
+                name: "where the settings come from".into(),
+                value: TUNING_SEEDS.into(),
+            },
+            Setting {
+                name: "E2 and E3 seeds".into(),
+                value: format!("{}-{}", args.seed, args.seed + args.seeds as u64 - 1),
+            },
+            Setting {
+                name: "E1 request budget".into(),
+                value: args.max_requests.to_string(),
+            },
+            Setting {
+                name: "movement duration (s)".into(),
+                value: args.duration.to_string(),
+            },
+            Setting {
+                name: "control period (s)".into(),
+                value: context.session.control_period.to_string(),
+            },
+            Setting {
+                name: "hyperparameters (main runs)".into(),
+                value: fitted.name.clone(),
+            },
+        ],
+        elapsed_s: 0.0,
+        assembly: None,
+        contextual: None,
+        coverage: None,
+        calibration: Vec::new(),
+        seed_outcomes: Vec::new(),
+        sensitivity: Vec::new(),
+        renders: Vec::new(),
+    };
+    let mut fig5_targets = Vec::new();
+    let new_assembly_loop = |request: LoopRequest| context.open("assembly", &request);
+    let on_run = |run: &gpdmp_experiments::report::data::AssemblyRun| {
+        progress.set_message(format!(
+            "E1 {} run {}: {} requests",
+            run.policy.label(),
+            run.run,
+            run.requests()
+        ));
+        progress.inc(1);
+    };
+
+    if wants(Experiment::Assembly) || wants(Experiment::Sensitivity) {
+        // The scene's goals are the candidates; a probe session reads them.
+        let probe = context.open_with(
+            "assembly",
+            "probe",
+            args.seed,
+            Policy::MostUncertain,
+            &fitted,
+        )?;
+        let targets = scene_targets(probe.session());
+        drop(probe);
+        fig5_targets = targets
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| t.name.starts_with("screw_"))
+            .map(|(i, _)| i)
+            .collect();
+        let settings = AssemblySettings {
+            experiment: "E1".into(),
+            u_trig: args.u_trig,
+            policies: Policy::ALL.to_vec(),
+            runs: args.runs,
+            max_requests: args.max_requests,
+            runs_with_predictions: 1,
+            runs_executed: args.executed_runs,
+        };
+        if wants(Experiment::Assembly) {
+            let (assembly, pairs) = run_assembly(
+                &new_assembly_loop,
+                &targets,
+                &settings,
+                &fitted,
+                args.seed,
+                &on_run,
+            )?;
+            data.calibration.extend(pairs);
+            if !args.no_renders
+                && let Some(run) = assembly.runs.iter().find(|r| !r.executions.is_empty())
+            {
+                let mut closed_loop =
+                    context.open_with("assembly", "render", args.seed, run.policy, &fitted)?;
+                data.renders.push(render(
+                    &mut closed_loop,
+                    &run.demonstrations,
+                    &run.executions,
+                    &dir,
+                    "render_assembly.png",
+                    format!(
+                        "Assembly scene: the demonstrations of {} run {} (red) and the executed primitives (blue)",
+                        run.policy.label(),
+                        run.run
+                    ),
+                )?);
+            }
+            data.assembly = Some(assembly);
+        }
+        if wants(Experiment::Sensitivity) {
+            let (rows, pairs) = run_sensitivity(
+                &new_assembly_loop,
+                &targets,
+                &AssemblySettings {
+                    experiment: "sensitivity".into(),
+                    runs: args.sensitivity_runs,
+                    ..settings
+                },
+                &variants,
+                &args.sensitivity_u_trig,
+                args.seed,
+                args.u_trig,
+                &on_run,
+            )?;
+            data.sensitivity = rows;
+            // The default variant's pairs are already in from E1 when it ran.
+            data.calibration.extend(
+                pairs
+                    .into_iter()
+                    .filter(|p| p.model != fitted.name || !wants(Experiment::Assembly)),
+            );
+        }
+    }
+
+    let seeds: Vec<u64> = (0..args.seeds as u64).map(|k| args.seed + k).collect();
+    if wants(Experiment::Contextual) {
+        progress.set_message("E2 contextual (table scene)");
+        let results = seeds
+            .par_iter()
+            .map(|&seed| {
+                let result = contextual_for_seed(&context, seed, &fitted);
+                progress.inc(1);
+                result
+            })
+            .collect::<Result<Vec<_>>>()?;
+        for (seed, (contextual, pairs)) in seeds.iter().zip(results) {
+            data.calibration.extend(pairs);
+            data.seed_outcomes
+                .push(contextual_outcome(*seed, &contextual));
+            if data.contextual.is_none() {
+                if !args.no_renders {
+                    let mut closed_loop = context.open_with(
+                        "table",
+                        "render",
+                        *seed,
+                        Policy::MostUncertain,
+                        &fitted,
+                    )?;
+                    data.renders.push(render(
+                        &mut closed_loop,
+                        &contextual.demonstrations,
+                        &contextual.executions,
+                        &dir,
+                        "render_table.png",
+                        "Table scene: demonstrations (red) and executed generalisations (blue)"
+                            .into(),
+                    )?);
+                }
+                data.contextual = Some(contextual);
+            }
+        }
+    }
+
+    if wants(Experiment::Coverage) {
+        progress.set_message("E3 coverage (free workspace)");
+        let results = seeds
+            .par_iter()
+            .map(|&seed| {
+                let result = coverage_for_seed(&context, seed, &fitted);
+                progress.inc(1);
+                result
+            })
+            .collect::<Result<Vec<_>>>()?;
+        for (seed, (coverage, pairs)) in seeds.iter().zip(results) {
+            data.calibration.extend(pairs);
+            data.seed_outcomes.push(coverage_outcome(*seed, &coverage)?);
+            if data.coverage.is_none() {
+                if !args.no_renders {
+                    let taught: Vec<Vec<Point3>> = coverage
+                        .initial
+                        .iter()
+                        .cloned()
+                        .chain(coverage.added().map(|g| g.path.clone()))
+                        .collect();
+                    let mut closed_loop = context.open_with(
+                        "free",
+                        "render",
+                        *seed,
+                        Policy::MostUncertain,
+                        &fitted,
+                    )?;
+                    data.renders.push(render(
+                        &mut closed_loop,
+                        &taught,
+                        &coverage.executions,
+                        &dir,
+                        "render_free.png",
+                        "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
+                    )?);
+                }
+                data.coverage = Some(coverage);
+            }
+        }
+    }
+    progress.finish_with_message("experiments done, writing the report");
+
+    data.elapsed_s = began.elapsed().as_secs_f64();
+    let options = ReportOptions {
+        fig4_run: Some((Policy::MostUncertain, 0)),
+        fig5_targets,
+        calibration_bins: 8,
+    };
+    write_report(&dir, &data, &options).context("writing the report")?;
+    println!("report written to {}", dir.display());
+    Ok(dir)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_stamps_follow_the_civil_calendar() {
+        assert_eq!(utc_stamp(0), "19700101-000000");
+        // 2000-02-29 12:34:56 UTC, a leap day.
+        assert_eq!(utc_stamp(951_827_696), "20000229-123456");
+        // 2026-12-14 04:24:00 UTC.
+        assert_eq!(utc_stamp(1_797_222_240), "20261214-042400");
+    }
+}

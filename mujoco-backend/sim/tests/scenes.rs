@@ -1,0 +1,133 @@
+//! The shipped scenes: every goal is reachable by the arm with its orientation, and the
+//! teacher's demonstration of it, played through MuJoCo's servos, ends at the goal without
+//! touching anything; a careless straight reach under the table is caught as contacts.
+
+use gpdmp_sim::ik::HandKinematics;
+use gpdmp_sim::pose::Pose;
+use gpdmp_sim::rehearsal::{Rehearsal, rehearse};
+use gpdmp_sim::scene::{self, Goal};
+use gpdmp_sim::sim::ArmSim;
+use gpdmp_sim::teacher::{Teacher, TeacherError, TeacherSettings};
+use nalgebra::Vector3;
+use rand::SeedableRng;
+
+fn setup(name: &str) -> (ArmSim, HandKinematics) {
+    let sim = ArmSim::load(&scene::scene_path(name)).expect("scene loads");
+    let start = sim.layout().start_posture(sim.model());
+    let kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
+    (sim, kinematics)
+}
+
+/// The teacher's demonstration of `goal` from the scene's start, at the session's 100 Hz
+/// control rate, held 0.3 s at the end.
+fn rehearse_at_100_hz(
+    sim: &mut ArmSim,
+    teacher: &Teacher,
+    kinematics: &mut HandKinematics,
+    goal: &Goal,
+    rng: &mut impl rand::Rng,
+) -> Result<Rehearsal, TeacherError> {
+    rehearse(sim, teacher, kinematics, goal, 0.01, 0.3, rng)
+}
+
+#[test]
+fn scenes_have_their_goals_and_a_camera() {
+    let expected = [("assembly", 10), ("table", 9), ("free", 0)];
+    for (name, n) in expected {
+        let (sim, _) = setup(name);
+        assert_eq!(scene::goals(&sim).len(), n, "{name}");
+        assert!(
+            sim.model()
+                .name_to_id(
+                    mujoco_rs::prelude::MjtObjBase::mjOBJ_CAMERA,
+                    scene::OVERVIEW_CAMERA
+                )
+                .is_some(),
+            "{name} has no overview camera"
+        );
+    }
+    let (sim, _) = setup("table");
+    let names: Vec<String> = scene::goals(&sim).into_iter().map(|g| g.name).collect();
+    assert_eq!(names.iter().filter(|n| n.starts_with("train_")).count(), 5);
+    assert!(names.iter().any(|n| n == "test_far"));
+}
+
+#[test]
+fn every_goal_is_demonstrated_to_within_a_millimetre_without_contact() {
+    for name in ["assembly", "table"] {
+        let (mut sim, mut kinematics) = setup(name);
+        let teacher = Teacher::new(scene::obstacles(&sim), TeacherSettings::default());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for goal in scene::goals(&sim) {
+            let r = rehearse_at_100_hz(&mut sim, &teacher, &mut kinematics, &goal, &mut rng)
+                .unwrap_or_else(|e| panic!("{name}/{}: {e}", goal.name));
+            assert!(
+                r.metrics.final_position_error < 1e-3,
+                "{name}/{}: {} m",
+                goal.name,
+                r.metrics.final_position_error
+            );
+            assert!(
+                r.metrics.final_orientation_error < 0.01,
+                "{name}/{}",
+                goal.name
+            );
+            assert!(
+                r.metrics.contacts.is_empty(),
+                "{name}/{}: {:?}",
+                goal.name,
+                r.metrics.contacts
+            );
+        }
+    }
+}
+
+/// The teacher's variability must not make a goal near the workspace's edge undemonstrable:
+/// whatever the seed, the low pole block is demonstrated to the goal.
+#[test]
+fn the_low_pole_block_is_demonstrated_whatever_the_teachers_variability() {
+    let (mut sim, mut kinematics) = setup("table");
+    let teacher = Teacher::new(scene::obstacles(&sim), TeacherSettings::default());
+    let goal = scene::goal(&scene::goals(&sim), "train_pole_1")
+        .expect("the table scene has train_pole_1")
+        .clone();
+    for seed in 0..16 {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let r = rehearse_at_100_hz(&mut sim, &teacher, &mut kinematics, &goal, &mut rng)
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        assert!(
+            r.metrics.final_position_error < 1e-3,
+            "seed {seed}: {} m",
+            r.metrics.final_position_error
+        );
+    }
+}
+
+/// A goal under the table top, reached pointing down: the straight way in from behind the
+/// table goes through the table's back edge.
+fn goal_under_the_table(start: &Pose) -> Goal {
+    Goal {
+        name: "under_table".into(),
+        pose: Pose::new(Vector3::new(0.66, 0.0, 0.20), start.orientation),
+    }
+}
+
+#[test]
+fn a_straight_reach_under_the_table_is_reported_as_contacts_with_the_table() {
+    let (mut sim, mut kinematics) = setup("table");
+    let careless = Teacher::new(Vec::new(), TeacherSettings::default());
+    let goal = goal_under_the_table(&sim.hand_pose());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let r = rehearse_at_100_hz(&mut sim, &careless, &mut kinematics, &goal, &mut rng).unwrap();
+    assert!(!r.metrics.contacts.is_empty(), "no contact reported");
+    let table = r
+        .metrics
+        .contacts
+        .iter()
+        .find(|c| c.obstacle.starts_with("table"))
+        .unwrap_or_else(|| panic!("no contact with the table: {:?}", r.metrics.contacts));
+    assert!(table.max_force > 1.0, "{table:?}");
+    assert!(table.arm_body.starts_with("link_") || table.arm_body == "tool");
+    assert!(table.first_time > 0.0 && table.last_time >= table.first_time);
+    assert!(table.steps >= 1);
+}
