@@ -697,7 +697,7 @@ impl Learner {
                 )),
             }
         } else if session.refit.is_none() {
-            let demos = session.gp.demonstrations().to_vec();
+            let demos = session.gp.shared_demonstrations();
             session.refit = Some(Arc::new(BackgroundRefit::start(demos, settings)));
         }
     }

@@ -68,8 +68,8 @@ pub struct BackgroundRefit {
 }
 
 impl BackgroundRefit {
-    /// Starts re-fitting on a copy of `demos`.
-    pub fn start(demos: Vec<Demonstration>, settings: GpSettings) -> BackgroundRefit {
+    /// Starts re-fitting on `demos` (shared with the GP in use, not copied).
+    pub fn start(demos: Arc<Vec<Demonstration>>, settings: GpSettings) -> BackgroundRefit {
         let shared = Arc::new(Shared::default());
         let covers = demos.len();
         let worker = Arc::clone(&shared);
@@ -97,8 +97,13 @@ impl BackgroundRefit {
         self.covers
     }
 
-    /// The result, once; `None` while the worker runs.
+    /// The result, once, after the worker thread has ended (so dropping the job at
+    /// the swap-in never waits for a thread that still has to be scheduled); `None`
+    /// before.
     pub fn try_take(&self) -> Option<Outcome> {
+        if !self.thread.as_ref().is_none_or(JoinHandle::is_finished) {
+            return None;
+        }
         self.shared
             .outcome
             .lock()
@@ -106,16 +111,18 @@ impl BackgroundRefit {
             .take()
     }
 
-    /// Waits for the worker and returns the kernel it fitted (the result stays for
-    /// [`BackgroundRefit::try_take`]); `None` if the re-fit failed or was taken.
+    /// Waits for the worker thread to end and returns the kernel it fitted (the
+    /// result stays for [`BackgroundRefit::try_take`]); `None` if the re-fit failed or
+    /// was taken.
     pub fn wait_for_kernel(&self) -> Option<UnitKernel> {
         let mut outcome = self
             .shared
             .outcome
             .lock()
             .unwrap_or_else(PoisonError::into_inner);
-        // With a timeout: a worker that died without a result must not hang the caller.
-        while outcome.is_none() && !self.thread.as_ref().is_none_or(JoinHandle::is_finished) {
+        // Polled: the thread's end is not signalled, and a worker that died without a
+        // result must not hang the caller either.
+        while !self.thread.as_ref().is_none_or(JoinHandle::is_finished) {
             outcome = self
                 .shared
                 .ready
@@ -162,7 +169,7 @@ mod tests {
     fn the_background_result_equals_a_fit_on_the_step_thread() {
         let demos = demos(8);
         let settings = GpSettings::default();
-        let job = BackgroundRefit::start(demos.clone(), settings);
+        let job = BackgroundRefit::start(Arc::new(demos.clone()), settings);
         let expected = TrajectoryGp::fit(&demos, settings).unwrap();
         assert_eq!(job.wait_for_kernel(), Some(expected.kernel()));
         let gp = job.try_take().unwrap().unwrap();
@@ -174,7 +181,7 @@ mod tests {
 
     #[test]
     fn a_failed_refit_is_reported() {
-        let job = BackgroundRefit::start(Vec::new(), GpSettings::default());
+        let job = BackgroundRefit::start(Arc::default(), GpSettings::default());
         job.wait_for_kernel();
         assert!(matches!(
             job.try_take(),

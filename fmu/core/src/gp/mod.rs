@@ -84,6 +84,7 @@ use faer::{Accum, Mat, Par, Side};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::LN_10;
+use std::sync::Arc;
 use thiserror::Error;
 
 use crate::demonstration::Demonstration;
@@ -328,7 +329,8 @@ pub struct TrajectoryGp {
     settings: GpSettings,
     n_samples: usize,
     kernel: UnitKernel,
-    demos: Vec<Demonstration>,
+    /// Shared with a running re-fit, which needs them without a copy in the step.
+    demos: Arc<Vec<Demonstration>>,
     contexts: Vec<Vector3<f64>>,
     /// Constant prior mean: the mean start position (decision 3).
     prior_mean: Vector3<f64>,
@@ -413,7 +415,7 @@ impl TrajectoryGp {
                 n_samples,
                 kernel,
                 prior_mean: mean_start(&demos),
-                demos,
+                demos: Arc::new(demos),
                 contexts,
                 chol: Mat::zeros(0, 0),
                 whitened_targets: Mat::zeros(0, 0),
@@ -436,7 +438,7 @@ impl TrajectoryGp {
             n_samples,
             kernel,
             prior_mean: mean_start(&demos),
-            demos,
+            demos: Arc::new(demos),
             contexts,
             chol,
             whitened_targets,
@@ -472,7 +474,7 @@ impl TrajectoryGp {
             sparse
                 .add(&self.kernel, &x, &row)
                 .map_err(|_| GpError::NotPositiveDefinite { index: d })?;
-            self.demos.push(demo.clone());
+            Arc::make_mut(&mut self.demos).push(demo.clone());
             self.contexts.push(x);
             self.prior_mean = mean_start(&self.demos);
             self.update_amplitudes();
@@ -522,7 +524,7 @@ impl TrajectoryGp {
         self.whitened_targets
             .resize_with(d + 1, m, |_, col| new_row[col]);
         self.whitened_ones.resize_with(d + 1, 1, |_, _| new_one);
-        self.demos.push(demo.clone());
+        Arc::make_mut(&mut self.demos).push(demo.clone());
         self.contexts.push(x);
         self.prior_mean = mean_start(&self.demos);
         self.update_amplitudes();
@@ -542,7 +544,7 @@ impl TrajectoryGp {
             self.n_samples,
             self.settings,
             kernel,
-            std::mem::take(&mut self.demos),
+            Arc::unwrap_or_clone(std::mem::take(&mut self.demos)),
         )?;
         Ok(())
     }
@@ -727,6 +729,12 @@ impl TrajectoryGp {
     /// The demonstrations, in the order they were added.
     pub fn demonstrations(&self) -> &[Demonstration] {
         &self.demos
+    }
+
+    /// The demonstrations without copying them (for a worker thread); the next
+    /// [`TrajectoryGp::add`] copies them while the worker still holds them.
+    pub fn shared_demonstrations(&self) -> Arc<Vec<Demonstration>> {
+        Arc::clone(&self.demos)
     }
 
     /// The settings the GP was built with.
