@@ -6,10 +6,12 @@
 //! evaluation, runs on the step thread only while it is cheap (D ≤
 //! [`INLINE_REFIT_MAX_DEMOS`], a few milliseconds), so small libraries behave exactly
 //! as if every step re-fitted. Above that a worker thread fits and rebuilds the GPs
-//! from a copy of the demonstrations; the learner swaps the result in at the first
-//! step after it is ready, adding the demonstrations taught meanwhile with the
-//! O(D²) append, and serialising a state waits for it, so a saved state does not
-//! depend on when the worker finished.
+//! from the demonstrations, shared with the GP in use rather than copied in the step;
+//! the learner swaps the result in at the first step after the worker thread ended,
+//! adding the demonstrations taught meanwhile with the append, and serialising a
+//! state waits for it, so a saved state does not depend on when the worker finished.
+//! The rebuild also makes an exact GP that grew past
+//! [`crate::sparse::EXACT_MAX_DEMOS`] sparse.
 //!
 //! The four shared hyperparameters are fitted on at most [`MAX_FIT_DEMOS`]
 //! demonstrations, evenly spaced in teaching order: with a thousand the data pin four
