@@ -9,3 +9,4 @@
 pub mod predictions;
 pub mod protocol;
 pub mod report;
+pub mod stats;

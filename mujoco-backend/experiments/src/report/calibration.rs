@@ -15,6 +15,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::data::{CalibrationPair, Point3};
+use crate::stats::quantile;
 
 /// E[error] / u for errors drawn from the predicted Gaussians: √(2/π).
 pub const CALIBRATED_RATIO: f64 = 0.797_884_560_802_865_4;
@@ -298,16 +299,6 @@ pub fn summarise(
         ratio_p90: quantile(&ratios, 0.9),
         bins,
     })
-}
-
-/// The q-quantile of sorted, non-empty `values`, interpolating linearly between
-/// order statistics (the common "type 7" definition).
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    let position = q * (sorted.len() - 1) as f64;
-    let below = position.floor() as usize;
-    let above = position.ceil() as usize;
-    let w = position - below as f64;
-    sorted[below] * (1.0 - w) + sorted[above] * w
 }
 
 #[cfg(test)]

@@ -17,6 +17,7 @@ use super::data::{
     AssemblyResult, AssemblyRun, BoxObstacle, CalibrationPair, ContextualResult, CoverageResult,
     CoverageVolumes, Point3, Policy, Prediction, Target,
 };
+use crate::stats;
 
 const FONT: &str = "sans-serif";
 const CONFIDENT: RGBColor = RGBColor(31, 90, 200);
@@ -587,12 +588,9 @@ impl Figure for TargetUncertaintyFigure<'_> {
     }
 }
 
-/// Mean and standard deviation (population) of `values`.
+/// Mean and population standard deviation of `values`.
 fn mean_std(values: &[f64]) -> (f64, f64) {
-    let n = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / n;
-    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
-    (mean, var.sqrt())
+    (stats::mean(values), stats::std_dev(values))
 }
 
 /// Fig. 6: per object, mean ± std of u over the runs of one policy after each request.

@@ -13,24 +13,10 @@
 //!   seeds (runs of one seed share a teacher and are not independent of each other's
 //!   errors; seeds are).
 
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::data::CalibrationPair;
-
-/// Bootstrap resamples per interval.
-const BOOTSTRAP_SAMPLES: usize = 2000;
-/// Seed of the bootstrap's generator: the report is reproducible.
-const BOOTSTRAP_SEED: u64 = 0x5eed;
-
-/// A statistic with its 95 % bootstrap interval over seeds.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Interval {
-    pub estimate: f64,
-    pub low: f64,
-    pub high: f64,
-}
+use crate::stats::{Interval, bootstrap, quantile};
 
 /// The headline calibration of one experiment and model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -144,43 +130,6 @@ fn headline(
     })
 }
 
-/// The statistic on all pairs, and its 2.5 % and 97.5 % percentiles over
-/// [`BOOTSTRAP_SAMPLES`] resamples of the seeds with replacement. With one seed
-/// the interval is the estimate itself: there is nothing to resample.
-fn bootstrap(
-    clusters: &[Vec<&CalibrationPair>],
-    statistic: impl Fn(&[&CalibrationPair]) -> f64,
-) -> Interval {
-    let all: Vec<&CalibrationPair> = clusters.iter().flatten().copied().collect();
-    let estimate = statistic(&all);
-    if clusters.len() < 2 {
-        return Interval {
-            estimate,
-            low: estimate,
-            high: estimate,
-        };
-    }
-    let mut rng = ChaCha8Rng::seed_from_u64(BOOTSTRAP_SEED);
-    let mut values: Vec<f64> = (0..BOOTSTRAP_SAMPLES)
-        .map(|_| {
-            let sample: Vec<&CalibrationPair> = (0..clusters.len())
-                .flat_map(|_| {
-                    clusters[rng.random_range(0..clusters.len())]
-                        .iter()
-                        .copied()
-                })
-                .collect();
-            statistic(&sample)
-        })
-        .collect();
-    values.sort_by(f64::total_cmp);
-    Interval {
-        estimate,
-        low: quantile(&values, 0.025),
-        high: quantile(&values, 0.975),
-    }
-}
-
 fn quantile_of(
     pairs: &[&CalibrationPair],
     value: impl Fn(&&CalibrationPair) -> f64,
@@ -199,14 +148,6 @@ fn coverage(pairs: &[&CalibrationPair], hits: fn(&CalibrationPair) -> usize) -> 
         return f64::NAN;
     }
     hits as f64 / total as f64
-}
-
-/// Type-7 quantile of sorted, non-empty values.
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    let position = q * (sorted.len() - 1) as f64;
-    let (below, above) = (position.floor() as usize, position.ceil() as usize);
-    let w = position - below as f64;
-    sorted[below] * (1.0 - w) + sorted[above] * w
 }
 
 /// How a coverage compares with its calibrated value, within `tolerance` (the

@@ -8,8 +8,9 @@ use super::data::{
     AssemblyResult, ContextualResult, CoverageResult, CoverageVolumes, Execution, Policy,
     ReportData, SeedOutcome,
 };
-use super::honesty::{Headline, Interval, coverage_reading};
+use super::honesty::{Headline, coverage_reading};
 use super::{DerivedNumbers, ModelCalibration};
+use crate::stats::{self, Interval, mean, median, std_dev};
 
 /// The paper's request count for the most-uncertain policy in every run (Sec. 4.1).
 const PAPER_REQUESTS: usize = 5;
@@ -112,36 +113,12 @@ fn link_figure(md: &mut String, figures: &[PathBuf], stem: &str, caption: &str) 
     }
 }
 
-fn mean(values: &[f64]) -> f64 {
-    values.iter().sum::<f64>() / values.len() as f64
-}
-
-fn std_dev(values: &[f64]) -> f64 {
-    let m = mean(values);
-    (values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / values.len() as f64).sqrt()
-}
-
-/// The 95 % confidence interval of the mean of `values` (Student-t with n − 1
-/// degrees of freedom), as "[low, high]"; "–" for fewer than two values.
+/// The 95 % confidence interval of the mean of `values` as "[low, high]"; "–" for
+/// fewer than two values.
 fn mean_interval(values: &[f64], digits: usize) -> String {
-    let n = values.len();
-    if n < 2 {
-        return "–".into();
-    }
-    let m = mean(values);
-    let s = (values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
-    let half = gpdmp::gp::student_t_central_quantile(0.95, n - 1) * s / (n as f64).sqrt();
-    format!("[{:.d$}, {:.d$}]", m - half, m + half, d = digits)
-}
-
-fn median(values: &[f64]) -> f64 {
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let n = sorted.len();
-    if n % 2 == 1 {
-        sorted[n / 2]
-    } else {
-        (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0
+    match stats::mean_interval(values) {
+        Some((low, high)) => format!("[{low:.digits$}, {high:.digits$}]"),
+        None => "–".into(),
     }
 }
 
