@@ -1,12 +1,14 @@
 //! The 7-DoF arm of gpdmp: one parameter table ([`arm`]) and the two descriptions
 //! generated from it, the URDF ([`urdf`], used by the FMU's kinematics) and the MJCF
-//! ([`mjcf`], simulated by MuJoCo), so that both describe the same robot.
+//! ([`mjcf`], simulated by MuJoCo), so that both describe the same robot; and the
+//! experiments' scenes ([`scenes`]).
 
 #![forbid(unsafe_code)]
 
 pub mod arm;
 pub mod mjcf;
 mod numbers;
+pub mod scenes;
 pub mod urdf;
 
 use std::path::{Path, PathBuf};

@@ -9,19 +9,14 @@ use gpdmp_experiments::protocol::{
     run_contextual, run_coverage,
 };
 use gpdmp_experiments::report::data::{Policy, Target};
+use gpdmp_sim::artefacts;
 use gpdmp_sim::scene::scene_path;
 use gpdmp_sim::session::SessionConfig;
 
 const U_TRIG: f64 = 0.09;
 
 fn fmu() -> PathBuf {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu/GpDmp.fmu");
-    assert!(
-        path.exists(),
-        "{} is missing: build it with the packaging step first",
-        path.display()
-    );
-    path
+    artefacts::packaged_fmu(artefacts::GPDMP_FMU).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn model() -> ModelVariant {

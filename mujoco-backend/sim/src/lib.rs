@@ -22,6 +22,7 @@
 
 pub use gpdmp_arm_sim::{pose, sim};
 
+pub mod artefacts;
 pub mod fmu;
 pub mod ik;
 pub mod learner;

@@ -2,7 +2,7 @@
 //! position and orientation of the hand at the goal) and its obstacles (the geoms that the
 //! arm collides with), read from the loaded MuJoCo model so that there is no second table.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use mujoco_rs::prelude::*;
 use nalgebra::{Matrix3, Vector3};
@@ -15,18 +15,10 @@ pub const GOAL_PREFIX: &str = "goal:";
 /// Name of the camera every scene has for pictures.
 pub const OVERVIEW_CAMERA: &str = "overview";
 
-/// The scenes shipped in `models/scenes/`.
-pub const SCENES: [&str; 3] = ["assembly", "table", "free"];
-
-/// Resolves a scene given by name (`assembly`, `table`, `free`) or as a path to an MJCF file.
+/// Resolves a scene given by name (`assembly`, `table`, `free`: `models/scenes/`) or as a
+/// path to an MJCF file.
 pub fn scene_path(scene: &str) -> PathBuf {
-    if SCENES.contains(&scene) {
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../models/scenes")
-            .join(format!("{scene}.xml"))
-    } else {
-        PathBuf::from(scene)
-    }
+    gpdmp_models::scenes::scene_file(scene).unwrap_or_else(|| PathBuf::from(scene))
 }
 
 /// A place the hand must reach, with the hand's orientation there.

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use gpdmp_sim::artefacts;
 use gpdmp_sim::fmu::FmuError;
 use gpdmp_sim::pose::Pose;
 use gpdmp_sim::scene::{self, Goal};
@@ -10,16 +11,7 @@ use gpdmp_sim::session::{Session, SessionConfig, SessionError};
 use nalgebra::Vector3;
 
 fn fmu_path() -> PathBuf {
-    let path = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../target/fmu/GpDmp.fmu"
-    ));
-    assert!(
-        path.is_file(),
-        "{} is missing: build it first with `cargo run --release -p gpdmp-packaging --bin package-fmu`",
-        path.display()
-    );
-    path
+    artefacts::packaged_fmu(artefacts::GPDMP_FMU).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn session(scene_name: &str, config: SessionConfig) -> Session {

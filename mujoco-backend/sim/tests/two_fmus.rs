@@ -3,29 +3,24 @@
 //! contact, and ends within 1 mm of the fmpy master's loop (tests/loop/two_fmus.py).
 //! Build both FMUs first with `package-fmu`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
+use gpdmp_sim::artefacts::{self, ARM_FMU, GPDMP_FMU};
 use gpdmp_sim::two_fmus::run_scenario;
 use nalgebra::Vector3;
 
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    artefacts::workspace_dir().unwrap()
 }
 
 fn fmu(name: &str) -> PathBuf {
-    let path = root().join("target/fmu").join(name);
-    assert!(
-        path.exists(),
-        "{} is missing: run `cargo run --release -p gpdmp-packaging --bin package-fmu` first",
-        path.display()
-    );
-    path
+    artefacts::packaged_fmu(name).unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]
 fn the_host_loop_through_the_arm_fmu_matches_the_fmpy_master() {
-    let outcome = run_scenario(&fmu("GpDmp.fmu"), &fmu("MujocoArm.fmu")).unwrap();
+    let outcome = run_scenario(&fmu(GPDMP_FMU), &fmu(ARM_FMU)).unwrap();
     assert_eq!(outcome.n_demos, 1);
     assert!(outcome.executed);
     assert!(outcome.error < 1e-3, "{outcome:?}");

@@ -2,10 +2,9 @@
 //! with the FMU in the loop, and writes a new report folder.
 
 use std::path::{Path, PathBuf};
-use std::time::{Instant, SystemTime, UNIX_EPOCH};
+use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -20,26 +19,22 @@ use gpdmp_experiments::report::data::{
     ReportData, SeedOutcome, Setting, Target,
 };
 use gpdmp_experiments::report::{ReportOptions, coverage_volumes, write_report};
+use gpdmp_models::scenes::{TABLE_FAR_TEST, TABLE_TRAINING};
+use gpdmp_sim::artefacts::workspace_dir;
 use gpdmp_sim::ik::HandKinematics;
 use gpdmp_sim::pose::Pose;
 use gpdmp_sim::rehearsal::rehearse;
-use gpdmp_sim::render::{Polyline, render_png};
+use gpdmp_sim::render::render_png;
 use gpdmp_sim::scene::{self, Goal};
 use gpdmp_sim::session::SessionConfig;
 use gpdmp_sim::sim::ArmSim;
 use gpdmp_sim::teacher::{Teacher, TeacherSettings};
+use time::OffsetDateTime;
 
-const DEFAULT_FMU: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/fmu/GpDmp.fmu");
-const DEFAULT_OUT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../reports");
-/// The table scene's goals (models/scenes/table.xml): five taught, the rest tested.
-const TABLE_TRAINING: [&str; 5] = [
-    "train_table_1",
-    "train_table_2",
-    "train_table_3",
-    "train_pole_1",
-    "train_pole_2",
-];
-const TABLE_FAR_TEST: &str = "test_far";
+use crate::args::LearnerFmu;
+use crate::draw;
+use crate::progress::bar;
+
 /// E3's 18 new goals are drawn in this box around the arm (m, world frame), which
 /// holds its reachable workspace above the floor; draws the teacher cannot
 /// demonstrate are discarded (see [`demonstrable_goals`]).
@@ -93,12 +88,12 @@ pub struct ReportArgs {
         default_value = "assembly,contextual,coverage,sensitivity"
     )]
     pub only: Vec<Experiment>,
-    /// Folder in which the report folder (named by the UTC time) is created.
-    #[arg(long, default_value = DEFAULT_OUT)]
-    pub out: PathBuf,
-    /// The packaged learner.
-    #[arg(long, default_value = DEFAULT_FMU)]
-    pub fmu: PathBuf,
+    /// Folder in which the report folder (named by the UTC time) is created [default:
+    /// `reports/` of the workspace the gpdmp executable was built in].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub fmu: LearnerFmu,
     /// E1 request budget per run.
     #[arg(long, default_value_t = 20)]
     pub max_requests: usize,
@@ -159,25 +154,17 @@ fn model_variants() -> [ModelVariant; 3] {
     ]
 }
 
-/// `YYYYmmdd-HHMMSS` in UTC for a time since the Unix epoch (civil calendar from the
-/// day count, after H. Hinnant's `civil_from_days`).
-pub fn utc_stamp(seconds: u64) -> String {
-    let days = (seconds / 86_400) as i64;
-    let time = seconds % 86_400;
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
+/// `YYYYmmdd-HHMMSS` in UTC, the name of a report folder.
+fn utc_stamp(time: OffsetDateTime) -> String {
+    let t = time.to_offset(time::UtcOffset::UTC);
     format!(
-        "{year:04}{month:02}{day:02}-{:02}{:02}{:02}",
-        time / 3600,
-        time % 3600 / 60,
-        time % 60
+        "{:04}{:02}{:02}-{:02}{:02}{:02}",
+        t.year(),
+        u8::from(t.month()),
+        t.day(),
+        t.hour(),
+        t.minute(),
+        t.second()
     )
 }
 
@@ -295,18 +282,9 @@ fn demonstrable_goals(
     )
 }
 
-fn bar(len: u64) -> ProgressBar {
-    let bar = ProgressBar::new(len);
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] [{bar:30}] {pos}/{len} {msg}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    bar
-}
-
 struct Runner<'a> {
     args: &'a ReportArgs,
+    fmu: PathBuf,
     work: PathBuf,
     session: SessionConfig,
 }
@@ -337,7 +315,7 @@ impl Runner<'_> {
     fn open(&self, scene: &str, request: &LoopRequest) -> Result<MujocoLoop, ExperimentError> {
         MujocoLoop::new(
             &scene::scene_path(scene),
-            &self.args.fmu,
+            &self.fmu,
             &self.work,
             request,
             &self.session,
@@ -359,18 +337,18 @@ fn render(
     file: &str,
     caption: String,
 ) -> Result<Render> {
-    let polyline = |path: &Vec<Point3>, rgba: [f32; 4]| Polyline {
-        points: path.iter().map(|p| nalgebra::Vector3::from(*p)).collect(),
-        rgba,
-        radius: 0.004,
+    let points = |path: &[Point3]| {
+        path.iter()
+            .map(|&p| nalgebra::Vector3::from(p))
+            .collect::<Vec<_>>()
     };
-    let paths: Vec<Polyline> = demonstrations
+    let paths: Vec<_> = demonstrations
         .iter()
-        .map(|p| polyline(p, [0.85, 0.15, 0.15, 1.0]))
+        .map(|p| draw::demonstration(points(p)))
         .chain(
             executions
                 .iter()
-                .map(|e| polyline(&e.executed, [0.15, 0.35, 0.85, 1.0])),
+                .map(|e| draw::execution(points(&e.executed))),
         )
         .collect();
     let out = dir.join(file);
@@ -494,12 +472,7 @@ fn coverage_outcome(seed: u64, coverage: &CoverageResult) -> Result<SeedOutcome>
 
 /// Runs everything `args` asks for and writes the report; returns its folder.
 pub fn run(args: &ReportArgs) -> Result<PathBuf> {
-    if !args.fmu.exists() {
-        bail!(
-            "{} does not exist: build it first (cargo run -p gpdmp-packaging --bin package-fmu)",
-            args.fmu.display()
-        );
-    }
+    let fmu = args.fmu.path()?;
     if !(args.u_trig.is_finite() && args.u_trig > 0.0) {
         bail!("--u-trig must be positive, got {}", args.u_trig);
     }
@@ -512,14 +485,20 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         .num_threads(args.threads)
         .build_global();
     let began = Instant::now();
-    let now = SystemTime::now().duration_since(UNIX_EPOCH)?.as_secs();
-    let dir = args.out.join(utc_stamp(now));
+    let out = match &args.out {
+        Some(out) => out.clone(),
+        None => workspace_dir()
+            .context("the default report folder")?
+            .join("reports"),
+    };
+    let dir = out.join(utc_stamp(OffsetDateTime::now_utc()));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let dir = dir.canonicalize().unwrap_or(dir);
     let work = dir.join("libraries");
     std::fs::create_dir_all(&work)?;
     let context = Runner {
         args,
+        fmu,
         work,
         session: SessionConfig {
             seed: args.seed,
@@ -544,7 +523,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         0
     } + args.seeds
         * (usize::from(wants(Experiment::Contextual)) + usize::from(wants(Experiment::Coverage)));
-    let progress = bar(runs_total as u64);
+    let progress = bar(runs_total as u64, "report");
     let mut data = ReportData {
         command: std::env::args().collect::<Vec<_>>().join(" "),
         seed: args.seed,
@@ -552,7 +531,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         settings: vec![
             Setting {
                 name: "FMU".into(),
-                value: args.fmu.display().to_string(),
+                value: context.fmu.display().to_string(),
             },
             Setting {
                 name: "E1 runs per policy".into(),
@@ -783,11 +762,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn utc_stamps_follow_the_civil_calendar() {
-        assert_eq!(utc_stamp(0), "19700101-000000");
+    fn utc_stamps_name_the_utc_time() {
+        let at = |seconds| OffsetDateTime::from_unix_timestamp(seconds).unwrap();
+        assert_eq!(utc_stamp(at(0)), "19700101-000000");
         // 2000-02-29 12:34:56 UTC, a leap day.
-        assert_eq!(utc_stamp(951_827_696), "20000229-123456");
-        // 2026-12-14 04:24:00 UTC.
-        assert_eq!(utc_stamp(1_797_222_240), "20261214-042400");
+        assert_eq!(utc_stamp(at(951_827_696)), "20000229-123456");
+        // The same instant written in another offset.
+        let plus_two = at(951_827_696).to_offset(time::UtcOffset::from_hms(2, 0, 0).unwrap());
+        assert_eq!(utc_stamp(plus_two), "20000229-123456");
     }
 }
