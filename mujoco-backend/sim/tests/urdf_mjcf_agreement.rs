@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use gpdmp::kinematics::Arm;
+use gpdmp_core::kinematics::Arm;
 use gpdmp_sim::ik::HandKinematics;
 use gpdmp_sim::scene;
 use gpdmp_sim::sim::{ArmSim, JointVector, N_JOINTS};
