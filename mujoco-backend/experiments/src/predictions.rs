@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
-use gpdmp_core::library::Library;
+use gpdmp_core::library::{Library, LibraryError};
 use gpdmp_core::uncertainty::trajectory_uncertainty;
 use nalgebra::Vector3;
 
@@ -23,8 +23,8 @@ pub enum PredictionError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("the library {path} is not valid: {message}")]
-    Library { path: PathBuf, message: String },
+    #[error("the library {path} is not valid: {source}")]
+    Library { path: PathBuf, source: LibraryError },
 }
 
 /// Predictions for `targets` from the library file at `path`.
@@ -36,12 +36,12 @@ pub fn library_predictions(
         path: path.to_owned(),
         source,
     })?;
-    let invalid = |message: String| PredictionError::Library {
+    let invalid = |source: LibraryError| PredictionError::Library {
         path: path.to_owned(),
-        message,
+        source,
     };
-    let library = Library::from_bytes(&bytes).map_err(|e| invalid(e.to_string()))?;
-    let gp = library.to_gp().map_err(|e| invalid(e.to_string()))?;
+    let library = Library::from_bytes(&bytes).map_err(invalid)?;
+    let gp = library.to_gp().map_err(invalid)?;
     let contexts: Vec<Vector3<f64>> = targets.iter().map(|t| Vector3::from(t.position)).collect();
     let shape = gp.predictive_shape();
     let interval_half_widths = [

@@ -11,7 +11,7 @@
 //! goal 3 cm from the demonstration's end executed.
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use fmi::CS;
 use fmi::fmi2::Fmi2Error;
@@ -33,8 +33,8 @@ const GOAL_OFFSET: [f64; 3] = [0.0, 0.03, 0.0];
 
 #[derive(Debug, Error)]
 pub enum TwoFmuError {
-    #[error("cannot import {path}: {message}")]
-    Import { path: String, message: String },
+    #[error("cannot import {}: {source}", path.display())]
+    Import { path: PathBuf, source: fmi::Error },
     #[error("{fmu}: {call} failed: {source}")]
     Call {
         fmu: &'static str,
@@ -55,12 +55,11 @@ struct Slave {
 
 impl Slave {
     fn new(path: &Path, name: &'static str) -> Result<Self, TwoFmuError> {
-        let import_error = |message: String| TwoFmuError::Import {
-            path: path.display().to_string(),
-            message,
+        let import_error = |source: fmi::Error| TwoFmuError::Import {
+            path: path.to_owned(),
+            source,
         };
-        let import =
-            fmi::import::from_path::<Fmi2Import>(path).map_err(|e| import_error(e.to_string()))?;
+        let import = fmi::import::from_path::<Fmi2Import>(path).map_err(import_error)?;
         let vr = import
             .model_description()
             .get_model_variables()
@@ -68,7 +67,7 @@ impl Slave {
             .collect();
         let instance = import
             .instantiate_cs(name, false, true)
-            .map_err(|e| import_error(e.to_string()))?;
+            .map_err(import_error)?;
         let mut slave = Self {
             name,
             instance,
