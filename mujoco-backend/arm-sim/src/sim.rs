@@ -5,7 +5,7 @@
 //! A scene may add a keyframe `start` for where its demonstrations begin (the table scene
 //! starts with the hand behind the table); otherwise they begin at `home`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use mujoco_rs::prelude::*;
@@ -20,8 +20,13 @@ pub type JointVector = [f64; N_JOINTS];
 
 #[derive(Debug, Error)]
 pub enum SimError {
-    #[error("cannot load MuJoCo model {path}: {message}")]
-    Load { path: String, message: String },
+    #[error("cannot load MuJoCo model {}: {source}", path.display())]
+    Load {
+        path: PathBuf,
+        source: mujoco_rs::error::MjModelError,
+    },
+    #[error("cannot restore a saved MuJoCo state: {0}")]
+    Restore(#[source] mujoco_rs::error::MjDataError),
     #[error("a saved MuJoCo state of {got} numbers does not fit this scene ({needed})")]
     State { got: usize, needed: usize },
     #[error("{what} {value} is not usable: {why}")]
@@ -196,9 +201,9 @@ impl ArmSim {
     /// Loads an MJCF scene with changed physics settings and puts the arm at its start
     /// keyframe.
     pub fn load_tuned(path: &Path, tuning: &Tuning) -> Result<Self, SimError> {
-        let mut model = MjModel::from_xml(path).map_err(|e| SimError::Load {
-            path: path.display().to_string(),
-            message: e.to_string(),
+        let mut model = MjModel::from_xml(path).map_err(|source| SimError::Load {
+            path: path.to_owned(),
+            source,
         })?;
         let layout = ArmLayout::resolve(&model)?;
         if *tuning != Tuning::default() {
@@ -285,10 +290,7 @@ impl ArmSim {
         }
         self.data
             .set_state(state, spec)
-            .map_err(|e| SimError::Load {
-                path: "(saved state)".into(),
-                message: e.to_string(),
-            })?;
+            .map_err(SimError::Restore)?;
         self.data.forward();
         Ok(())
     }
