@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use indicatif::ProgressBar;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -327,44 +328,73 @@ impl Runner<'_> {
     }
 }
 
-/// Renders `closed_loop`'s scene with demonstrations (red) and executed paths (blue)
-/// into `dir/file`; returns the report's entry for it.
-fn render(
-    closed_loop: &mut MujocoLoop,
-    demonstrations: &[Vec<Point3>],
-    executions: &[Execution],
-    dir: &Path,
-    file: &str,
+/// A picture of a run for the report: its scene with the demonstrations (red) and
+/// the executed paths (blue).
+struct RenderRequest<'a> {
+    scene: &'a str,
+    seed: u64,
+    policy: Policy,
+    demonstrations: &'a [Vec<Point3>],
+    executions: &'a [Execution],
+    file: &'a str,
     caption: String,
-) -> Result<Render> {
-    let points = |path: &[Point3]| {
-        path.iter()
-            .map(|&p| nalgebra::Vector3::from(p))
-            .collect::<Vec<_>>()
-    };
-    let paths: Vec<_> = demonstrations
-        .iter()
-        .map(|p| draw::demonstration(points(p)))
-        .chain(
-            executions
-                .iter()
-                .map(|e| draw::execution(points(&e.executed))),
+}
+
+impl Runner<'_> {
+    /// Renders `request` into `dir`; returns the report's entry for it.
+    fn render(&self, request: RenderRequest, model: &ModelVariant, dir: &Path) -> Result<Render> {
+        let mut closed_loop =
+            self.open_with(request.scene, "render", request.seed, request.policy, model)?;
+        let points = |path: &[Point3]| {
+            path.iter()
+                .map(|&p| nalgebra::Vector3::from(p))
+                .collect::<Vec<_>>()
+        };
+        let paths: Vec<_> = request
+            .demonstrations
+            .iter()
+            .map(|p| draw::demonstration(points(p)))
+            .chain(
+                request
+                    .executions
+                    .iter()
+                    .map(|e| draw::execution(points(&e.executed))),
+            )
+            .collect();
+        let out = dir.join(request.file);
+        render_png(
+            closed_loop.session_mut().sim_mut(),
+            None,
+            &paths,
+            &[],
+            RENDER_SIZE,
+            &out,
         )
-        .collect();
-    let out = dir.join(file);
-    render_png(
-        closed_loop.session_mut().sim_mut(),
-        None,
-        &paths,
-        &[],
-        RENDER_SIZE,
-        &out,
-    )
-    .with_context(|| format!("rendering {}", out.display()))?;
-    Ok(Render {
-        caption,
-        file: PathBuf::from(file),
-    })
+        .with_context(|| format!("rendering {}", out.display()))?;
+        Ok(Render {
+            caption: request.caption,
+            file: PathBuf::from(request.file),
+        })
+    }
+}
+
+/// `experiment` at every seed, in parallel, advancing `progress` per seed; the results
+/// in the order of `seeds`.
+fn at_every_seed<T: Send>(
+    seeds: &[u64],
+    progress: &ProgressBar,
+    message: &'static str,
+    experiment: impl Fn(u64) -> Result<T> + Sync,
+) -> Result<Vec<T>> {
+    progress.set_message(message);
+    seeds
+        .par_iter()
+        .map(|&seed| {
+            let result = experiment(seed);
+            progress.inc(1);
+            result
+        })
+        .collect()
 }
 
 /// E2 at one seed: the five training blocks taught, every test block attempted.
@@ -622,19 +652,22 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             if !args.no_renders
                 && let Some(run) = assembly.runs.iter().find(|r| !r.executions.is_empty())
             {
-                let mut closed_loop =
-                    context.open_with("assembly", "render", args.seed, run.policy, &fitted)?;
-                data.renders.push(render(
-                    &mut closed_loop,
-                    &run.demonstrations,
-                    &run.executions,
+                data.renders.push(context.render(
+                    RenderRequest {
+                        scene: "assembly",
+                        seed: args.seed,
+                        policy: run.policy,
+                        demonstrations: &run.demonstrations,
+                        executions: &run.executions,
+                        file: "render_assembly.png",
+                        caption: format!(
+                            "Assembly scene: the demonstrations of {} run {} (red) and the executed primitives (blue)",
+                            run.policy.label(),
+                            run.run
+                        ),
+                    },
+                    &fitted,
                     &dir,
-                    "render_assembly.png",
-                    format!(
-                        "Assembly scene: the demonstrations of {} run {} (red) and the executed primitives (blue)",
-                        run.policy.label(),
-                        run.run
-                    ),
                 )?);
             }
             data.assembly = Some(assembly);
@@ -666,82 +699,70 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
 
     let seeds: Vec<u64> = (0..args.seeds as u64).map(|k| args.seed + k).collect();
     if wants(Experiment::Contextual) {
-        progress.set_message("E2 contextual (table scene)");
-        let results = seeds
-            .par_iter()
-            .map(|&seed| {
-                let result = contextual_for_seed(&context, seed, &fitted);
-                progress.inc(1);
-                result
-            })
-            .collect::<Result<Vec<_>>>()?;
-        for (seed, (contextual, pairs)) in seeds.iter().zip(results) {
+        let results = at_every_seed(&seeds, &progress, "E2 contextual (table scene)", |seed| {
+            contextual_for_seed(&context, seed, &fitted)
+        })?;
+        for (k, (&seed, (contextual, pairs))) in seeds.iter().zip(results).enumerate() {
             data.calibration.extend(pairs);
             data.seed_outcomes
-                .push(contextual_outcome(*seed, &contextual));
-            if data.contextual.is_none() {
-                if !args.no_renders {
-                    let mut closed_loop = context.open_with(
-                        "table",
-                        "render",
-                        *seed,
-                        Policy::MostUncertain,
-                        &fitted,
-                    )?;
-                    data.renders.push(render(
-                        &mut closed_loop,
-                        &contextual.demonstrations,
-                        &contextual.executions,
-                        &dir,
-                        "render_table.png",
-                        "Table scene: demonstrations (red) and executed generalisations (blue)"
-                            .into(),
-                    )?);
-                }
-                data.contextual = Some(contextual);
+                .push(contextual_outcome(seed, &contextual));
+            // The figures and the render show the first seed's run.
+            if k > 0 {
+                continue;
             }
+            if !args.no_renders {
+                data.renders.push(context.render(
+                    RenderRequest {
+                        scene: "table",
+                        seed,
+                        policy: Policy::MostUncertain,
+                        demonstrations: &contextual.demonstrations,
+                        executions: &contextual.executions,
+                        file: "render_table.png",
+                        caption:
+                            "Table scene: demonstrations (red) and executed generalisations (blue)"
+                                .into(),
+                    },
+                    &fitted,
+                    &dir,
+                )?);
+            }
+            data.contextual = Some(contextual);
         }
     }
 
     if wants(Experiment::Coverage) {
-        progress.set_message("E3 coverage (free workspace)");
-        let results = seeds
-            .par_iter()
-            .map(|&seed| {
-                let result = coverage_for_seed(&context, seed, &fitted);
-                progress.inc(1);
-                result
-            })
-            .collect::<Result<Vec<_>>>()?;
-        for (seed, (coverage, pairs)) in seeds.iter().zip(results) {
+        let results = at_every_seed(&seeds, &progress, "E3 coverage (free workspace)", |seed| {
+            coverage_for_seed(&context, seed, &fitted)
+        })?;
+        for (k, (&seed, (coverage, pairs))) in seeds.iter().zip(results).enumerate() {
             data.calibration.extend(pairs);
-            data.seed_outcomes.push(coverage_outcome(*seed, &coverage)?);
-            if data.coverage.is_none() {
-                if !args.no_renders {
-                    let taught: Vec<Vec<Point3>> = coverage
-                        .initial
-                        .iter()
-                        .cloned()
-                        .chain(coverage.added().map(|g| g.path.clone()))
-                        .collect();
-                    let mut closed_loop = context.open_with(
-                        "free",
-                        "render",
-                        *seed,
-                        Policy::MostUncertain,
-                        &fitted,
-                    )?;
-                    data.renders.push(render(
-                        &mut closed_loop,
-                        &taught,
-                        &coverage.executions,
-                        &dir,
-                        "render_free.png",
-                        "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
-                    )?);
-                }
-                data.coverage = Some(coverage);
+            data.seed_outcomes.push(coverage_outcome(seed, &coverage)?);
+            if k > 0 {
+                continue;
             }
+            if !args.no_renders {
+                let taught: Vec<Vec<Point3>> = coverage
+                    .initial
+                    .iter()
+                    .cloned()
+                    .chain(coverage.added().map(|g| g.path.clone()))
+                    .collect();
+                data.renders.push(context.render(
+                    RenderRequest {
+                        scene: "free",
+                        seed,
+                        policy: Policy::MostUncertain,
+                        demonstrations: &taught,
+                        executions: &coverage.executions,
+                        file: "render_free.png",
+                        caption: "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
+                    },
+                    &fitted,
+                    &dir,
+                )?);
+            }
+            data.coverage = Some(coverage);
         }
     }
     progress.finish_with_message("experiments done, writing the report");
