@@ -2,6 +2,7 @@
 //! blue, goals as green spheres.
 
 use gpdmp_sim::render::{Marker, Polyline};
+use gpdmp_sim::scene::Goal;
 use nalgebra::Vector3;
 
 const RED: [f32; 4] = [0.85, 0.1, 0.1, 1.0];
@@ -33,4 +34,9 @@ pub fn goal(position: Vector3<f64>) -> Marker {
         rgba: GREEN,
         radius: 0.012,
     }
+}
+
+/// Every goal of a scene.
+pub fn goal_markers(goals: &[Goal]) -> Vec<Marker> {
+    goals.iter().map(|g| goal(g.pose.position)).collect()
 }

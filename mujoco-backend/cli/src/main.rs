@@ -1,5 +1,7 @@
 //! `gpdmp`: the MuJoCo closed loop around GpDmp.fmu from the command line.
 
+#![forbid(unsafe_code)]
+
 mod args;
 mod commands;
 mod draw;

@@ -1,6 +1,6 @@
-//! gpdmp-sim: the simulated world that drives `GpDmp.fmu` (the arm is controlled only through FMI 2.0
-//! Co-Simulation) in closed loop with a MuJoCo 7-DoF arm and a simulated human teacher, as in
-//! Sec. 4 of Maeda et al., "Active Incremental Learning of Robot Movement Primitives"
+//! gpdmp-sim: the simulated world around `GpDmp.fmu`: a MuJoCo 7-DoF arm in the
+//! experiments' scenes and a simulated human teacher, coupled with the FMU in closed loop
+//! (the arm is controlled only through FMI 2.0 Co-Simulation), as in Sec. 4 of Maeda et al., "Active Incremental Learning of Robot Movement Primitives"
 //! (CoRL 2017).
 //!
 //! A run, as the experiments use it:
@@ -18,7 +18,12 @@
 //! [`teacher`] (the simulated human), [`fmu`] (FMI import, typed access by name),
 //! [`learner`] (the FMU's ports), [`session`] (the co-simulation loop), [`metrics`]
 //! (final error, contacts, distance from the intended path), [`rehearsal`] (demonstrations
-//! without the FMU), [`render`] (offscreen pictures), [`path`] and [`pose`] (data).
+//! without the FMU), [`render`] (offscreen pictures), [`two_fmus`] (the loop with the arm
+//! as an FMU too), [`artefacts`] (where the packaged FMUs are), [`path`] and [`pose`]
+//! (data).
+
+// The MuJoCo FFI of the renderer's user geoms is the only unsafe code (`render`).
+#![deny(unsafe_code)]
 
 pub use gpdmp_arm_sim::{pose, sim};
 
@@ -29,6 +34,7 @@ pub mod learner;
 pub mod metrics;
 pub mod path;
 pub mod rehearsal;
+#[allow(unsafe_code)]
 pub mod render;
 pub mod scene;
 pub mod session;

@@ -25,7 +25,9 @@ pub enum RenderError {
         max_height: u32,
     },
     #[error("MuJoCo renderer: {0}")]
-    Renderer(String),
+    Renderer(#[from] mujoco_rs::renderer::RendererError),
+    #[error("MuJoCo scene: {0}")]
+    Scene(#[from] mujoco_rs::error::MjSceneError),
 }
 
 /// A path to draw.
@@ -78,14 +80,12 @@ pub fn render_png(
         .map(|p| p.points.len().min(MAX_SEGMENTS_PER_PATH + 1))
         .sum::<usize>()
         + markers.len();
-    let err = |e: mujoco_rs::renderer::RendererError| RenderError::Renderer(e.to_string());
     let mut renderer = MjRenderer::builder()
         .width(width)
         .height(height)
         .num_visual_user_geom(geoms as u32)
         .camera(MjvCamera::new_fixed(camera_id))
-        .build(sim.model())
-        .map_err(err)?;
+        .build(sim.model())?;
     let scene = renderer.user_scene_mut();
     for path in paths {
         let stride = path.points.len().div_ceil(MAX_SEGMENTS_PER_PATH).max(1);
@@ -102,8 +102,7 @@ pub fn render_png(
             // SAFETY: decoration geoms keep matid = texid = -1 (no material or texture).
             let geom = unsafe {
                 scene.try_create_geom(MjtGeom::mjGEOM_CAPSULE, None, None, None, Some(path.rgba))
-            }
-            .map_err(|e| RenderError::Renderer(e.to_string()))?;
+            }?;
             geom.connect(path.radius, w[0].into(), w[1].into());
         }
     }
@@ -117,11 +116,10 @@ pub fn render_png(
                 None,
                 Some(m.rgba),
             )
-        }
-        .map_err(|e| RenderError::Renderer(e.to_string()))?;
+        }?;
     }
-    renderer.sync_data(sim.data_mut()).map_err(err)?;
-    renderer.render().map_err(err)?;
-    renderer.save_rgb(out).map_err(err)?;
+    renderer.sync_data(sim.data_mut())?;
+    renderer.render()?;
+    renderer.save_rgb(out)?;
     Ok(())
 }

@@ -94,10 +94,7 @@ pub fn run(args: &GoalsArgs) -> Result<()> {
             &mut sim,
             None,
             &paths,
-            &goals
-                .iter()
-                .map(|g| draw::goal(g.pose.position))
-                .collect::<Vec<_>>(),
+            &draw::goal_markers(&goals),
             (1280, 960),
             png,
         )?;

@@ -49,10 +49,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             &mut sim,
             None,
             &paths,
-            &goals
-                .iter()
-                .map(|g| draw::goal(g.pose.position))
-                .collect::<Vec<_>>(),
+            &draw::goal_markers(&goals),
             args.size,
             &args.out,
         )?;
