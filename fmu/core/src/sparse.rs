@@ -356,6 +356,8 @@ mod tests {
         assert_eq!(sparse.n_inducing(), Some(INDUCING_CONTEXTS));
         let exact = built(&demos, true);
         assert_eq!(exact.n_inducing(), None);
+        // An exact GP this large is due for a sparse rebuild (on the re-fit worker).
+        assert!(exact.needs_rebuild() && !sparse.needs_rebuild());
         let (mean, u) = disagreement(&sparse, &exact);
         assert!(mean < 1e-4, "means differ by {mean} m");
         assert!(u < 0.02, "uncertainties differ by {u} (relative)");
