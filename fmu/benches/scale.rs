@@ -6,7 +6,7 @@
 //! (its falling edge adds it and hands the save to the saver thread; with
 //! `gp.optimize` the re-fit runs on a worker above 50 demonstrations), stepping on
 //! until the save and the re-fit have finished and the re-fit is swapped in, and
-//! executing a movement to a goal. It reports the falling-edge step and the slowest
+//! executing a movement to a goal, with the most candidates set (32). It reports the falling-edge step and the slowest
 //! step of each phase, and how long the save and the re-fit took in the background.
 //!
 //! `cargo bench -p gpdmp-fmu --bench scale [-- SIZES...]`. Each size runs in a fresh
@@ -22,7 +22,7 @@ use gpdmp_core::gp::GpSettings;
 use gpdmp_core::library::Library;
 use gpdmp_core::limits::MAX_DEMONSTRATIONS;
 use gpdmp_fmu::learner::Learner;
-use gpdmp_fmu::variables::Var;
+use gpdmp_fmu::variables::{MAX_CANDIDATES, Var};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -89,6 +89,21 @@ fn initialised(path: &Path) -> (Learner, std::time::Duration) {
         .unwrap();
     for (j, q) in Q_HOME.iter().enumerate() {
         learner.set_real(Var::QMeas(j), *q).unwrap();
+    }
+    // The most candidates, on a grid in the workspace: every library change
+    // recomputes their uncertainties and the policy's next request.
+    learner
+        .set_integer(Var::CandidatesN, MAX_CANDIDATES as i32)
+        .unwrap();
+    for k in 0..MAX_CANDIDATES {
+        let grid = [
+            0.3 + 0.1 * (k % 4) as f64,
+            -0.3 + 0.2 * ((k / 4) % 4) as f64,
+            0.2 + 0.2 * (k / 16) as f64,
+        ];
+        for (a, x) in grid.iter().enumerate() {
+            learner.set_real(Var::Candidate(k, a), *x).unwrap();
+        }
     }
     let started = Instant::now();
     learner.exit_initialization(&mut Notes::default()).unwrap();
