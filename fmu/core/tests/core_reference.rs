@@ -145,7 +145,7 @@ fn fixed_hyperparameters_match_numpy() {
 fn fitted_hyperparameters_match_numpy_and_are_its_optimum() {
     let demos = demonstrations(7, 30);
     // The reference implements the plug-in amplitudes; the marginalised ones are
-    // checked against a closed form in gp.rs.
+    // checked against a closed form in gp/tests.rs.
     let settings = GpSettings {
         treatment: AmplitudeTreatment::MaximumLikelihood,
         ..GpSettings::default()

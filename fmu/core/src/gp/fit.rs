@@ -1,0 +1,243 @@
+//! The MAP fit of the shared hyperparameters ℓ and ρ (decision 2 in [`super`]): the
+//! profile log posterior over the evenly spaced fit steps, its analytic gradient, and
+//! a projected BFGS in log space.
+
+use std::f64::consts::LN_10;
+
+use faer::{Accum, Mat};
+use nalgebra::Vector3;
+
+use super::amplitude::AMPLITUDE_FLOOR;
+use super::kernel::{GpSettings, UnitKernel, kernel_matrix};
+use super::trajectory::mean_start;
+use super::{GpError, linalg};
+use crate::demonstration::Demonstration;
+
+/// Standard deviation, in natural-log units, of the log-normal priors on the length
+/// scales and on the noise-to-signal ratio: a factor e ≈ 2.7 either way is one σ.
+pub const PRIOR_LOG_STD: f64 = 1.0;
+
+/// Hard bounds in log space that keep the optimiser away from numerically degenerate
+/// kernels: length scales in [1 mm, 100 m], noise ratio in [1e-3, 10] (demonstrations
+/// repeatable to better than 0.1 % of their spread are not physical, and the bound
+/// keeps the condition number of `K̃` below ~D·10⁶).
+const LOG_LENGTH_BOUNDS: (f64, f64) = (-3.0 * LN_10, 2.0 * LN_10);
+const LOG_RATIO_BOUNDS: (f64, f64) = (-3.0 * LN_10, LN_10);
+
+/// The data of the hyperparameter objective: contexts and the residuals against the
+/// prior mean on the evenly spaced fit steps.
+#[derive(Debug, Clone)]
+pub(crate) struct FitProblem {
+    contexts: Vec<Vector3<f64>>,
+    /// D × 3·N_fit residuals `t_{n,a} − μ₀,a`.
+    residuals: Mat<f64>,
+    n_fit_steps: usize,
+    prior_centre: [f64; 4],
+}
+
+impl FitProblem {
+    pub(crate) fn new(demos: &[Demonstration], settings: &GpSettings) -> FitProblem {
+        let n = demos[0].n_samples();
+        let n_fit = n.min(settings.max_fit_steps);
+        let steps: Vec<usize> = (0..n_fit)
+            .map(|j| ((j * (n - 1)) as f64 / (n_fit - 1) as f64).round() as usize)
+            .collect();
+        let mu = mean_start(demos);
+        FitProblem {
+            contexts: demos.iter().map(Demonstration::context).collect(),
+            residuals: Mat::from_fn(demos.len(), 3 * n_fit, |d, col| {
+                demos[d].positions()[steps[col / 3]][col % 3] - mu[col % 3]
+            }),
+            n_fit_steps: n_fit,
+            prior_centre: settings.initial_kernel().to_log(),
+        }
+    }
+
+    /// The negative log posterior in θ = (ln ℓ₁, ln ℓ₂, ln ℓ₃, ln ρ) and its gradient,
+    /// or `None` where `K̃` is not positive definite.
+    ///
+    /// With `s_m = r_mᵀ K̃⁻¹ r_m` and c = D ε², output m's log likelihood plus amplitude
+    /// prior at `σ̂²_m = (s_m + c)/D` is `−D/2 − (D/2) ln σ̂²_m − ½ ln|K̃|`; summed over
+    /// the 3·N_fit outputs, divided by N_fit and without constants:
+    /// `J = −(3/2) ln|K̃| − (D / 2N_fit) Σ_m ln(s_m + c)`, and
+    /// `∂J/∂θ_j = ½ tr(B ∂K̃/∂θ_j)` with `B = L⁻ᵀ [(D/N_fit) β diag(1/(s+c)) βᵀ − 3I] L⁻¹`,
+    /// β = L⁻¹ R. `∂K̃/∂ln ℓ_j = k̃ ⊙ (Δ_j/ℓ_j)²`, `∂K̃/∂ln ρ = 2ρ² I`.
+    pub(crate) fn negative_log_posterior(&self, theta: &[f64; 4]) -> Option<(f64, [f64; 4])> {
+        let kernel = UnitKernel::from_log(theta);
+        let d = self.contexts.len();
+        let df = d as f64;
+        let k = kernel_matrix(&kernel, &self.contexts);
+        let l = linalg::cholesky_of(&k)?;
+        let mut beta = self.residuals.clone();
+        linalg::solve_lower_in_place(l.as_ref(), beta.as_mut());
+        let floor = df * AMPLITUDE_FLOOR * AMPLITUDE_FLOOR;
+        let n_fit = self.n_fit_steps as f64;
+        let mut log_sum = 0.0;
+        let mut weighted = beta.clone();
+        for col in 0..beta.ncols() {
+            let s: f64 = beta.col_as_slice(col).iter().map(|x| x * x).sum();
+            log_sum += (s + floor).ln();
+            let w = (df / n_fit) / (s + floor);
+            for i in 0..d {
+                weighted[(i, col)] *= w;
+            }
+        }
+        let log_det: f64 = (0..d).map(|i| 2.0 * l[(i, i)].ln()).sum();
+        let j_data = -1.5 * log_det - df / (2.0 * n_fit) * log_sum;
+
+        let mut inner = Mat::zeros(d, d);
+        linalg::multiply(
+            inner.as_mut(),
+            Accum::Replace,
+            weighted.as_ref(),
+            beta.transpose(),
+            1.0,
+        );
+        for i in 0..d {
+            inner[(i, i)] -= 3.0;
+        }
+        linalg::solve_upper_in_place(l.transpose(), inner.as_mut());
+        let mut b = inner.transpose().to_owned();
+        linalg::solve_upper_in_place(l.transpose(), b.as_mut());
+
+        let mut grad = [0.0; 4];
+        for i in 0..d {
+            for jj in 0..d {
+                let bij = 0.5 * b[(i, jj)];
+                let corr = k[(i, jj)]
+                    - if i == jj {
+                        kernel.noise_ratio.powi(2)
+                    } else {
+                        0.0
+                    };
+                for (axis, g) in grad.iter_mut().take(3).enumerate() {
+                    let delta = (self.contexts[i][axis] - self.contexts[jj][axis])
+                        / kernel.length_scales[axis];
+                    *g += bij * corr * delta * delta;
+                }
+            }
+            grad[3] += b[(i, i)] * kernel.noise_ratio.powi(2);
+        }
+        let var = PRIOR_LOG_STD * PRIOR_LOG_STD;
+        let mut log_prior = 0.0;
+        for j in 0..4 {
+            let dev = theta[j] - self.prior_centre[j];
+            log_prior -= dev * dev / (2.0 * var);
+            grad[j] -= dev / var;
+        }
+        let value = -(j_data + log_prior);
+        Some((value, grad.map(|g| -g)))
+    }
+}
+
+pub(super) fn fit_kernel(
+    demos: &[Demonstration],
+    settings: &GpSettings,
+) -> Result<UnitKernel, GpError> {
+    let problem = FitProblem::new(demos, settings);
+    let start = settings.initial_kernel().to_log();
+    let theta = maximise_posterior(&problem, start).ok_or(GpError::NotPositiveDefinite {
+        index: demos.len() - 1,
+    })?;
+    Ok(UnitKernel::from_log(&theta))
+}
+
+fn bounds(i: usize) -> (f64, f64) {
+    if i < 3 {
+        LOG_LENGTH_BOUNDS
+    } else {
+        LOG_RATIO_BOUNDS
+    }
+}
+
+fn project(theta: [f64; 4]) -> [f64; 4] {
+    std::array::from_fn(|i| theta[i].clamp(bounds(i).0, bounds(i).1))
+}
+
+/// Projected BFGS on the 4 log-hyperparameters: a parameter sitting on a bound whose
+/// gradient pushes it outward is held (active set), the rest take a quasi-Newton step
+/// with a backtracking (Armijo) line search. Hand-written rather than taken from a
+/// crate: four parameters need a dense 4×4 inverse-Hessian update of a few lines, the
+/// objective dominates the cost, and an optimiser crate (argmin and its math
+/// backends) would add compile weight to the FMU for no accuracy gain. Stops when
+/// the free gradient or the step in log space is negligible (1e-6: a relative change
+/// of the hyperparameters of one part in a million). `None` if the start is
+/// infeasible (`K̃` not positive definite).
+fn maximise_posterior(problem: &FitProblem, start: [f64; 4]) -> Option<[f64; 4]> {
+    const MAX_ITERATIONS: usize = 100;
+    const MAX_STEP: f64 = 2.0;
+    const TOLERANCE: f64 = 1e-6;
+    let identity = || {
+        std::array::from_fn::<[f64; 4], 4, _>(|i| {
+            std::array::from_fn(|j| f64::from(u8::from(i == j)))
+        })
+    };
+    let dot = |a: &[f64; 4], b: &[f64; 4]| (0..4).map(|i| a[i] * b[i]).sum::<f64>();
+    let mut x = project(start);
+    let (mut f, mut g) = problem.negative_log_posterior(&x)?;
+    let mut h = identity();
+    let mut scaled = false;
+    for _ in 0..MAX_ITERATIONS {
+        let held: [bool; 4] = std::array::from_fn(|i| {
+            let (lo, hi) = bounds(i);
+            (x[i] <= lo && g[i] > 0.0) || (x[i] >= hi && g[i] < 0.0)
+        });
+        let free_g: [f64; 4] = std::array::from_fn(|i| if held[i] { 0.0 } else { g[i] });
+        if free_g.iter().all(|v| v.abs() < TOLERANCE) {
+            break;
+        }
+        let mut p: [f64; 4] =
+            std::array::from_fn(|i| if held[i] { 0.0 } else { -dot(&h[i], &free_g) });
+        let mut slope = dot(&p, &g);
+        if slope >= 0.0 {
+            h = identity();
+            p = free_g.map(|v| -v);
+            slope = -dot(&free_g, &free_g);
+        }
+        let longest = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut step = (MAX_STEP / longest).min(1.0);
+        let mut accepted = None;
+        for _ in 0..40 {
+            let candidate = project(std::array::from_fn(|i| x[i] + step * p[i]));
+            if let Some((fc, gc)) = problem.negative_log_posterior(&candidate)
+                && fc <= f + 1e-4 * step * slope
+            {
+                accepted = Some((candidate, fc, gc));
+                break;
+            }
+            step *= 0.5;
+        }
+        let Some((x_new, f_new, g_new)) = accepted else {
+            break;
+        };
+        let s: [f64; 4] = std::array::from_fn(|i| x_new[i] - x[i]);
+        let y: [f64; 4] = std::array::from_fn(|i| if held[i] { 0.0 } else { g_new[i] - g[i] });
+        x = x_new;
+        f = f_new;
+        g = g_new;
+        let sy = dot(&s, &y);
+        if sy > 1e-12 {
+            if !scaled {
+                // Nocedal & Wright (6.20): scale the initial inverse Hessian to the
+                // curvature seen along the first step.
+                let gamma = sy / dot(&y, &y);
+                h = h.map(|row| row.map(|v| v * gamma));
+                scaled = true;
+            }
+            // H ← (I − ρ s yᵀ) H (I − ρ y sᵀ) + ρ s sᵀ
+            let rho = 1.0 / sy;
+            let hy: [f64; 4] = std::array::from_fn(|i| dot(&h[i], &y));
+            let yhy = dot(&y, &hy);
+            for i in 0..4 {
+                for j in 0..4 {
+                    h[i][j] += -rho * (hy[i] * s[j] + s[i] * hy[j])
+                        + (rho * rho * yhy + rho) * s[i] * s[j];
+                }
+            }
+        }
+        if s.iter().all(|v| v.abs() < TOLERANCE) {
+            break;
+        }
+    }
+    Some(x)
+}

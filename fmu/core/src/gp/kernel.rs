@@ -1,0 +1,212 @@
+//! The settings of the GPs and the unit-amplitude kernel `K̃` that all 3·N of them
+//! share (Eq. 1 with σ_f = 1; decision 1 in [`super`]).
+
+use faer::Mat;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use super::GpError;
+
+/// The hyperparameters of Eq. 1 plus the noise of the joint distribution in Sec. 3.1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hyperparameters {
+    /// ARD length scales ℓ of the context axes x, y, z (metres); `W = diag(1/ℓ²)`.
+    pub length_scales: [f64; 3],
+    /// Signal standard deviation σ_f (metres).
+    pub signal_std: f64,
+    /// Observation noise standard deviation σ_s (metres).
+    pub noise_std: f64,
+}
+
+impl Default for Hyperparameters {
+    /// ℓ = 0.3 m (objects a hand-span apart share their reaching shape), σ_f = 0.1 m
+    /// (a typical reach deviates by tens of cm from the start), σ_s = 5 mm (human
+    /// repeatability of a kinesthetic demonstration), i.e. ρ = 0.05.
+    fn default() -> Self {
+        Hyperparameters {
+            length_scales: [0.3; 3],
+            signal_std: 0.1,
+            noise_std: 0.005,
+        }
+    }
+}
+
+/// How the GPs are fitted.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GpSettings {
+    /// Fit ℓ and ρ (MAP, priors centred on `initial`) and the per-output amplitudes;
+    /// `false` uses `initial` as a plain GP for every step and axis.
+    pub optimize: bool,
+    /// The fixed hyperparameters, or the prior medians of the fitted ones.
+    pub initial: Hyperparameters,
+    /// At most this many time steps (evenly spaced) enter the hyperparameter
+    /// objective; predictions always use all N.
+    pub max_fit_steps: usize,
+    /// How the per-output amplitudes enter the predictions (with `optimize`). A
+    /// library file without the field was written before the choice existed, by
+    /// the maximum-likelihood recipe.
+    #[serde(default = "AmplitudeTreatment::maximum_likelihood")]
+    pub treatment: AmplitudeTreatment,
+}
+
+impl Default for GpSettings {
+    fn default() -> Self {
+        GpSettings {
+            optimize: true,
+            initial: Hyperparameters::default(),
+            max_fit_steps: 100,
+            treatment: AmplitudeTreatment::default(),
+        }
+    }
+}
+
+/// How the per-output signal amplitudes σ²_{n,a} enter the predictions when they are
+/// fitted (decision 4 in the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum AmplitudeTreatment {
+    /// Plug in the closed-form maximum-likelihood amplitude; Gaussian predictions
+    /// (Eq. 3-4 taken literally).
+    MaximumLikelihood,
+    /// Marginalise each amplitude under a weak scaled-inverse-χ² prior; the
+    /// predictions are Student-t, reported as the Gaussian σ with the same expected
+    /// absolute error.
+    #[default]
+    Marginalised,
+}
+
+impl AmplitudeTreatment {
+    fn maximum_likelihood() -> AmplitudeTreatment {
+        AmplitudeTreatment::MaximumLikelihood
+    }
+
+    /// The FMU's `gp.treatment` code: 1 maximum likelihood, 2 marginalised.
+    pub fn code(self) -> i32 {
+        match self {
+            AmplitudeTreatment::MaximumLikelihood => 1,
+            AmplitudeTreatment::Marginalised => 2,
+        }
+    }
+
+    /// The treatment of a `gp.treatment` code, `None` for an unknown code.
+    pub fn from_code(code: i32) -> Option<AmplitudeTreatment> {
+        match code {
+            1 => Some(AmplitudeTreatment::MaximumLikelihood),
+            2 => Some(AmplitudeTreatment::Marginalised),
+            _ => None,
+        }
+    }
+}
+
+impl GpSettings {
+    /// Checks that the hyperparameters are finite and positive and `max_fit_steps ≥ 2`.
+    pub fn validate(&self) -> Result<(), GpError> {
+        let h = &self.initial;
+        if !h.length_scales.iter().all(|l| l.is_finite() && *l > 0.0) {
+            return Err(GpError::InvalidSettings(format!(
+                "length scales must be finite and positive, got {:?}",
+                h.length_scales
+            )));
+        }
+        if !(h.signal_std.is_finite() && h.signal_std > 0.0) {
+            return Err(GpError::InvalidSettings(format!(
+                "signal_std must be finite and positive, got {}",
+                h.signal_std
+            )));
+        }
+        if !(h.noise_std.is_finite() && h.noise_std > 0.0) {
+            return Err(GpError::InvalidSettings(format!(
+                "noise_std must be finite and positive, got {}",
+                h.noise_std
+            )));
+        }
+        if self.max_fit_steps < 2 {
+            return Err(GpError::InvalidSettings(format!(
+                "max_fit_steps must be at least 2, got {}",
+                self.max_fit_steps
+            )));
+        }
+        Ok(())
+    }
+
+    /// The unit kernel the settings describe before any fitting.
+    pub fn initial_kernel(&self) -> UnitKernel {
+        UnitKernel {
+            length_scales: self.initial.length_scales,
+            noise_ratio: self.initial.noise_std / self.initial.signal_std,
+        }
+    }
+}
+
+/// The hyperparameters shared by all 3·N GPs: the unit-amplitude kernel `K̃`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnitKernel {
+    /// ARD length scales ℓ (metres).
+    pub length_scales: [f64; 3],
+    /// Noise-to-signal ratio ρ = σ_s / σ_f.
+    pub noise_ratio: f64,
+}
+
+impl UnitKernel {
+    /// `exp(-½ (a - b)ᵀ W (a - b))`, Eq. 1 with σ_f = 1.
+    pub fn correlation(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+        let mut q = 0.0;
+        for j in 0..3 {
+            let d = (a[j] - b[j]) / self.length_scales[j];
+            q += d * d;
+        }
+        (-0.5 * q).exp()
+    }
+
+    /// Length scales and noise ratio finite and positive.
+    pub fn is_valid(&self) -> bool {
+        self.length_scales.iter().all(|l| l.is_finite() && *l > 0.0)
+            && self.noise_ratio.is_finite()
+            && self.noise_ratio > 0.0
+    }
+
+    /// The kernel of θ = (ln ℓ₁, ln ℓ₂, ln ℓ₃, ln ρ), the fit's parameters.
+    pub(super) fn from_log(theta: &[f64; 4]) -> UnitKernel {
+        UnitKernel {
+            length_scales: [theta[0].exp(), theta[1].exp(), theta[2].exp()],
+            noise_ratio: theta[3].exp(),
+        }
+    }
+
+    /// θ = (ln ℓ₁, ln ℓ₂, ln ℓ₃, ln ρ) of the kernel.
+    pub(super) fn to_log(self) -> [f64; 4] {
+        [
+            self.length_scales[0].ln(),
+            self.length_scales[1].ln(),
+            self.length_scales[2].ln(),
+            self.noise_ratio.ln(),
+        ]
+    }
+}
+
+/// The rows and columns reserved for a D×D factor: D rounded up to a multiple of
+/// max(64, D/8 rounded to a power of two). Monotone in D, so [`TrajectoryGp::add`]
+/// moves the factor only when D crosses a boundary (amortised O(D) per add) at the
+/// price of at most 1/8 unused rows and columns.
+pub(super) fn capacity_for(d: usize) -> usize {
+    let block = (d / 8).next_power_of_two().max(64);
+    d.div_ceil(block) * block
+}
+
+/// `K̃ = k̃(X, X) + ρ² I`, with room to grow ([`capacity_for`]).
+pub(super) fn kernel_matrix(kernel: &UnitKernel, contexts: &[Vector3<f64>]) -> Mat<f64> {
+    let d = contexts.len();
+    let mut k = Mat::with_capacity(capacity_for(d), capacity_for(d));
+    k.resize_with(d, d, |_, _| 0.0);
+    for j in 0..d {
+        k[(j, j)] = 1.0 + kernel.noise_ratio * kernel.noise_ratio;
+        for i in j + 1..d {
+            let c = kernel.correlation(&contexts[i], &contexts[j]);
+            k[(i, j)] = c;
+            k[(j, i)] = c;
+        }
+    }
+    k
+}

@@ -1,0 +1,502 @@
+//! The GP against closed forms, finite differences and its own invariants.
+
+use super::amplitude::{GAUSSIAN_MEAN_ABS, gaussian_central_probability, student_t_mean_abs};
+use super::fit::FitProblem;
+use super::*;
+use crate::demonstration::Demonstration;
+use approx::assert_relative_eq;
+use nalgebra::{UnitQuaternion, Vector3};
+
+fn assert_vec_close(a: Vector3<f64>, b: Vector3<f64>, tol: f64) {
+    assert!((a - b).amax() <= tol, "{a} != {b} (tolerance {tol})");
+}
+
+/// A minimum-jerk reach from `start` to `goal` with a sideways bump `bump`.
+fn reach(start: Vector3<f64>, goal: Vector3<f64>, bump: Vector3<f64>, n: usize) -> Demonstration {
+    let positions = (0..n)
+        .map(|k| {
+            let s = k as f64 / (n - 1) as f64;
+            let progress = 10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5);
+            start + (goal - start) * progress + bump * (std::f64::consts::PI * s).sin()
+        })
+        .collect();
+    Demonstration::from_resampled(positions, UnitQuaternion::identity()).unwrap()
+}
+
+fn fixed(length: f64, signal: f64, noise: f64) -> GpSettings {
+    GpSettings {
+        optimize: false,
+        initial: Hyperparameters {
+            length_scales: [length; 3],
+            signal_std: signal,
+            noise_std: noise,
+        },
+        max_fit_steps: 100,
+        ..GpSettings::default()
+    }
+}
+
+fn home() -> Vector3<f64> {
+    Vector3::new(0.3, 0.0, 0.4)
+}
+
+fn some_demos(n: usize) -> Vec<Demonstration> {
+    let goals = [
+        Vector3::new(0.6, 0.2, 0.1),
+        Vector3::new(0.5, -0.3, 0.2),
+        Vector3::new(0.7, 0.0, 0.3),
+        Vector3::new(0.4, 0.35, 0.05),
+        Vector3::new(0.65, -0.1, 0.0),
+    ];
+    goals
+        .iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let start = home() + Vector3::new(0.01 * i as f64, -0.005 * i as f64, 0.0);
+            reach(start, *g, Vector3::new(0.0, 0.0, 0.1 + 0.02 * i as f64), n)
+        })
+        .collect()
+}
+
+#[test]
+fn one_point_matches_the_closed_form() {
+    // One demonstration: K̃ = 1 + ρ², so μ = μ₀ + k̃/(1+ρ²)·(t − μ₀) and
+    // σ² = σ_f² (1 − k̃²/(1+ρ²)) with k̃ = exp(−½ |Δ|²/ℓ²).
+    let demo = reach(
+        home(),
+        Vector3::new(0.6, 0.2, 0.1),
+        Vector3::new(0.0, 0.0, 0.1),
+        20,
+    );
+    let settings = fixed(0.2, 0.15, 0.03);
+    let gp = TrajectoryGp::fit(std::slice::from_ref(&demo), settings).unwrap();
+    let query = demo.context() + Vector3::new(0.1, -0.05, 0.02);
+    let pred = &gp.predict(&[query])[0];
+    let r2: f64 = 0.1f64.powi(2) + 0.05f64.powi(2) + 0.02f64.powi(2);
+    let k = (-0.5 * r2 / 0.04).exp();
+    let denom = 1.0 + (0.03f64 / 0.15).powi(2);
+    let var = 0.15f64.powi(2) * (1.0 - k * k / denom);
+    for n in 0..20 {
+        let expected = home() + (demo.positions()[n] - home()) * (k / denom);
+        assert_vec_close(pred.mean[n], expected, 1e-12);
+        assert_vec_close(pred.std[n], Vector3::repeat(var.sqrt()), 1e-12);
+    }
+}
+
+#[test]
+fn two_points_match_the_closed_form() {
+    // Two demonstrations with the same start (prior mean = that start): solve the
+    // 2×2 system by hand.
+    let a = reach(home(), Vector3::new(0.6, 0.2, 0.1), Vector3::zeros(), 10);
+    let b = reach(
+        home(),
+        Vector3::new(0.5, -0.2, 0.2),
+        Vector3::new(0.05, 0.0, 0.0),
+        10,
+    );
+    let (l, sf, sn) = (0.3, 0.2, 0.02);
+    let gp = TrajectoryGp::fit(&[a.clone(), b.clone()], fixed(l, sf, sn)).unwrap();
+    let q = Vector3::new(0.55, 0.05, 0.12);
+    let corr = |x: Vector3<f64>, y: Vector3<f64>| (-0.5 * (x - y).norm_squared() / (l * l)).exp();
+    let rho2 = (sn / sf) * (sn / sf);
+    let (k11, k22, k12) = (1.0 + rho2, 1.0 + rho2, corr(a.context(), b.context()));
+    let det = k11 * k22 - k12 * k12;
+    let (ka, kb) = (corr(q, a.context()), corr(q, b.context()));
+    // k*ᵀ K⁻¹ with K⁻¹ = [[k22, −k12], [−k12, k11]] / det
+    let wa = (ka * k22 - kb * k12) / det;
+    let wb = (kb * k11 - ka * k12) / det;
+    let var = sf * sf * (1.0 - (wa * ka + wb * kb));
+    let pred = &gp.predict(&[q])[0];
+    for n in 0..10 {
+        let expected = home() + (a.positions()[n] - home()) * wa + (b.positions()[n] - home()) * wb;
+        assert_vec_close(pred.mean[n], expected, 1e-12);
+        assert_vec_close(pred.std[n], Vector3::repeat(var.sqrt()), 1e-12);
+    }
+}
+
+#[test]
+fn empty_gp_predicts_the_documented_prior() {
+    let gp = TrajectoryGp::new(50, fixed(0.3, 0.1, 0.01)).unwrap();
+    let pred = &gp.predict(&[Vector3::new(1.0, 2.0, 3.0)])[0];
+    assert!(pred.mean.iter().all(|m| *m == Vector3::zeros()));
+    assert!(pred.std.iter().all(|s| *s == Vector3::repeat(0.1)));
+    assert_relative_eq!(
+        gp.uncertainties(&[Vector3::zeros()])[0],
+        0.3,
+        epsilon = 1e-15
+    );
+    let gp = TrajectoryGp::new(50, GpSettings::default()).unwrap();
+    assert!(gp.uncertainties(&[Vector3::zeros()])[0].is_finite());
+}
+
+#[test]
+fn uncertainties_equal_eq5_of_the_predicted_std() {
+    let demos = some_demos(40);
+    let gp = TrajectoryGp::fit(&demos[..3], GpSettings::default()).unwrap();
+    let queries = [Vector3::new(0.5, 0.0, 0.1), Vector3::new(0.9, 0.5, -0.2)];
+    let u = gp.uncertainties(&queries);
+    for (pred, u) in gp.predict(&queries).iter().zip(u) {
+        assert_relative_eq!(
+            crate::uncertainty::trajectory_uncertainty(&pred.std),
+            u,
+            epsilon = 1e-14
+        );
+    }
+}
+
+#[test]
+fn variance_never_grows_when_a_demonstration_is_added() {
+    let demos = some_demos(30);
+    let queries: Vec<_> = (0..20)
+        .map(|i| {
+            Vector3::new(
+                0.3 + 0.03 * i as f64,
+                -0.4 + 0.04 * i as f64,
+                0.3 - 0.02 * i as f64,
+            )
+        })
+        .collect();
+    let mut gp = TrajectoryGp::new(30, fixed(0.25, 0.12, 0.01)).unwrap();
+    let mut before = gp.predict(&queries);
+    for demo in &demos {
+        gp.add(demo).unwrap();
+        let after = gp.predict(&queries);
+        for (b, a) in before.iter().zip(&after) {
+            for (sb, sa) in b.std.iter().zip(&a.std) {
+                assert!((sa - sb).iter().all(|d| *d <= 1e-15), "{sb} -> {sa}");
+            }
+        }
+        before = after;
+    }
+}
+
+#[test]
+fn incremental_add_equals_fit_from_scratch() {
+    let demos = some_demos(25);
+    for settings in [fixed(0.3, 0.1, 0.01), GpSettings::default()] {
+        let mut gp = TrajectoryGp::fit(&demos[..2], settings).unwrap();
+        for demo in &demos[2..] {
+            gp.add(demo).unwrap();
+        }
+        let scratch = TrajectoryGp::fit_with_kernel(&demos, settings, gp.kernel()).unwrap();
+        let queries = [Vector3::new(0.5, 0.1, 0.2), Vector3::new(0.2, -0.5, 0.6)];
+        for (a, b) in gp.predict(&queries).iter().zip(scratch.predict(&queries)) {
+            for n in 0..25 {
+                assert_vec_close(a.mean[n], b.mean[n], 1e-12);
+                assert_vec_close(a.std[n], b.std[n], 1e-12);
+            }
+        }
+    }
+}
+
+#[test]
+fn gradient_matches_finite_differences() {
+    let demos = some_demos(30);
+    let settings = GpSettings {
+        max_fit_steps: 30,
+        ..GpSettings::default()
+    };
+    for d in [1, 2, 5] {
+        let problem = FitProblem::new(&demos[..d], &settings);
+        let theta = [-1.1, -1.5, -0.9, -2.5];
+        let (_, grad) = problem.negative_log_posterior(&theta).unwrap();
+        for j in 0..4 {
+            let h = 1e-6;
+            let mut up = theta;
+            up[j] += h;
+            let mut down = theta;
+            down[j] -= h;
+            let numeric = (problem.negative_log_posterior(&up).unwrap().0
+                - problem.negative_log_posterior(&down).unwrap().0)
+                / (2.0 * h);
+            assert_relative_eq!(grad[j], numeric, epsilon = 1e-6, max_relative = 1e-6);
+        }
+    }
+}
+
+#[test]
+fn fit_finds_a_stationary_point_of_the_posterior() {
+    let demos = some_demos(40);
+    let gp = TrajectoryGp::fit(&demos, GpSettings::default()).unwrap();
+    let problem = FitProblem::new(&demos, &GpSettings::default());
+    let (f, grad) = problem
+        .negative_log_posterior(&gp.kernel().to_log())
+        .unwrap();
+    assert!(grad.iter().all(|g| g.abs() < 1e-3), "{grad:?}");
+    let (f0, _) = problem
+        .negative_log_posterior(&GpSettings::default().initial_kernel().to_log())
+        .unwrap();
+    assert!(f < f0);
+}
+
+#[test]
+fn one_demonstration_is_uncertain_far_from_its_context() {
+    // A 50 cm reach from the home position (Fig. 4a): every context 30 cm or
+    // more away must come out above the paper's 9 cm threshold.
+    let goal = home() + Vector3::new(0.35, 0.25, -0.25);
+    let demo = reach(home(), goal, Vector3::new(0.0, 0.0, 0.08), 100);
+    assert!((goal - home()).norm() > 0.4 && (goal - home()).norm() < 0.6);
+    let gp = TrajectoryGp::fit(&[demo], GpSettings::default()).unwrap();
+    let mut queries = Vec::new();
+    for i in 0..12 {
+        for j in 0..6 {
+            let (az, el) = (i as f64 * 0.52, -1.3 + j as f64 * 0.52);
+            let dir = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+            for r in [0.3, 0.5, 1.0] {
+                queries.push(goal + dir * r);
+            }
+        }
+    }
+    let u = gp.uncertainties(&queries);
+    let lowest = u.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(lowest > 0.09, "lowest u at >= 30 cm: {lowest}");
+    // ... while at its own context the GP is confident.
+    assert!(gp.uncertainties(&[goal])[0] < 0.09);
+}
+
+#[test]
+fn translating_everything_translates_the_means_and_keeps_the_uncertainties() {
+    let demos = some_demos(30);
+    let offset = Vector3::new(1.7, -2.3, 0.9);
+    let moved: Vec<_> = demos.iter().map(|d| d.translated(offset)).collect();
+    let queries = [Vector3::new(0.5, 0.0, 0.2), Vector3::new(0.9, 0.4, -0.3)];
+    let moved_queries = queries.map(|q| q + offset);
+    for d in [1, 3] {
+        let a = TrajectoryGp::fit(&demos[..d], GpSettings::default()).unwrap();
+        let b = TrajectoryGp::fit(&moved[..d], GpSettings::default()).unwrap();
+        let (ua, ub) = (a.uncertainties(&queries), b.uncertainties(&moved_queries));
+        for (x, y) in ua.iter().zip(&ub) {
+            assert_relative_eq!(x, y, max_relative = 1e-9);
+        }
+        for (pa, pb) in a.predict(&queries).iter().zip(b.predict(&moved_queries)) {
+            for n in 0..30 {
+                assert_vec_close(pa.mean[n] + offset, pb.mean[n], 1e-9);
+            }
+        }
+    }
+}
+
+#[test]
+fn fitted_mean_reproduces_a_demonstration_at_its_own_context() {
+    let demos = some_demos(50);
+    let gp = TrajectoryGp::fit(&demos, GpSettings::default()).unwrap();
+    let pred = gp.predict(&[demos[2].context()]);
+    let worst = pred[0]
+        .mean
+        .iter()
+        .zip(demos[2].positions())
+        .map(|(m, p)| (m - p).norm())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.02, "worst deviation {worst} m");
+}
+
+#[test]
+fn bad_input_is_rejected() {
+    let demos = some_demos(20);
+    let short = reach(home(), Vector3::new(0.6, 0.0, 0.0), Vector3::zeros(), 10);
+    assert_eq!(
+        TrajectoryGp::fit(&[demos[0].clone(), short.clone()], GpSettings::default()).unwrap_err(),
+        GpError::SampleCountMismatch {
+            index: 1,
+            found: 10,
+            expected: 20
+        }
+    );
+    let mut gp = TrajectoryGp::fit(&demos[..1], GpSettings::default()).unwrap();
+    assert!(matches!(
+        gp.add(&short),
+        Err(GpError::SampleCountMismatch { .. })
+    ));
+    assert_eq!(
+        TrajectoryGp::fit(&[], GpSettings::default()).unwrap_err(),
+        GpError::NoDemonstrations
+    );
+    let mut bad = GpSettings::default();
+    bad.initial.noise_std = 0.0;
+    assert!(matches!(
+        TrajectoryGp::new(20, bad),
+        Err(GpError::InvalidSettings(_))
+    ));
+    bad = GpSettings::default();
+    bad.initial.length_scales[1] = f64::NAN;
+    assert!(matches!(
+        TrajectoryGp::fit(&demos, bad),
+        Err(GpError::InvalidSettings(_))
+    ));
+}
+
+#[test]
+fn student_t_mean_absolute_values() {
+    // E|T| = √2 for ν = 2 and 2√3/π for ν = 3; it falls towards the Gaussian's
+    // √(2/π) as ν grows.
+    assert_relative_eq!(student_t_mean_abs(2), 2f64.sqrt(), epsilon = 1e-15);
+    assert_relative_eq!(
+        student_t_mean_abs(3),
+        2.0 * 3f64.sqrt() / std::f64::consts::PI,
+        epsilon = 1e-15
+    );
+    let gaussian = (2.0 / std::f64::consts::PI).sqrt();
+    assert_relative_eq!(student_t_mean_abs(2001), gaussian, max_relative = 1e-3);
+    let values: Vec<f64> = (2..40).map(student_t_mean_abs).collect();
+    assert!(values.windows(2).all(|w| w[1] < w[0]), "{values:?}");
+}
+
+#[test]
+fn predictive_intervals_are_the_student_t_quantiles_in_units_of_the_reported_sigma() {
+    // Gaussian: erf(1/√2) and erf(2/√2).
+    assert_relative_eq!(
+        gaussian_central_probability(1.0),
+        0.682_689_492_137_086,
+        epsilon = 1e-14
+    );
+    assert_relative_eq!(
+        gaussian_central_probability(2.0),
+        0.954_499_736_103_642,
+        epsilon = 1e-14
+    );
+    // Student-t tables: t_{0.975} = 12.706 (ν = 1), 4.303 (ν = 2), 2.571 (ν = 5),
+    // 2.228 (ν = 10).
+    for (dof, t975) in [
+        (1, 12.706_204_736),
+        (2, 4.302_652_730),
+        (5, 2.570_581_836),
+        (10, 2.228_138_852),
+    ] {
+        assert_relative_eq!(student_t_central_quantile(0.95, dof), t975, epsilon = 1e-8);
+    }
+    // ν = 2 in closed form: P(|T| < t) = t / √(2 + t²).
+    let p = gaussian_central_probability(1.0);
+    let t = (2.0 * p * p / (1.0 - p * p)).sqrt();
+    let half_width = PredictiveShape::StudentT { dof: 2 }.interval_half_width(1.0);
+    assert_relative_eq!(
+        half_width,
+        t * GAUSSIAN_MEAN_ABS / std::f64::consts::SQRT_2,
+        epsilon = 1e-10
+    );
+    assert!((half_width - 0.745).abs() < 1e-3);
+    let wide = PredictiveShape::StudentT { dof: 2 }.interval_half_width(2.0);
+    assert!((wide - 2.56).abs() < 0.01, "{wide}");
+    // Many degrees of freedom: the Gaussian's 1 and 2.
+    let many = PredictiveShape::StudentT { dof: 2001 };
+    assert!((many.interval_half_width(1.0) - 1.0).abs() < 1e-3);
+    assert!((many.interval_half_width(2.0) - 2.0).abs() < 2e-3);
+    assert_eq!(PredictiveShape::Gaussian.interval_half_width(2.0), 2.0);
+}
+
+#[test]
+fn the_predictive_shape_follows_the_treatment_and_the_demonstrations() {
+    let demos = some_demos(20);
+    let marginal = TrajectoryGp::fit(
+        &demos[..3],
+        with_treatment(AmplitudeTreatment::Marginalised),
+    )
+    .unwrap();
+    assert_eq!(
+        marginal.predictive_shape(),
+        PredictiveShape::StudentT { dof: 4 }
+    );
+    let plug_in = TrajectoryGp::fit(
+        &demos,
+        with_treatment(AmplitudeTreatment::MaximumLikelihood),
+    )
+    .unwrap();
+    assert_eq!(plug_in.predictive_shape(), PredictiveShape::Gaussian);
+    let empty = TrajectoryGp::new(10, GpSettings::default()).unwrap();
+    assert_eq!(empty.predictive_shape(), PredictiveShape::Gaussian);
+}
+
+fn with_treatment(treatment: AmplitudeTreatment) -> GpSettings {
+    GpSettings {
+        treatment,
+        ..GpSettings::default()
+    }
+}
+
+#[test]
+fn marginalised_amplitudes_with_one_demonstration_are_sqrt_pi_over_2_wider() {
+    // D = 1, ν₀ = 1, σ₀ = ε: scale² = (ε² + s)/2 and E|T₂| = √2, so the reported σ
+    // is √((ε² + s)/2)·√2/√(2/π) = √(π/2)·√(s + ε²), the ML value times √(π/2).
+    let demos = some_demos(30);
+    let kernel = GpSettings::default().initial_kernel();
+    let queries = [Vector3::new(0.5, 0.1, 0.2), Vector3::new(0.9, -0.4, 0.0)];
+    let ml = TrajectoryGp::fit_with_kernel(
+        &demos[..1],
+        with_treatment(AmplitudeTreatment::MaximumLikelihood),
+        kernel,
+    )
+    .unwrap();
+    let marginal = TrajectoryGp::fit_with_kernel(
+        &demos[..1],
+        with_treatment(AmplitudeTreatment::Marginalised),
+        kernel,
+    )
+    .unwrap();
+    let factor = (std::f64::consts::PI / 2.0).sqrt();
+    for (a, b) in ml.amplitudes().iter().zip(marginal.amplitudes()) {
+        assert_vec_close(a * factor, *b, 1e-15);
+    }
+    for (a, b) in ml
+        .uncertainties(&queries)
+        .iter()
+        .zip(marginal.uncertainties(&queries))
+    {
+        assert_relative_eq!(a * factor, b, max_relative = 1e-12);
+    }
+}
+
+#[test]
+fn marginalised_amplitudes_match_the_student_t_closed_form() {
+    // D = 3: ν = 4, E|T₄| = 1, σ = √((ε² + s)/4) / √(2/π), s = rᵀK̃⁻¹r.
+    let demos = some_demos(20);
+    let settings = with_treatment(AmplitudeTreatment::Marginalised);
+    let gp = TrajectoryGp::fit(&demos[..3], settings).unwrap();
+    let ml = TrajectoryGp::fit_with_kernel(
+        &demos[..3],
+        with_treatment(AmplitudeTreatment::MaximumLikelihood),
+        gp.kernel(),
+    )
+    .unwrap();
+    let floor_sq = AMPLITUDE_FLOOR * AMPLITUDE_FLOOR;
+    for (m, a) in ml.amplitudes().iter().zip(gp.amplitudes()) {
+        for axis in 0..3 {
+            // ML: σ̂² = s/3 + ε², so s = 3(σ̂² − ε²).
+            let s = 3.0 * (m[axis] * m[axis] - floor_sq);
+            let expected = ((floor_sq + s) / 4.0).sqrt() / (2.0 / std::f64::consts::PI).sqrt();
+            assert_relative_eq!(a[axis], expected, max_relative = 1e-9);
+        }
+    }
+    // With few demonstrations marginalising widens the predictions.
+    assert!(gp.uncertainty_scale() > ml.uncertainty_scale());
+}
+
+#[test]
+fn treatment_codes_round_trip_and_unknown_codes_are_refused() {
+    for t in [
+        AmplitudeTreatment::MaximumLikelihood,
+        AmplitudeTreatment::Marginalised,
+    ] {
+        assert_eq!(AmplitudeTreatment::from_code(t.code()), Some(t));
+    }
+    assert_eq!(AmplitudeTreatment::from_code(0), None);
+    assert_eq!(AmplitudeTreatment::from_code(3), None);
+}
+
+#[test]
+fn settings_without_a_treatment_are_the_maximum_likelihood_recipe() {
+    let json = r#"{"optimize": true, "initial": {"length_scales": [0.3, 0.3, 0.3],
+        "signal_std": 0.1, "noise_std": 0.005}, "max_fit_steps": 100}"#;
+    let settings: GpSettings = serde_json::from_str(json).unwrap();
+    assert_eq!(settings.treatment, AmplitudeTreatment::MaximumLikelihood);
+}
+
+#[test]
+fn repeated_context_without_noise_is_reported() {
+    let demos = some_demos(20);
+    let settings = fixed(0.3, 1.0, 1e-9);
+    let mut gp = TrajectoryGp::fit(&demos[..1], settings).unwrap();
+    assert_eq!(
+        gp.add(&demos[0]),
+        Err(GpError::NotPositiveDefinite { index: 1 })
+    );
+    assert_eq!(gp.n_demos(), 1);
+}

@@ -1,0 +1,397 @@
+//! The 3·N per-step GPs over the demonstrations' contexts (Eq. 2-4): one Cholesky
+//! factor of `K̃` for all outputs, the whitened targets, and the batch predictions and
+//! uncertainties (Eq. 5) computed from them.
+
+use faer::{Accum, Mat};
+use nalgebra::Vector3;
+
+use super::amplitude::{MARGINAL_PRIOR_DOF, PredictiveShape, output_amplitude};
+use super::fit::fit_kernel;
+use super::kernel::{
+    AmplitudeTreatment, GpSettings, Hyperparameters, UnitKernel, capacity_for, kernel_matrix,
+};
+use super::{GpError, linalg};
+use crate::demonstration::Demonstration;
+
+/// The predicted trajectory distribution for one context (Eq. 2-4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajectoryPrediction {
+    /// Posterior mean μ_n per time step (Eq. 3), N entries.
+    pub mean: Vec<Vector3<f64>>,
+    /// Posterior latent standard deviation σ_n per time step and axis (√Eq. 4).
+    pub std: Vec<Vector3<f64>>,
+}
+
+/// The 3·N per-step GPs over the demonstrations' contexts.
+#[derive(Debug, Clone)]
+pub struct TrajectoryGp {
+    settings: GpSettings,
+    n_samples: usize,
+    kernel: UnitKernel,
+    demos: Vec<Demonstration>,
+    contexts: Vec<Vector3<f64>>,
+    /// Constant prior mean: the mean start position (decision 3).
+    prior_mean: Vector3<f64>,
+    /// Lower Cholesky factor L of K̃ (D×D).
+    chol: Mat<f64>,
+    /// L⁻¹ T, D × 3N; column `3n + a` holds step n, axis a of every demonstration.
+    whitened_targets: Mat<f64>,
+    /// L⁻¹ 1 (D×1): whitens the constant prior mean.
+    whitened_ones: Mat<f64>,
+    /// Signal standard deviation σ_{n,a} per step.
+    amplitudes: Vec<Vector3<f64>>,
+    /// `(1/N) Σ_n Σ_a σ_{n,a}`: Eq. 5 of a context whose unit variance is 1.
+    amplitude_mean_sum: f64,
+}
+
+impl TrajectoryGp {
+    /// An empty GP: predictions are the prior (see the module doc).
+    pub fn new(n_samples: usize, settings: GpSettings) -> Result<TrajectoryGp, GpError> {
+        settings.validate()?;
+        if n_samples < 2 {
+            return Err(GpError::TooFewSamples(n_samples));
+        }
+        Self::build(n_samples, settings, settings.initial_kernel(), Vec::new())
+    }
+
+    /// Fits the GPs to `demos` (all with the same number of samples): with
+    /// `settings.optimize` the shared hyperparameters are fitted first (MAP).
+    pub fn fit(demos: &[Demonstration], settings: GpSettings) -> Result<TrajectoryGp, GpError> {
+        settings.validate()?;
+        let n_samples = check_sample_counts(demos)?;
+        let kernel = if settings.optimize {
+            fit_kernel(demos, &settings)?
+        } else {
+            settings.initial_kernel()
+        };
+        Self::build(n_samples, settings, kernel, demos.to_vec())
+    }
+
+    /// Builds the GPs on `demos` with the given shared hyperparameters (no
+    /// optimisation). Amplitudes are the closed-form ML values with
+    /// `settings.optimize`, else `initial.signal_std`.
+    pub fn fit_with_kernel(
+        demos: &[Demonstration],
+        settings: GpSettings,
+        kernel: UnitKernel,
+    ) -> Result<TrajectoryGp, GpError> {
+        settings.validate()?;
+        let n_samples = check_sample_counts(demos)?;
+        Self::build(n_samples, settings, kernel, demos.to_vec())
+    }
+
+    fn build(
+        n_samples: usize,
+        settings: GpSettings,
+        kernel: UnitKernel,
+        demos: Vec<Demonstration>,
+    ) -> Result<TrajectoryGp, GpError> {
+        if !kernel.is_valid() {
+            return Err(GpError::InvalidKernel(kernel));
+        }
+        let contexts: Vec<_> = demos.iter().map(Demonstration::context).collect();
+        let chol = linalg::cholesky(kernel_matrix(&kernel, &contexts))?;
+        let mut whitened_targets = target_matrix(&demos, n_samples);
+        linalg::solve_lower_in_place(chol.as_ref(), whitened_targets.as_mut());
+        let mut whitened_ones = Mat::from_fn(demos.len(), 1, |_, _| 1.0);
+        linalg::solve_lower_in_place(chol.as_ref(), whitened_ones.as_mut());
+        let mut gp = TrajectoryGp {
+            settings,
+            n_samples,
+            kernel,
+            prior_mean: mean_start(&demos),
+            demos,
+            contexts,
+            chol,
+            whitened_targets,
+            whitened_ones,
+            amplitudes: Vec::new(),
+            amplitude_mean_sum: 0.0,
+        };
+        gp.update_amplitudes();
+        Ok(gp)
+    }
+
+    /// Adds a demonstration keeping the shared hyperparameters: the Cholesky factor is
+    /// extended by one row (O(D²)), the whitened targets by one row (O(D·N)), and the
+    /// amplitudes re-estimated in closed form (O(D·N)). Equal to
+    /// [`TrajectoryGp::fit_with_kernel`] on all demonstrations, up to rounding.
+    pub fn add(&mut self, demo: &Demonstration) -> Result<(), GpError> {
+        let d = self.demos.len();
+        if demo.n_samples() != self.n_samples {
+            return Err(GpError::SampleCountMismatch {
+                index: d,
+                found: demo.n_samples(),
+                expected: self.n_samples,
+            });
+        }
+        let x = demo.context();
+        let mut l = Mat::from_fn(d, 1, |i, _| self.kernel.correlation(&self.contexts[i], &x));
+        linalg::solve_lower_in_place(self.chol.as_ref(), l.as_mut());
+        let l = l.col_as_slice(0).to_vec();
+        let pivot_sq = 1.0 + self.kernel.noise_ratio.powi(2) - l.iter().map(|v| v * v).sum::<f64>();
+        if pivot_sq.is_nan() || pivot_sq <= f64::EPSILON {
+            return Err(GpError::NotPositiveDefinite { index: d });
+        }
+        let pivot = pivot_sq.sqrt();
+        let m = 3 * self.n_samples;
+        let new_row: Vec<f64> = (0..m)
+            .map(|col| {
+                let target = demo.positions()[col / 3][col % 3];
+                let projected: f64 = l
+                    .iter()
+                    .zip(self.whitened_targets.col_as_slice(col))
+                    .map(|(a, b)| a * b)
+                    .sum();
+                (target - projected) / pivot
+            })
+            .collect();
+        let projected_one: f64 = l
+            .iter()
+            .zip(self.whitened_ones.col_as_slice(0))
+            .map(|(a, b)| a * b)
+            .sum();
+        let new_one = (1.0 - projected_one) / pivot;
+        // Room for the new row (and column) without moving D² numbers at every add.
+        let capacity = capacity_for(d + 1);
+        self.chol.reserve(capacity, capacity);
+        self.whitened_targets.reserve(capacity, m);
+        self.whitened_ones.reserve(capacity, 1);
+        self.chol.resize_with(d + 1, d + 1, |i, j| {
+            if i == d && j < d {
+                l[j]
+            } else if i == d && j == d {
+                pivot
+            } else {
+                0.0
+            }
+        });
+        self.whitened_targets
+            .resize_with(d + 1, m, |_, col| new_row[col]);
+        self.whitened_ones.resize_with(d + 1, 1, |_, _| new_one);
+        self.demos.push(demo.clone());
+        self.contexts.push(x);
+        self.prior_mean = mean_start(&self.demos);
+        self.update_amplitudes();
+        Ok(())
+    }
+
+    /// Rebuilds from all demonstrations: re-fits the shared hyperparameters when
+    /// `optimize` (from the prior medians, so the result equals [`TrajectoryGp::fit`]),
+    /// otherwise refactorises with the fixed ones.
+    pub fn refit(&mut self) -> Result<(), GpError> {
+        let kernel = if self.settings.optimize && !self.demos.is_empty() {
+            fit_kernel(&self.demos, &self.settings)?
+        } else {
+            self.kernel
+        };
+        *self = Self::build(
+            self.n_samples,
+            self.settings,
+            kernel,
+            std::mem::take(&mut self.demos),
+        )?;
+        Ok(())
+    }
+
+    /// Recomputes σ_{n,a} from the whitened residuals β = L⁻¹(T − 1μ₀ᵀ).
+    fn update_amplitudes(&mut self) {
+        let d = self.demos.len();
+        let fixed = self.settings.initial.signal_std;
+        let ones = self.whitened_ones.col_as_slice(0);
+        self.amplitudes = (0..self.n_samples)
+            .map(|n| {
+                Vector3::from_fn(|a, _| {
+                    if !self.settings.optimize || d == 0 {
+                        return fixed;
+                    }
+                    let mu = self.prior_mean[a];
+                    let s: f64 = self
+                        .whitened_targets
+                        .col_as_slice(3 * n + a)
+                        .iter()
+                        .zip(ones)
+                        .map(|(t, o)| (t - o * mu).powi(2))
+                        .sum();
+                    output_amplitude(self.settings.treatment, s, d)
+                })
+            })
+            .collect();
+        self.amplitude_mean_sum =
+            self.amplitudes.iter().map(|s| s.sum()).sum::<f64>() / self.n_samples as f64;
+    }
+
+    /// `V = L⁻¹ k̃(X, X*)` (D × C): the whitened cross-correlations of the contexts.
+    fn whitened_cross(&self, contexts: &[Vector3<f64>]) -> Mat<f64> {
+        let mut v = Mat::from_fn(self.demos.len(), contexts.len(), |i, c| {
+            self.kernel.correlation(&self.contexts[i], &contexts[c])
+        });
+        linalg::solve_lower_in_place(self.chol.as_ref(), v.as_mut());
+        v
+    }
+
+    /// Unit posterior variance `1 − vᵀv` of column `c` of `v` (Eq. 4 / σ²), clamped
+    /// at 0 against rounding.
+    fn unit_variance(v: &Mat<f64>, c: usize) -> f64 {
+        (1.0 - v.col_as_slice(c).iter().map(|x| x * x).sum::<f64>()).max(0.0)
+    }
+
+    /// Mean (Eq. 3) and standard deviation (√Eq. 4) of the trajectory for every
+    /// context, in one batch: one triangular solve for all contexts, one product for
+    /// all means. Non-finite contexts give non-finite predictions.
+    pub fn predict(&self, contexts: &[Vector3<f64>]) -> Vec<TrajectoryPrediction> {
+        let v = self.whitened_cross(contexts);
+        let mut means = Mat::zeros(contexts.len(), 3 * self.n_samples);
+        linalg::multiply(
+            means.as_mut(),
+            Accum::Replace,
+            v.transpose(),
+            self.whitened_targets.as_ref(),
+            1.0,
+        );
+        let ones = self.whitened_ones.col_as_slice(0);
+        (0..contexts.len())
+            .map(|c| {
+                let along_ones: f64 = v.col_as_slice(c).iter().zip(ones).map(|(a, b)| a * b).sum();
+                let sd = Self::unit_variance(&v, c).sqrt();
+                let mean = (0..self.n_samples)
+                    .map(|n| {
+                        Vector3::from_fn(|a, _| {
+                            let mu = self.prior_mean[a];
+                            mu + means[(c, 3 * n + a)] - along_ones * mu
+                        })
+                    })
+                    .collect();
+                let std = self.amplitudes.iter().map(|amp| amp * sd).collect();
+                TrajectoryPrediction { mean, std }
+            })
+            .collect()
+    }
+
+    /// Eq. 5 for every context without computing the means: because the outputs share
+    /// `K̃`, `u(x*) = √(1 − vᵀv) · (1/N) Σ_n Σ_a σ_{n,a}`, O(D²) per context.
+    pub fn uncertainties(&self, contexts: &[Vector3<f64>]) -> Vec<f64> {
+        let v = self.whitened_cross(contexts);
+        (0..contexts.len())
+            .map(|c| Self::unit_variance(&v, c).sqrt() * self.amplitude_mean_sum)
+            .collect()
+    }
+
+    /// The posterior covariance of the unit-amplitude latent function between the
+    /// contexts, `k̃(X*, X*) − Vᵀ V` (C × C). Multiplying by σ²_{n,a} gives the
+    /// posterior covariance of output (n, a); policies use it to compute exactly how a
+    /// demonstration at one context would shrink the variance at the others.
+    pub fn posterior_unit_covariance(&self, contexts: &[Vector3<f64>]) -> Mat<f64> {
+        let v = self.whitened_cross(contexts);
+        let mut cov = Mat::from_fn(contexts.len(), contexts.len(), |i, j| {
+            self.kernel.correlation(&contexts[i], &contexts[j])
+        });
+        linalg::multiply(cov.as_mut(), Accum::Add, v.transpose(), v.as_ref(), -1.0);
+        cov
+    }
+
+    /// `(1/N) Σ_n Σ_a σ_{n,a}`: the uncertainty (Eq. 5) of a context whose unit
+    /// posterior variance is 1, i.e. `u = scale · √(unit variance)`.
+    pub fn uncertainty_scale(&self) -> f64 {
+        self.amplitude_mean_sum
+    }
+
+    /// Number of demonstrations D.
+    pub fn n_demos(&self) -> usize {
+        self.demos.len()
+    }
+
+    /// Samples per trajectory N.
+    pub fn n_samples(&self) -> usize {
+        self.n_samples
+    }
+
+    /// The demonstrations, in the order they were added.
+    pub fn demonstrations(&self) -> &[Demonstration] {
+        &self.demos
+    }
+
+    /// The settings the GP was built with.
+    pub fn settings(&self) -> &GpSettings {
+        &self.settings
+    }
+
+    /// The shared hyperparameters in use (fitted ones with `optimize`).
+    pub fn kernel(&self) -> UnitKernel {
+        self.kernel
+    }
+
+    /// Signal standard deviations σ_{n,a} per step (all `signal_std` when fixed).
+    pub fn amplitudes(&self) -> &[Vector3<f64>] {
+        &self.amplitudes
+    }
+
+    /// The constant prior mean (the mean start position; the origin when empty).
+    pub fn prior_mean(&self) -> Vector3<f64> {
+        self.prior_mean
+    }
+
+    /// The hyperparameters in the paper's terms. With `optimize` the amplitudes differ
+    /// per step and axis; `signal_std` is then their root mean square and `noise_std`
+    /// is `ρ` times it.
+    pub fn hyperparameters(&self) -> Hyperparameters {
+        let signal_std = if self.settings.optimize && !self.demos.is_empty() {
+            let sq: f64 = self.amplitudes.iter().map(|a| a.norm_squared()).sum();
+            (sq / (3 * self.n_samples) as f64).sqrt()
+        } else {
+            self.settings.initial.signal_std
+        };
+        Hyperparameters {
+            length_scales: self.kernel.length_scales,
+            signal_std,
+            noise_std: self.kernel.noise_ratio * signal_std,
+        }
+    }
+}
+
+fn check_sample_counts(demos: &[Demonstration]) -> Result<usize, GpError> {
+    let first = demos.first().ok_or(GpError::NoDemonstrations)?;
+    let expected = first.n_samples();
+    if let Some((index, demo)) = demos
+        .iter()
+        .enumerate()
+        .find(|(_, d)| d.n_samples() != expected)
+    {
+        return Err(GpError::SampleCountMismatch {
+            index,
+            found: demo.n_samples(),
+            expected,
+        });
+    }
+    Ok(expected)
+}
+
+impl TrajectoryGp {
+    /// The distribution the reported σ describes: Student-t with ν₀ + D degrees of
+    /// freedom when the amplitudes are marginalised and fitted, else Gaussian.
+    pub fn predictive_shape(&self) -> PredictiveShape {
+        let d = self.demos.len();
+        match self.settings.treatment {
+            AmplitudeTreatment::Marginalised if self.settings.optimize && d > 0 => {
+                PredictiveShape::StudentT {
+                    dof: MARGINAL_PRIOR_DOF + d,
+                }
+            }
+            _ => PredictiveShape::Gaussian,
+        }
+    }
+}
+
+pub(super) fn mean_start(demos: &[Demonstration]) -> Vector3<f64> {
+    if demos.is_empty() {
+        return Vector3::zeros();
+    }
+    demos.iter().map(Demonstration::start).sum::<Vector3<f64>>() / demos.len() as f64
+}
+
+/// `T` (D × 3N): row d is demonstration d, column `3n + a` is step n, axis a.
+fn target_matrix(demos: &[Demonstration], n_samples: usize) -> Mat<f64> {
+    Mat::from_fn(demos.len(), 3 * n_samples, |d, col| {
+        demos[d].positions()[col / 3][col % 3]
+    })
+}
