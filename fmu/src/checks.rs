@@ -7,10 +7,8 @@ use gpdmp_core::limits::{
     MAX_N_BASIS, MAX_N_SAMPLES, MAX_PHASE_DECAY, MIN_DURATION, MIN_GP_SCALE, MIN_N_SAMPLES,
     check_coordinates, check_path, check_positive, check_range, check_real,
 };
-use gpdmp_core::policy::RequestPolicy;
 
-use crate::learner::{Inputs, Outputs, Parameters};
-use crate::variables::MAX_CANDIDATES;
+use crate::interface::{Inputs, MAX_CANDIDATES, Outputs, Parameters};
 
 /// Every parameter within its documented bounds (the module table).
 pub fn check_parameters(p: &Parameters) -> Result<(), LimitError> {
@@ -32,10 +30,6 @@ pub fn check_parameters(p: &Parameters) -> Result<(), LimitError> {
     check_range("gp.max_fit_steps", p.gp.max_fit_steps, 2, MAX_N_SAMPLES)?;
     check_path("library_path", &p.library_path)?;
     check_path("robot_description", &p.robot_description)?;
-    RequestPolicy::try_from(p.policy).map_err(|e| LimitError::Invalid {
-        what: "policy",
-        problem: e.to_string(),
-    })?;
     check_range("candidates.n", p.candidates_n, 0, MAX_CANDIDATES)?;
     check_coordinates("candidate", p.candidates.as_flattened())
 }
@@ -141,13 +135,6 @@ mod tests {
                         alpha_z: 1e300,
                         ..p.dmp
                     },
-                    ..p.clone()
-                },
-            ),
-            (
-                "policy",
-                Parameters {
-                    policy: 9,
                     ..p.clone()
                 },
             ),

@@ -1,16 +1,18 @@
 //! gpdmp-fmu: the GpDmp FMU, the learner of [`gpdmp_core`] (Maeda et al., CoRL 2017)
 //! as an FMI 2.0 Co-Simulation model.
 //!
-//! [`learner::Learner`] runs Algorithm 1 of the paper from co-simulation steps,
-//! [`variables`] is its variable table, [`event`] the table of its events and
-//! [`checks`] the core's bounds applied to its parameters, inputs and outputs. The
-//! shared FMI 2.0 Co-Simulation layer (`fmi2-cs`) exports [`learner::Learner`] from the
-//! cdylib as [`exports`].
+//! [`interface`] is the model's interface (its `config.h`: variables, parameters,
+//! inputs, outputs, start values, codes), [`variables`] the variable table built from
+//! it, [`event`] the table of its events, [`checks`] the core's bounds applied to its
+//! values, and [`learner::Learner`] runs Algorithm 1 of the paper from co-simulation
+//! steps. The shared FMI 2.0 Co-Simulation layer (`fmi2-cs`) exports
+//! [`learner::Learner`] from the cdylib as [`exports`].
 
 #![forbid(unsafe_code)]
 
 pub mod checks;
 pub mod event;
+pub mod interface;
 pub mod learner;
 pub mod variables;
 

@@ -1,71 +1,13 @@
-//! The FMU's variable table (docs/design.md §3): the single source of truth for value
-//! references, types, causality, variability, start values and units. The FMI layer
-//! dispatches on it, `packaging` writes modelDescription.xml from it, and the GUID
-//! is a hash of it.
+//! The FMU's variable table (docs/design.md §3), built from [`crate::interface`]: the
+//! single source of truth for value references, types, causality, variability, start
+//! values and units. The FMI layer dispatches on it, `packaging` writes
+//! modelDescription.xml from it, and the GUID is a hash of it.
 
 use crate::event::{Event, NO_EVENT};
-use crate::learner::Parameters;
+use crate::interface::{
+    Inputs, MAX_CANDIDATES, N_JOINTS, Parameters, Var, policy_code, treatment_code,
+};
 use fmi2_cs::model::{ScalarVariable, Start, TableBuilder, ValueType, Variability, table_guid};
-
-/// Number of candidate contexts the FMU can rank (`candidate[1..32]`).
-pub const MAX_CANDIDATES: usize = 32;
-/// Joints of the arm (`q_meas[1..7]`, `q_ref[1..7]`).
-pub const N_JOINTS: usize = 7;
-
-/// Every variable of the interface; indices are 0-based, names 1-based.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Var {
-    UTrig,
-    NSamples,
-    TrimSpeed,
-    Duration,
-    DmpNBasis,
-    DmpAlphaY,
-    DmpBetaY,
-    DmpAlphaZ,
-    GpOptimize,
-    GpTreatment,
-    /// `gp.length_scale[i + 1]`
-    GpLengthScale(usize),
-    GpSignalStd,
-    GpNoiseStd,
-    LibraryPath,
-    RobotDescription,
-    Policy,
-    Seed,
-    CandidatesN,
-    /// `candidate[k + 1].x/.y/.z` for axis 0, 1, 2.
-    Candidate(usize, usize),
-    /// `goal.x/.y/.z` for axis 0, 1, 2.
-    GoalPosition(usize),
-    /// `goal.qw/.qx/.qy/.qz` for 0..4.
-    GoalOrientation(usize),
-    /// `q_meas[i + 1]`
-    QMeas(usize),
-    Execute,
-    Teach,
-    /// `q_ref[i + 1]`
-    QRef(usize),
-    /// `x_ref.x/.y/.z` for axis 0, 1, 2.
-    XRefPosition(usize),
-    /// `x_ref.qw/.qx/.qy/.qz` for 0..4.
-    XRefOrientation(usize),
-    Uncertainty,
-    Confident,
-    RequestDemo,
-    Executing,
-    Phase,
-    NDemos,
-    /// `candidate_u[k + 1]`
-    CandidateU(usize),
-    NextRequest,
-    AllConfident,
-    IkResidual,
-    /// Code of the latest [`Event`].
-    Event,
-    EventCount,
-    LibrarySaved,
-}
 
 pub type Variable = ScalarVariable<Var>;
 
@@ -156,7 +98,7 @@ pub fn table() -> Vec<Variable> {
         Var::GpTreatment,
         "gp.treatment",
         Variability::Fixed,
-        Integer(p.gp.treatment.code()),
+        Integer(treatment_code(p.gp.treatment)),
         None,
         "With gp.optimize, how the per-step signal amplitudes enter the predictions: 1 maximum-likelihood plug-in, Gaussian (Eq. 3-4 literally); 2 marginalised under a weak inverse-gamma prior, Student-t reported as the Gaussian sigma of equal expected absolute error",
     );
@@ -204,7 +146,7 @@ pub fn table() -> Vec<Variable> {
         Var::Policy,
         "policy",
         Variability::Tunable,
-        Integer(p.policy),
+        Integer(policy_code(p.policy)),
         None,
         "Request policy: 1 most uncertain, 2 uniform random, 3 greatest expected reduction",
     );
@@ -239,7 +181,7 @@ pub fn table() -> Vec<Variable> {
         }
     }
 
-    let goal = crate::learner::Inputs::default();
+    let goal = Inputs::default();
     for (a, axis) in AXES.iter().enumerate() {
         t.input(
             Var::GoalPosition(a),

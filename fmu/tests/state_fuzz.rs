@@ -11,8 +11,8 @@ use std::sync::OnceLock;
 
 use fmi2_cs::model::{Model, Notes};
 use gpdmp_core::library::Library;
+use gpdmp_fmu::interface::{MAX_CANDIDATES, N_JOINTS, Var};
 use gpdmp_fmu::learner::Learner;
-use gpdmp_fmu::variables::{MAX_CANDIDATES, N_JOINTS, Var};
 use proptest::prelude::*;
 use serde_json::Value;
 

@@ -134,7 +134,7 @@ fn main() -> Result<()> {
     )?;
     add_file(
         &mut zip,
-        &format!("resources/{}", gpdmp_fmu::learner::URDF_RESOURCE),
+        &format!("resources/{}", gpdmp_fmu::interface::URDF_RESOURCE),
         &urdf,
         deflate,
     )?;

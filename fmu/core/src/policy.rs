@@ -9,41 +9,19 @@
 use nalgebra::Vector3;
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
-use thiserror::Error;
 
 use crate::gp::TrajectoryGp;
 
-/// The request policies; the discriminants are the FMU's `policy` parameter values.
+/// The request policies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(i32)]
 pub enum RequestPolicy {
     /// The candidate with the largest uncertainty (paper, Sec. 4.1).
-    MostUncertain = 1,
+    MostUncertain,
     /// A candidate drawn uniformly (the paper's baseline, Fig. 6b).
-    UniformRandom = 2,
+    UniformRandom,
     /// The candidate whose demonstration is expected to lower the summed uncertainty
     /// of all candidates most (beyond the paper; see [`expected_totals`]).
-    GreatestExpectedReduction = 3,
-}
-
-/// An integer that names no policy.
-#[derive(Debug, Error, PartialEq, Eq)]
-#[error(
-    "unknown request policy {0}: expected 1 (most uncertain), 2 (uniform random) or 3 (greatest expected reduction)"
-)]
-pub struct UnknownPolicy(pub i32);
-
-impl TryFrom<i32> for RequestPolicy {
-    type Error = UnknownPolicy;
-
-    fn try_from(value: i32) -> Result<Self, Self::Error> {
-        match value {
-            1 => Ok(RequestPolicy::MostUncertain),
-            2 => Ok(RequestPolicy::UniformRandom),
-            3 => Ok(RequestPolicy::GreatestExpectedReduction),
-            other => Err(UnknownPolicy(other)),
-        }
-    }
+    GreatestExpectedReduction,
 }
 
 /// For every candidate c, the summed uncertainty `Σ_j u_j` of all candidates after a
@@ -150,19 +128,6 @@ mod tests {
             Vector3::new(0.4, 0.35, 0.05),
             Vector3::new(0.2, -0.2, 0.0),
         ]
-    }
-
-    #[test]
-    fn policy_numbers_round_trip() {
-        for p in [
-            RequestPolicy::MostUncertain,
-            RequestPolicy::UniformRandom,
-            RequestPolicy::GreatestExpectedReduction,
-        ] {
-            assert_eq!(RequestPolicy::try_from(p as i32), Ok(p));
-        }
-        assert_eq!(RequestPolicy::try_from(0), Err(UnknownPolicy(0)));
-        assert_eq!(RequestPolicy::try_from(4), Err(UnknownPolicy(4)));
     }
 
     #[test]

@@ -80,23 +80,6 @@ impl AmplitudeTreatment {
     fn maximum_likelihood() -> AmplitudeTreatment {
         AmplitudeTreatment::MaximumLikelihood
     }
-
-    /// The FMU's `gp.treatment` code: 1 maximum likelihood, 2 marginalised.
-    pub fn code(self) -> i32 {
-        match self {
-            AmplitudeTreatment::MaximumLikelihood => 1,
-            AmplitudeTreatment::Marginalised => 2,
-        }
-    }
-
-    /// The treatment of a `gp.treatment` code, `None` for an unknown code.
-    pub fn from_code(code: i32) -> Option<AmplitudeTreatment> {
-        match code {
-            1 => Some(AmplitudeTreatment::MaximumLikelihood),
-            2 => Some(AmplitudeTreatment::Marginalised),
-            _ => None,
-        }
-    }
 }
 
 impl GpSettings {

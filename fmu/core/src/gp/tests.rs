@@ -470,18 +470,6 @@ fn marginalised_amplitudes_match_the_student_t_closed_form() {
 }
 
 #[test]
-fn treatment_codes_round_trip_and_unknown_codes_are_refused() {
-    for t in [
-        AmplitudeTreatment::MaximumLikelihood,
-        AmplitudeTreatment::Marginalised,
-    ] {
-        assert_eq!(AmplitudeTreatment::from_code(t.code()), Some(t));
-    }
-    assert_eq!(AmplitudeTreatment::from_code(0), None);
-    assert_eq!(AmplitudeTreatment::from_code(3), None);
-}
-
-#[test]
 fn settings_without_a_treatment_are_the_maximum_likelihood_recipe() {
     let json = r#"{"optimize": true, "initial": {"length_scales": [0.3, 0.3, 0.3],
         "signal_std": 0.1, "noise_std": 0.005}, "max_fit_steps": 100}"#;
