@@ -200,7 +200,7 @@ fn bench_steps(c: &mut Criterion) {
                     moving.timed_step()
                 })
                 .sum()
-        })
+        });
     });
     let samples = (0..20_000)
         .map(|_| {

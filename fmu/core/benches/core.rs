@@ -70,7 +70,7 @@ fn gp_benches(c: &mut Criterion) {
                 b.iter(|| {
                     let gp = TrajectoryGp::fit(black_box(data), GpSettings::default()).unwrap();
                     gp.predict(&queries)
-                })
+                });
             });
         }
     }
@@ -81,7 +81,7 @@ fn gp_benches(c: &mut Criterion) {
     for (d, n) in [(10, 100), (200, 1000)] {
         let data = demos(d, n);
         fit_only.bench_with_input(BenchmarkId::new(format!("N{n}"), d), &data, |b, data| {
-            b.iter(|| TrajectoryGp::fit(black_box(data), GpSettings::default()).unwrap())
+            b.iter(|| TrajectoryGp::fit(black_box(data), GpSettings::default()).unwrap());
         });
     }
     fit_only.finish();
@@ -90,7 +90,7 @@ fn gp_benches(c: &mut Criterion) {
     for (d, n) in [(10, 100), (50, 100), (10, 1000)] {
         let gp = TrajectoryGp::fit(&demos(d, n), GpSettings::default()).unwrap();
         predict.bench_function(BenchmarkId::new(format!("N{n}"), d), |b| {
-            b.iter(|| gp.predict(black_box(&queries)))
+            b.iter(|| gp.predict(black_box(&queries)));
         });
     }
     predict.finish();
@@ -98,7 +98,7 @@ fn gp_benches(c: &mut Criterion) {
     let mut uncertainty = c.benchmark_group("gp_uncertainties_10_contexts");
     let gp = TrajectoryGp::fit(&demos(10, 100), GpSettings::default()).unwrap();
     uncertainty.bench_function("N100/10", |b| {
-        b.iter(|| gp.uncertainties(black_box(&queries)))
+        b.iter(|| gp.uncertainties(black_box(&queries)));
     });
     uncertainty.finish();
 
@@ -111,7 +111,7 @@ fn gp_benches(c: &mut Criterion) {
                 let mut gp = gp.clone();
                 gp.add(black_box(&data[d])).unwrap();
                 gp
-            })
+            });
         });
     }
     add.finish();
@@ -136,7 +136,7 @@ fn dmp_benches(c: &mut Criterion) {
                     )
                     .unwrap();
                 rollout.sample(dt).unwrap()
-            })
+            });
         });
     }
     group.finish();

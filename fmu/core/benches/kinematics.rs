@@ -71,26 +71,26 @@ fn kinematics(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % postures.len();
             arm.forward(black_box(&postures[k]))
-        })
+        });
     });
     c.bench_function("fk/jacobian", |b| {
         b.iter(|| {
             k = (k + 1) % postures.len();
             arm.jacobian(black_box(&postures[k]))
-        })
+        });
     });
     c.bench_function("ik/random_from_home", |b| {
         b.iter(|| {
             k = (k + 1) % targets.len();
             solver.solve(&arm, black_box(&targets[k]), &HOME, &HOME)
-        })
+        });
     });
     c.bench_function("ik/tracking", |b| {
         b.iter(|| {
             k = (k + 1) % tracking.len();
             let (target, seed) = &tracking[k];
             tracker.solve(&arm, black_box(target), seed, &HOME)
-        })
+        });
     });
 }
 

@@ -211,7 +211,7 @@ mod tests {
         let mut gp = TrajectoryGp::new(20, fixed()).unwrap();
         gp.add(&demo_to(cands[0], 20)).unwrap();
         let u = gp.uncertainties(&cands);
-        let u_trig = (u[0] + u[1..].iter().cloned().fold(f64::INFINITY, f64::min)) / 2.0;
+        let u_trig = (u[0] + u[1..].iter().copied().fold(f64::INFINITY, f64::min)) / 2.0;
         assert!(u[0] < u_trig);
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         for policy in [

@@ -12,7 +12,7 @@ use fmi2_cs::instance::{Instance, Phase};
 use fmi2_cs::model::Model;
 use support::{Integrator, Var};
 
-fmi2_cs::export_fmu!(support::Integrator);
+fmi2_cs::export_fmu!(Integrator);
 
 fn instantiate(guid: &str, fmu_type: fmi2Type) -> fmi2Component {
     let location =

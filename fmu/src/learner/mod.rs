@@ -355,7 +355,7 @@ impl Model for Learner {
                     Failure::error(format!(
                         "gp.treatment {value} is unknown: 1 maximum likelihood, 2 marginalised"
                     ))
-                })?
+                })?;
             }
             Var::Policy => {
                 p.policy = policy_from_code(value).map_err(|e| {
@@ -363,7 +363,7 @@ impl Model for Learner {
                         what: "policy",
                         problem: e.to_string(),
                     })
-                })?
+                })?;
             }
             Var::Seed => p.seed = value,
             Var::CandidatesN => p.candidates_n = count(value),

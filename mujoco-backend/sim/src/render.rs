@@ -78,7 +78,7 @@ pub fn render_png(
         .map(|p| p.points.len().min(MAX_SEGMENTS_PER_PATH + 1))
         .sum::<usize>()
         + markers.len();
-    let err = |e: mujoco_rs::renderer::RendererError| RenderError::Renderer(e.to_string());
+    let err = |e: RendererError| RenderError::Renderer(e.to_string());
     let mut renderer = MjRenderer::builder()
         .width(width)
         .height(height)

@@ -248,7 +248,7 @@ fn one_demonstration_is_uncertain_far_from_its_context() {
         }
     }
     let u = gp.uncertainties(&queries);
-    let lowest = u.iter().cloned().fold(f64::INFINITY, f64::min);
+    let lowest = u.iter().copied().fold(f64::INFINITY, f64::min);
     assert!(lowest > 0.09, "lowest u at >= 30 cm: {lowest}");
     // ... while at its own context the GP is confident.
     assert!(gp.uncertainties(&[goal])[0] < 0.09);

@@ -59,7 +59,7 @@ pub unsafe fn with_instance<M: Model>(
             let message = panic_message(payload.as_ref());
             // The closure's borrow ended with the unwind.
             let _ = catch_unwind(AssertUnwindSafe(|| {
-                unsafe { &mut *instance }.poison(function, &message)
+                unsafe { &mut *instance }.poison(function, &message);
             }));
             fmi2Fatal
         }

@@ -502,12 +502,7 @@ fn contextual_section(md: &mut String, c: &ContextualResult, figures: &[PathBuf]
     );
 }
 
-fn coverage_section(
-    md: &mut String,
-    c: &CoverageResult,
-    v: super::data::CoverageVolumes,
-    figures: &[PathBuf],
-) {
+fn coverage_section(md: &mut String, c: &CoverageResult, v: CoverageVolumes, figures: &[PathBuf]) {
     let confident = c.generalised().count();
     let requested = c.added().count();
     let _ = writeln!(md, "## E3 — coverage on demand (Sec. 4.3, Fig. 8)\n");
