@@ -334,7 +334,7 @@ unsafe fn get_status<M: Model, T>(
     function: &str,
     c: fmi2Component,
     value: *mut T,
-    answer: impl FnOnce(&Instance<M>) -> Result<T, String>,
+    answer: impl FnOnce(&Instance<M>) -> Result<T, StatusUnavailable>,
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(function, c, |instance| {
@@ -349,15 +349,24 @@ unsafe fn get_status<M: Model, T>(
                     *value = status_value;
                     fmi2OK
                 }
-                Err(message) => instance.refuse(function, fmi2Discard, &message),
+                Err(why) => instance.refuse(function, fmi2Discard, &why.to_string()),
             }
         })
     }
 }
 
-/// Why a status kind of a pending asynchronous step has no value here.
-fn never_pending(kind: fmi2StatusKind) -> String {
-    format!("status kind {kind} is not available: steps are never pending")
+/// Why a status kind has no value here (the query answers `fmi2Discard`).
+#[derive(Debug, thiserror::Error)]
+enum StatusUnavailable {
+    /// A status kind of a pending asynchronous step.
+    #[error("status kind {0} is not available: steps are never pending")]
+    NeverPending(fmi2StatusKind),
+    /// A status kind of another type, or none; `of` is "a Real", "an Integer", ...
+    #[error("status kind {kind} is not {of} status")]
+    OtherType {
+        kind: fmi2StatusKind,
+        of: &'static str,
+    },
 }
 
 /// `fmi2Get<Type>Status`, with `answer` run on the instance and the status kind `s`.
@@ -379,24 +388,24 @@ macro_rules! get_status_kind {
 
 get_status_kind! {
     /// `fmi2DoStepStatus` only exists while an asynchronous step is pending: never here.
-    get_status_value, "fmi2GetStatus": fmi2Status, |_, s| Err(never_pending(s));
+    get_status_value, "fmi2GetStatus": fmi2Status, |_, s| Err(StatusUnavailable::NeverPending(s));
     /// `fmi2LastSuccessfulTime`: the time reached by the last step.
     get_real_status, "fmi2GetRealStatus": fmi2Real, |instance, s| if s == fmi2LastSuccessfulTime {
         Ok(instance.time())
     } else {
-        Err(format!("status kind {s} is not a Real status"))
+        Err(StatusUnavailable::OtherType { kind: s, of: "a Real" })
     };
     /// No Integer status kind exists in FMI 2.0.
     get_integer_status, "fmi2GetIntegerStatus": fmi2Integer,
-        |_, s| Err(format!("status kind {s} is not an Integer status"));
+        |_, s| Err(StatusUnavailable::OtherType { kind: s, of: "an Integer" });
     /// `fmi2Terminated`: this slave never asks the master to stop.
     get_boolean_status, "fmi2GetBooleanStatus": fmi2Boolean, |_, s| if s == fmi2Terminated {
         Ok(fmi2False)
     } else {
-        Err(format!("status kind {s} is not a Boolean status"))
+        Err(StatusUnavailable::OtherType { kind: s, of: "a Boolean" })
     };
     /// `fmi2PendingStatus` only exists while an asynchronous step is pending: never here.
-    get_string_status, "fmi2GetStringStatus": fmi2String, |_, s| Err(never_pending(s));
+    get_string_status, "fmi2GetStringStatus": fmi2String, |_, s| Err(StatusUnavailable::NeverPending(s));
 }
 
 /// # Safety
