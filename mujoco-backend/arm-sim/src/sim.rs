@@ -21,12 +21,9 @@ pub type JointVector = [f64; N_JOINTS];
 #[derive(Debug, Error)]
 pub enum SimError {
     #[error("cannot load MuJoCo model {}: {source}", path.display())]
-    Load {
-        path: PathBuf,
-        source: mujoco_rs::error::MjModelError,
-    },
+    Load { path: PathBuf, source: MjModelError },
     #[error("cannot restore a saved MuJoCo state: {0}")]
-    Restore(#[source] mujoco_rs::error::MjDataError),
+    Restore(#[source] MjDataError),
     #[error("a saved MuJoCo state of {got} numbers does not fit this scene ({needed})")]
     State { got: usize, needed: usize },
     #[error("{what} {value} is not usable: {why}")]

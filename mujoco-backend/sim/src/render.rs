@@ -25,9 +25,9 @@ pub enum RenderError {
         max_height: u32,
     },
     #[error("MuJoCo renderer: {0}")]
-    Renderer(#[from] mujoco_rs::renderer::RendererError),
+    Renderer(#[from] RendererError),
     #[error("MuJoCo scene: {0}")]
-    Scene(#[from] mujoco_rs::error::MjSceneError),
+    Scene(#[from] MjSceneError),
 }
 
 /// A path to draw.
