@@ -41,7 +41,7 @@ fn panic_message(payload: &(dyn Any + Send)) -> String {
 /// poisons the instance and is `fmi2Fatal`.
 ///
 /// # Safety
-/// `c` is null or a pointer returned by [`fmi2Instantiate`] and not yet freed.
+/// `c` is null or a pointer returned by `fmi2Instantiate` and not yet freed.
 pub unsafe fn with_instance<M: Model>(
     function: &str,
     c: fmi2Component,
