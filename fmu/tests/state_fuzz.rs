@@ -12,10 +12,10 @@ use std::sync::OnceLock;
 use std::sync::mpsc::{RecvTimeoutError, channel};
 use std::time::Duration;
 
-use fmi2_cs::model::{Model, Notes};
+use fmi2_cs::model::{Failure, Model, Notes};
 use gpdmp_core::library::Library;
+use gpdmp_fmu::interface::{MAX_CANDIDATES, N_JOINTS, Var};
 use gpdmp_fmu::learner::Learner;
-use gpdmp_fmu::variables::{MAX_CANDIDATES, N_JOINTS, Var};
 use proptest::prelude::*;
 use serde_json::Value;
 
@@ -25,35 +25,48 @@ const H: f64 = 0.01;
 /// Longest a case may take: a case takes well under a second, in a debug build too.
 const CASE_DEADLINE: Duration = Duration::from_secs(30);
 
+/// Why a fuzz case failed.
+#[derive(Debug, PartialEq, thiserror::Error)]
+enum CaseFailure {
+    #[error("the case did not finish within {0:?}: a hang")]
+    Hang(Duration),
+    #[error("the case panicked")]
+    Panicked,
+    #[error("{var:?} = {value}")]
+    NonFiniteOutput { var: Var, value: f64 },
+    #[error("the state does not serialise: {0}")]
+    NotSerialised(#[source] Failure),
+    #[error("its own state does not restore: {0}")]
+    NotRestored(#[source] Failure),
+}
+
 /// Runs `case` on its own thread and waits at most `deadline` for it. A case past
 /// its deadline is a failure (its thread is left to the end of the process); a case
 /// that panicked is one too.
 fn within<T: Send + 'static>(
     deadline: Duration,
     case: impl FnOnce() -> T + Send + 'static,
-) -> Result<T, String> {
+) -> Result<T, CaseFailure> {
     let (done, result) = channel();
     std::thread::spawn(move || {
         let _ = done.send(case());
     });
     match result.recv_timeout(deadline) {
         Ok(value) => Ok(value),
-        Err(RecvTimeoutError::Timeout) => Err(format!(
-            "the case did not finish within {deadline:?}: a hang"
-        )),
-        Err(RecvTimeoutError::Disconnected) => Err("the case panicked".to_owned()),
+        Err(RecvTimeoutError::Timeout) => Err(CaseFailure::Hang(deadline)),
+        Err(RecvTimeoutError::Disconnected) => Err(CaseFailure::Panicked),
     }
 }
 
 #[test]
 fn the_watchdog_fails_a_case_that_hangs_and_passes_one_that_ends() {
     let hang = within(Duration::from_millis(50), || {
-        std::thread::sleep(Duration::from_secs(3600))
+        std::thread::sleep(Duration::from_secs(3600));
     });
-    assert!(hang.unwrap_err().contains("a hang"));
+    assert_eq!(hang, Err(CaseFailure::Hang(Duration::from_millis(50))));
     assert_eq!(within(Duration::from_secs(5), || 7), Ok(7));
     let panicked = within(Duration::from_secs(5), || panic!("on purpose"));
-    assert_eq!(panicked, Err::<(), _>("the case panicked".to_owned()));
+    assert_eq!(panicked, Err::<(), _>(CaseFailure::Panicked));
 }
 
 fn resources() -> std::path::PathBuf {
@@ -212,7 +225,7 @@ fn mutate_embedded_library(state: &[u8], mutations: &[Mutation]) -> Vec<u8> {
     serde_json::to_vec(&doc).unwrap()
 }
 
-fn finite_outputs(learner: &Learner) -> Result<(), String> {
+fn finite_outputs(learner: &Learner) -> Result<(), CaseFailure> {
     let mut reals: Vec<(Var, f64)> = Vec::new();
     for j in 0..N_JOINTS {
         reals.push((Var::QRef(j), learner.get_real(Var::QRef(j))));
@@ -233,14 +246,14 @@ fn finite_outputs(learner: &Learner) -> Result<(), String> {
         reals.push((v, learner.get_real(v)));
     }
     match reals.iter().find(|(_, x)| !x.is_finite()) {
-        Some((v, x)) => Err(format!("{v:?} = {x}")),
+        Some(&(var, value)) => Err(CaseFailure::NonFiniteOutput { var, value }),
         None => Ok(()),
     }
 }
 
 /// An accepted state must step, teach and execute, keep its outputs finite and
 /// serialise to a state that restores.
-fn exercise(restored: &mut Learner) -> Result<(), String> {
+fn exercise(restored: &mut Learner) -> Result<(), CaseFailure> {
     let mut time = 0.0;
     for _ in 0..3 {
         step(restored, &mut time);
@@ -252,11 +265,11 @@ fn exercise(restored: &mut Learner) -> Result<(), String> {
         step(restored, &mut time);
     }
     finite_outputs(restored)?;
-    let again = restored.to_bytes().map_err(|e| format!("{e:?}"))?;
+    let again = restored.to_bytes().map_err(CaseFailure::NotSerialised)?;
     restored
         .restore(&again)
         .map(|_| ())
-        .map_err(|e| format!("its own state does not restore: {e:?}"))
+        .map_err(CaseFailure::NotRestored)
 }
 
 fn template() -> &'static Learner {

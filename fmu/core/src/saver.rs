@@ -20,7 +20,7 @@ use std::thread::JoinHandle;
 
 use crate::demonstration::Demonstration;
 use crate::gp::UnitKernel;
-use crate::library::Library;
+use crate::library::{Library, LibraryError};
 
 /// What the saves since the last [`LibrarySaver::take`] did.
 #[derive(Debug, Default)]
@@ -28,7 +28,7 @@ pub struct SaveOutcome {
     /// Demonstrations other writers had saved, to be adopted (in the file now).
     pub adopted: Vec<Demonstration>,
     /// The last save's error; `None` if it succeeded.
-    pub error: Option<String>,
+    pub error: Option<LibraryError>,
     /// The last save covered every request made so far.
     pub current: bool,
 }
@@ -104,7 +104,7 @@ impl LibrarySaver {
                         }
                         (saved.from_disk, None)
                     }
-                    Err(e) => (Vec::new(), Some(e.to_string())),
+                    Err(e) => (Vec::new(), Some(e)),
                 };
                 let mut state = worker.lock();
                 state.busy = false;

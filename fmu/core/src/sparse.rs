@@ -27,12 +27,11 @@
 //! [`MIN_INDUCING_SEPARATION`] of one already chosen. Demonstrations added later use
 //! the same Z until the next rebuild.
 
-use faer::linalg::matmul::matmul;
-use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
-use faer::{Accum, Mat, Par};
+use faer::{Accum, Mat};
 use nalgebra::Vector3;
 
-use crate::gp::{GpError, UnitKernel, cholesky, clear_upper_simd_state};
+use crate::gp::linalg::{cholesky, multiply, solve_lower_in_place};
+use crate::gp::{GpError, UnitKernel};
 
 /// Up to this many demonstrations the GPs are exact; above, the DTC posterior. At
 /// this size building the exact posterior takes about 0.1 s and an exact prediction
@@ -121,27 +120,24 @@ impl SparsePosterior {
         let mut phi = Mat::from_fn(m, contexts.len(), |i, d| {
             kernel.correlation(&inducing[i], &contexts[d])
         });
-        solve_lower_triangular_in_place(chol_inducing.as_ref(), phi.as_mut(), Par::Seq);
+        solve_lower_in_place(chol_inducing.as_ref(), phi.as_mut());
         let rho2 = kernel.noise_ratio * kernel.noise_ratio;
         let mut b = Mat::identity(m, m);
-        matmul(
+        multiply(
             b.as_mut(),
             Accum::Add,
             phi.as_ref(),
             phi.transpose(),
             1.0 / rho2,
-            Par::Seq,
         );
         let mut projected_targets = Mat::zeros(m, targets.ncols());
-        matmul(
+        multiply(
             projected_targets.as_mut(),
             Accum::Replace,
             phi.as_ref(),
             targets.as_ref(),
             1.0,
-            Par::Seq,
         );
-        clear_upper_simd_state();
         let projected_ones = Mat::from_fn(m, 1, |i, _| phi.row(i).iter().sum());
         let target_sums = (0..targets.ncols())
             .map(|c| targets.col_as_slice(c).iter().sum())
@@ -174,10 +170,9 @@ impl SparsePosterior {
         let scaled =
             |m: &Mat<f64>| Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] / noise_ratio);
         let mut targets = scaled(&self.projected_targets);
-        solve_lower_triangular_in_place(chol_b.as_ref(), targets.as_mut(), Par::Seq);
+        solve_lower_in_place(chol_b.as_ref(), targets.as_mut());
         let mut ones = scaled(&self.projected_ones);
-        solve_lower_triangular_in_place(chol_b.as_ref(), ones.as_mut(), Par::Seq);
-        clear_upper_simd_state();
+        solve_lower_in_place(chol_b.as_ref(), ones.as_mut());
         self.chol_b = chol_b;
         self.whitened_targets = targets;
         self.whitened_ones = ones;
@@ -196,8 +191,7 @@ impl SparsePosterior {
         let mut phi = Mat::from_fn(self.inducing.len(), 1, |i, _| {
             kernel.correlation(&self.inducing[i], context)
         });
-        solve_lower_triangular_in_place(self.chol_inducing.as_ref(), phi.as_mut(), Par::Seq);
-        clear_upper_simd_state();
+        solve_lower_in_place(self.chol_inducing.as_ref(), phi.as_mut());
         let phi = phi.col_as_slice(0);
         let rho2 = kernel.noise_ratio * kernel.noise_ratio;
         let m = phi.len();
@@ -231,10 +225,9 @@ impl SparsePosterior {
         let mut p = Mat::from_fn(self.inducing.len(), contexts.len(), |i, c| {
             kernel.correlation(&self.inducing[i], &contexts[c])
         });
-        solve_lower_triangular_in_place(self.chol_inducing.as_ref(), p.as_mut(), Par::Seq);
+        solve_lower_in_place(self.chol_inducing.as_ref(), p.as_mut());
         let mut r = p.clone();
-        solve_lower_triangular_in_place(self.chol_b.as_ref(), r.as_mut(), Par::Seq);
-        clear_upper_simd_state();
+        solve_lower_in_place(self.chol_b.as_ref(), r.as_mut());
         (p, r)
     }
 
