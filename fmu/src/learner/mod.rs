@@ -187,9 +187,10 @@ impl Model for Learner {
         Ok(())
     }
 
-    /// A library that could not be saved is tried once more; if it still fails, the
-    /// demonstrations only in memory are lost with the instance, and the master hears
-    /// it as `fmi2Error` from `fmi2Terminate` (steps kept answering `fmi2OK`).
+    /// Waits for the saver thread; a library that could not be saved is tried once
+    /// more; if it still fails, the demonstrations only in memory are lost with the
+    /// instance, and the master hears it as `fmi2Error` from `fmi2Terminate` (steps
+    /// kept answering `fmi2OK`).
     fn terminate(&mut self, notes: &mut Notes) -> Result<(), Failure> {
         let Some(saver) = self.session.as_ref().and_then(|s| s.saver.clone()) else {
             return Ok(());
