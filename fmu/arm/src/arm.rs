@@ -8,6 +8,7 @@ use fmi2_cs::model::{Failure, LogCategory, Model, Notes, ScalarVariable};
 use gpdmp_arm_sim::sim::{ArmContact, ArmSim, JointVector, Tuning};
 use serde::{Deserialize, Serialize};
 
+use crate::error::ArmError;
 use crate::variables::{self, DEFAULT_SCENE, DEFAULT_TIMESTEP, N_JOINTS, SCENES, Var, Variable};
 
 /// The parameters, as set through FMI.
@@ -73,15 +74,11 @@ pub struct Arm {
 fn scene_path(resources: Option<&Path>, scene: &str) -> Result<PathBuf, Failure> {
     let path = if SCENES.contains(&scene) {
         let Some(resources) = resources else {
-            return Err(Failure::error(format!(
-                "scene `{scene}` is shipped in the FMU's resources/, but the importer gave no resource location"
-            )));
+            return Err(Failure::error(ArmError::NoResources(scene.to_owned())));
         };
         resources.join("scenes").join(format!("{scene}.xml"))
     } else if scene.is_empty() {
-        return Err(Failure::error(format!(
-            "scene is empty: name one of {SCENES:?} or an MJCF file"
-        )));
+        return Err(Failure::error(ArmError::NoScene));
     } else {
         let path = Path::new(scene);
         match resources {
@@ -90,18 +87,19 @@ fn scene_path(resources: Option<&Path>, scene: &str) -> Result<PathBuf, Failure>
         }
     };
     if !path.is_file() {
-        return Err(Failure::error(format!(
-            "scene file {} does not exist",
-            path.display()
-        )));
+        return Err(Failure::error(ArmError::MissingScene(path)));
     }
     Ok(path)
 }
 
 fn load(resources: Option<&Path>, settings: &Settings) -> Result<ArmSim, Failure> {
     let path = scene_path(resources, &settings.scene)?;
-    ArmSim::load_tuned(&path, &settings.tuning())
-        .map_err(|e| Failure::error(format!("scene `{}`: {e}", settings.scene)))
+    ArmSim::load_tuned(&path, &settings.tuning()).map_err(|source| {
+        Failure::error(ArmError::Scene {
+            scene: settings.scene.clone(),
+            source,
+        })
+    })
 }
 
 impl Arm {
@@ -223,9 +221,7 @@ impl Model for Arm {
         let dt = self.sim.timestep();
         let substeps = (step / dt).round();
         if substeps < 1.0 || (substeps * dt - step).abs() > 1e-9 * step.max(dt) {
-            return Err(Failure::error(format!(
-                "communicationStepSize {step} s is not a whole number of physics steps of {dt} s"
-            )));
+            return Err(Failure::error(ArmError::StepSize { step, dt }));
         }
         self.sim.set_servo_targets(&self.q_ref);
         self.contacts.clear();
@@ -281,9 +277,7 @@ impl Model for Arm {
 
     fn set_real(&mut self, id: Var, value: f64) -> Result<(), Failure> {
         if !value.is_finite() {
-            return Err(Failure::error(format!(
-                "{value} refused (not finite); the old value is kept, so the arm holds its last reference"
-            )));
+            return Err(Failure::error(ArmError::NotFinite(value)));
         }
         match id {
             Var::QRef(i) => {
@@ -296,11 +290,11 @@ impl Model for Arm {
     }
 
     fn set_integer(&mut self, _id: Var, _value: i32) -> Result<(), Failure> {
-        Err(Failure::error("the arm has no Integer variables"))
+        Err(Failure::error(ArmError::NoIntegers))
     }
 
     fn set_boolean(&mut self, _id: Var, _value: bool) -> Result<(), Failure> {
-        Err(Failure::error("the arm's only Boolean is an output"))
+        Err(Failure::error(ArmError::BooleanIsOutput))
     }
 
     /// Loads the scene at once, so that a missing or broken file is refused here with
@@ -324,18 +318,17 @@ impl Model for Arm {
             contact_force: self.contact_force,
             physics: self.sim.integration_state().into_vec(),
         };
-        serde_json::to_vec(&saved)
-            .map_err(|e| Failure::error(format!("cannot save the state: {e}")))
+        serde_json::to_vec(&saved).map_err(|e| Failure::error(ArmError::StateUnwritable(e)))
     }
 
     /// Reloads the saved scene from this instance's resources and restores MuJoCo's
     /// integration state into it.
     fn restore(&self, bytes: &[u8]) -> Result<Self, Failure> {
-        let saved: Saved = serde_json::from_slice(bytes)
-            .map_err(|e| Failure::error(format!("not a saved arm state: {e}")))?;
+        let saved: Saved =
+            serde_json::from_slice(bytes).map_err(|e| Failure::error(ArmError::NotAState(e)))?;
         let mut sim = load(self.resources.as_deref(), &saved.settings)?;
         sim.set_integration_state(&saved.physics)
-            .map_err(|e| Failure::error(e.to_string()))?;
+            .map_err(|e| Failure::error(ArmError::Restore(e)))?;
         Ok(Self {
             table: Arc::clone(&self.table),
             resources: self.resources.clone(),

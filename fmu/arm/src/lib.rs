@@ -12,6 +12,7 @@
 #![forbid(unsafe_code)]
 
 pub mod arm;
+pub mod error;
 pub mod variables;
 
 pub use arm::Arm;

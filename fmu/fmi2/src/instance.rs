@@ -8,7 +8,8 @@ use std::path::Path;
 use super::ffi::{fmi2Discard, fmi2Error, fmi2OK, fmi2Status, fmi2Warning};
 use super::logger::{Logger, to_c_string};
 use super::model::{
-    Causality, Failure, LogCategory, Model, Notes, ScalarVariable, Severity, ValueType, Variability,
+    Causality, Failure, LogCategory, Model, ModelError, Notes, ScalarVariable, Severity, ValueType,
+    Variability,
 };
 
 /// The states of the FMI 2.0 Co-Simulation state machine that this synchronous
@@ -157,7 +158,7 @@ impl<M: Model> Instance<M> {
         if status == fmi2Error && enter_error_state {
             self.phase = Phase::Error;
         }
-        self.refuse(function, status, &failure.message)
+        self.refuse(function, status, &failure.to_string())
     }
 
     pub fn setup_experiment(&mut self, start_time: f64) -> fmi2Status {
@@ -380,8 +381,12 @@ impl<M: Model> Instance<M> {
             if let Err(failure) = write(&mut self.model, id, value) {
                 let name = self.model.variables()[vr as usize].name.clone();
                 let failure = Failure {
-                    message: format!("{name}: {}", failure.message),
-                    ..failure
+                    severity: failure.severity,
+                    error: VariableError {
+                        name,
+                        error: failure.error,
+                    }
+                    .into(),
                 };
                 return self.fail(function, &failure, false);
             }
@@ -436,7 +441,7 @@ impl<M: Model> Instance<M> {
         let model = state
             .model
             .to_bytes()
-            .map_err(|failure| self.refuse(function, fmi2Error, &failure.message))?;
+            .map_err(|failure| self.refuse(function, fmi2Error, &failure.to_string()))?;
         let guid = M::guid();
         let mut bytes =
             Vec::with_capacity(M::STATE_MAGIC.len() + 1 + guid.len() + 1 + 8 + model.len());
@@ -477,11 +482,20 @@ impl<M: Model> Instance<M> {
         let model = self
             .model
             .restore(&bytes[header + 9..])
-            .map_err(|failure| self.refuse(F, fmi2Error, &failure.message))?;
+            .map_err(|failure| self.refuse(F, fmi2Error, &failure.to_string()))?;
         Ok(SavedState { phase, time, model })
     }
 
     pub fn time(&self) -> f64 {
         self.time
     }
+}
+
+/// A setter's failure, named by the variable it was refused for.
+#[derive(Debug, thiserror::Error)]
+#[error("{name}: {error}")]
+struct VariableError {
+    name: String,
+    #[source]
+    error: ModelError,
 }

@@ -208,25 +208,33 @@ pub enum Severity {
     Error,
 }
 
-/// A failed model call: its severity and a message for the logger.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{message}")]
+/// The error a model reports: its own typed error, boxed so that the layer can log it
+/// without knowing the model's error type.
+pub type ModelError = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+/// A failed model call: its severity and the model's error, whose message the layer
+/// logs (FMI 2.0 §2.1.5, `fmi2CallbackLogger`).
+#[derive(Debug, thiserror::Error)]
+#[error("{error}")]
 pub struct Failure {
     pub severity: Severity,
-    pub message: String,
+    #[source]
+    pub error: ModelError,
 }
 
 impl Failure {
-    pub fn error(message: impl Into<String>) -> Self {
+    /// The call failed (`fmi2Error`) with this error.
+    pub fn error(error: impl Into<ModelError>) -> Self {
         Self {
             severity: Severity::Error,
-            message: message.into(),
+            error: error.into(),
         }
     }
-    pub fn discard(message: impl Into<String>) -> Self {
+    /// The call was refused with this error and the instance is unchanged (`fmi2Discard`).
+    pub fn discard(error: impl Into<ModelError>) -> Self {
         Self {
             severity: Severity::Discard,
-            message: message.into(),
+            error: error.into(),
         }
     }
 }

@@ -21,6 +21,7 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use super::error::LearnerError;
 use super::state::{MovementPlan, Recording};
 use super::{Learner, Movement, Session};
 use crate::event::Event;
@@ -66,23 +67,21 @@ impl Learner {
         }
         match &self.settings.resources {
             Some(resources) => Ok(resources.join(URDF_RESOURCE)),
-            None => Err(Failure::error(
-                "robot_description is empty and the importer gave no resource location to find the shipped URDF in",
-            )),
+            None => Err(Failure::error(LearnerError::NoRobotDescription)),
         }
     }
 
     pub(super) fn load_arm(&self) -> Result<Arm, Failure> {
         let path = self.urdf_path()?;
-        let arm = Arm::from_urdf_file(&path, TIP_LINK).map_err(|e| {
-            Failure::error(format!("cannot load the arm from {}: {e}", path.display()))
-        })?;
+        let arm = match Arm::from_urdf_file(&path, TIP_LINK) {
+            Ok(arm) => arm,
+            Err(source) => {
+                return Err(Failure::error(LearnerError::ArmUnreadable { path, source }));
+            }
+        };
         if arm.n_joints() != N_JOINTS {
-            return Err(Failure::error(format!(
-                "the arm in {} has {} joints up to link `{TIP_LINK}`, the FMU needs {N_JOINTS}",
-                path.display(),
-                arm.n_joints()
-            )));
+            let found = arm.n_joints();
+            return Err(Failure::error(LearnerError::ArmJoints { path, found }));
         }
         Ok(arm)
     }
@@ -95,16 +94,18 @@ impl Learner {
         if self.settings.parameters.library_path.is_empty() || !path.exists() {
             return Ok(None);
         }
-        let library = Library::load(path).map_err(|e| {
-            Failure::error(format!("cannot load the library {}: {e}", path.display()))
+        let library = Library::load(path).map_err(|source| {
+            Failure::error(LearnerError::LibraryUnreadable {
+                path: path.to_owned(),
+                source,
+            })
         })?;
         if library.n_samples() != self.settings.parameters.n_samples {
-            return Err(Failure::error(format!(
-                "the library {} holds demonstrations of {} samples but n_samples is {}",
-                path.display(),
-                library.n_samples(),
-                self.settings.parameters.n_samples
-            )));
+            return Err(Failure::error(LearnerError::LibrarySamples {
+                path: path.to_owned(),
+                found: library.n_samples(),
+                expected: self.settings.parameters.n_samples,
+            }));
         }
         Ok(Some(library))
     }
@@ -122,7 +123,7 @@ impl Learner {
             Some(library) if *library.gp_settings() == settings => {
                 return library
                     .to_gp()
-                    .map_err(|e| Failure::error(format!("cannot rebuild the GPs: {e}")));
+                    .map_err(|e| Failure::error(LearnerError::GpRebuild(e)));
             }
             Some(library) => {
                 notes.event(
@@ -135,7 +136,7 @@ impl Learner {
                 }
             }
         };
-        gp.map_err(|e| Failure::error(format!("cannot build the GPs: {e}")))
+        gp.map_err(|e| Failure::error(LearnerError::GpBuild(e)))
     }
 
     /// `q_ref` and the Cartesian reference `x_ref` it was solved for.
@@ -184,7 +185,7 @@ impl Learner {
     pub(super) fn compute_initial_outputs(&mut self, notes: &mut Notes) -> Result<(), Failure> {
         self.build_session(notes)?;
         let Some(session) = self.session.as_mut() else {
-            return Err(Failure::error("the learner has no session"));
+            return Err(Failure::error(LearnerError::NoSession));
         };
         session.rng = ChaCha8Rng::seed_from_u64(self.settings.parameters.seed as u64);
         let hand = session.arm.forward(&self.state.inputs.q_meas);
@@ -535,7 +536,7 @@ impl Learner {
         let rollout = match Self::rollout(&session.gp, &self.settings.parameters.dmp, &plan) {
             Ok(rollout) => rollout,
             Err(failure) => {
-                self.raise(Event::MovementNotGenerated, failure.message, notes);
+                self.raise(Event::MovementNotGenerated, failure.to_string(), notes);
                 return;
             }
         };
@@ -566,11 +567,7 @@ impl Learner {
         let prediction = gp.predict(&[goal]).remove(0);
         CartesianDmp::fit(&prediction.mean, *settings)
             .and_then(|dmp| dmp.rollout(Vector3::from(plan.start), goal, plan.duration))
-            .map_err(|e| {
-                Failure::error(format!(
-                    "cannot generate the movement from the GP mean: {e}"
-                ))
-            })
+            .map_err(|e| Failure::error(LearnerError::Movement(e)))
     }
 
     /// Advances the running movement to the communication point `end` (the end of the

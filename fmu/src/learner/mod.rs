@@ -53,9 +53,11 @@ use crate::interface::{
 };
 use crate::variables::{self, Variable};
 use algorithm::clamp_to;
+use error::LearnerError;
 use state::{MovementPlan, SessionSnapshot, Snapshot, State};
 
 mod algorithm;
+mod error;
 mod state;
 #[cfg(test)]
 mod tests;
@@ -106,7 +108,7 @@ struct Movement {
 
 /// The failure of a setter whose value is out of bounds.
 fn refused(error: LimitError) -> Failure {
-    Failure::error(format!("refused: {error}"))
+    Failure::error(LearnerError::Refused(error))
 }
 
 /// A count as set through an Integer variable; a negative one is out of every range.
@@ -199,7 +201,7 @@ impl Model for Learner {
 
     fn do_step(&mut self, time: f64, step: f64, notes: &mut Notes) -> Result<(), Failure> {
         let Some(session) = self.session.as_ref() else {
-            return Err(Failure::error("the learner is not initialised"));
+            return Err(Failure::error(LearnerError::NotInitialised));
         };
         let hand = session.arm.forward(&self.state.inputs.q_meas);
         let held = clamp_to(self.state.inputs.q_meas, session.arm.limits());
@@ -326,7 +328,7 @@ impl Model for Learner {
             Var::GoalPosition(a) => i.goal_position[a] = value,
             Var::GoalOrientation(c) => i.goal_orientation[c] = value,
             Var::QMeas(j) => i.q_meas[j] = value,
-            _ => return Err(Failure::error("not a settable Real")),
+            _ => return Err(Failure::error(LearnerError::NotSettable("Real"))),
         }
         checks::check_parameters(&p)
             .and_then(|()| checks::check_inputs(&i))
@@ -351,11 +353,8 @@ impl Model for Learner {
             Var::NSamples => p.n_samples = count(value),
             Var::DmpNBasis => p.dmp.n_basis = count(value),
             Var::GpTreatment => {
-                p.gp.treatment = treatment_from_code(value).ok_or_else(|| {
-                    Failure::error(format!(
-                        "gp.treatment {value} is unknown: 1 maximum likelihood, 2 marginalised"
-                    ))
-                })?;
+                p.gp.treatment = treatment_from_code(value)
+                    .ok_or_else(|| Failure::error(LearnerError::UnknownTreatment(value)))?;
             }
             Var::Policy => {
                 p.policy = policy_from_code(value).map_err(|e| {
@@ -367,7 +366,7 @@ impl Model for Learner {
             }
             Var::Seed => p.seed = value,
             Var::CandidatesN => p.candidates_n = count(value),
-            _ => return Err(Failure::error("not a settable Integer")),
+            _ => return Err(Failure::error(LearnerError::NotSettable("Integer"))),
         }
         checks::check_parameters(&p).map_err(refused)?;
         self.settings.parameters = p;
@@ -392,7 +391,7 @@ impl Model for Learner {
             }
             Var::Execute => self.state.inputs.execute = value,
             Var::Teach => self.state.inputs.teach = value,
-            _ => return Err(Failure::error("not a settable Boolean")),
+            _ => return Err(Failure::error(LearnerError::NotSettable("Boolean"))),
         }
         Ok(())
     }
@@ -409,7 +408,7 @@ impl Model for Learner {
                     .map_err(refused)?;
                 self.settings.parameters.robot_description = value.to_owned();
             }
-            _ => return Err(Failure::error("not a settable String")),
+            _ => return Err(Failure::error(LearnerError::NotSettable("String"))),
         }
         self.state.session_stale = true;
         self.state.initial_stale = true;
@@ -445,24 +444,23 @@ impl Model for Learner {
             session,
             movement: self.movement.as_ref().map(|m| m.plan.clone()),
         };
-        serde_json::to_vec(&snapshot)
-            .map_err(|e| Failure::error(format!("cannot serialize the state: {e}")))
+        serde_json::to_vec(&snapshot).map_err(|e| Failure::error(LearnerError::StateUnwritable(e)))
     }
 
     /// The state is validated like a library file and the parameters (see
     /// `Snapshot::validate`) before anything is built from it.
     fn restore(&self, bytes: &[u8]) -> Result<Self, Failure> {
         let snapshot: Snapshot<Parameters, State> = serde_json::from_slice(bytes)
-            .map_err(|e| Failure::error(format!("not a serialized state: {e}")))?;
+            .map_err(|e| Failure::error(LearnerError::NotAState(e)))?;
         let library = snapshot
             .session
             .as_ref()
             .map(|saved| Library::from_bytes(&saved.library))
             .transpose()
-            .map_err(|e| Failure::error(format!("the serialized library is unusable: {e}")))?;
+            .map_err(|e| Failure::error(LearnerError::StateLibrary(e)))?;
         snapshot
             .validate(library.as_ref())
-            .map_err(|e| Failure::error(format!("the serialized state is invalid: {e}")))?;
+            .map_err(|e| Failure::error(LearnerError::InvalidState(e)))?;
         let mut learner = Self {
             settings: Settings {
                 table: Arc::clone(&self.settings.table),
@@ -476,7 +474,7 @@ impl Model for Learner {
         if let (Some(saved), Some(library)) = (snapshot.session, library) {
             let gp = library
                 .to_gp()
-                .map_err(|e| Failure::error(format!("the serialized library is unusable: {e}")))?;
+                .map_err(|e| Failure::error(LearnerError::StateLibrary(e)))?;
             let arm = learner.load_arm()?;
             if let Some(plan) = snapshot.movement {
                 let mut rollout = Self::rollout(&gp, &learner.settings.parameters.dmp, &plan)?;

@@ -404,7 +404,7 @@ fn a_crafted_state_is_refused_before_anything_is_allocated() {
     let Err(err) = learner.restore(&serde_json::to_vec(&state).unwrap()) else {
         panic!("the crafted state was accepted");
     };
-    assert!(err.message.contains("n_samples"), "{err:?}");
+    assert!(err.to_string().contains("n_samples"), "{err:?}");
     let crafted: [(&str, serde_json::Value); 4] = [
         (
             "/parameters/n_samples",
@@ -420,7 +420,7 @@ fn a_crafted_state_is_refused_before_anything_is_allocated() {
         let Err(err) = learner.restore(&serde_json::to_vec(&state).unwrap()) else {
             panic!("{pointer}: the crafted state was accepted");
         };
-        assert!(err.message.contains("invalid"), "{pointer}: {err:?}");
+        assert!(err.to_string().contains("invalid"), "{pointer}: {err:?}");
     }
 }
 

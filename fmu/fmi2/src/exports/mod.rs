@@ -204,7 +204,7 @@ pub unsafe fn instantiate<M: Model>(
         );
         match Instance::<M>::new(logger, resources.as_deref()) {
             Ok(instance) => Box::into_raw(Box::new(instance)).cast(),
-            Err(failure) => fail(failure.message),
+            Err(failure) => fail(failure.to_string()),
         }
     }));
     result.unwrap_or_else(|payload| {
