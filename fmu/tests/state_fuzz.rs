@@ -26,7 +26,7 @@ const H: f64 = 0.01;
 const CASE_DEADLINE: Duration = Duration::from_secs(30);
 
 /// Why a fuzz case failed.
-#[derive(Debug, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 enum CaseFailure {
     #[error("the case did not finish within {0:?}: a hang")]
     Hang(Duration),
@@ -63,10 +63,10 @@ fn the_watchdog_fails_a_case_that_hangs_and_passes_one_that_ends() {
     let hang = within(Duration::from_millis(50), || {
         std::thread::sleep(Duration::from_secs(3600));
     });
-    assert_eq!(hang, Err(CaseFailure::Hang(Duration::from_millis(50))));
-    assert_eq!(within(Duration::from_secs(5), || 7), Ok(7));
+    assert!(matches!(hang, Err(CaseFailure::Hang(d)) if d == Duration::from_millis(50)));
+    assert!(matches!(within(Duration::from_secs(5), || 7), Ok(7)));
     let panicked = within(Duration::from_secs(5), || panic!("on purpose"));
-    assert_eq!(panicked, Err::<(), _>(CaseFailure::Panicked));
+    assert!(matches!(panicked, Err::<(), _>(CaseFailure::Panicked)));
 }
 
 fn resources() -> std::path::PathBuf {
@@ -302,7 +302,9 @@ proptest! {
             Ok(mut restored) => exercise(&mut restored),
             Err(_) => Ok(()),
         });
-        prop_assert_eq!(outcome.and_then(|r| r), Ok(()));
+        if let Err(failure) = outcome.and_then(|r| r) {
+            return Err(TestCaseError::fail(failure.to_string()));
+        }
     }
 
     #[test]
@@ -315,6 +317,8 @@ proptest! {
                 let _ = library.to_gp();
             }
         });
-        prop_assert_eq!(outcome, Ok(()));
+        if let Err(failure) = outcome {
+            return Err(TestCaseError::fail(failure.to_string()));
+        }
     }
 }
