@@ -68,6 +68,20 @@
 //! the weak prior keeps the bulk slightly conservative (median 0.61-0.76 against the
 //! calibrated 0.80) and the tail short.
 //!
+//! **Decision 5 — priors in the task's own units.** Everything metric in the fit —
+//! the length-scale prior medians, the amplitude floor ε and σ₀ of the marginal prior
+//! — is multiplied by [`task_scale`]: the demonstrations' mean reach (straight distance
+//! from start to context) over [`REFERENCE_TASK_LENGTH`]. The whole model is then
+//! equivariant under scaling the task about its start: demonstrations scaled by s give
+//! means scaled by s and every σ and u scaled by s (a test), so the same task at 30 cm
+//! or 1 m is equally calibrated without retuning; only `u_trig`, a metric tolerance
+//! the user sets for the task (FMU parameter), has to follow the task's size (u_trig ∝
+//! s). The reach, not the spread of the contexts, sets the scale because it is defined
+//! from the first demonstration on and barely moves as more arrive. What stays metric:
+//! the fixed hyperparameters (`optimize = false`, the user's own numbers), the empty
+//! GP's prior (no demonstration, no task size yet), and the noise-to-signal ratio,
+//! which is dimensionless.
+//!
 //! **Fixed hyperparameters** (`optimize = false`): a plain GP per step and axis, with
 //! `signal_std` and `noise_std` absolute for every output (ρ = noise/signal). This is
 //! the case the independent numpy implementation in `tests/reference/` checks.
@@ -100,6 +114,13 @@ pub const MARGINAL_PRIOR_DOF: usize = 1;
 
 /// σ₀ of that prior (metres): the amplitude the pseudo-demonstrations report.
 pub const MARGINAL_PRIOR_STD: f64 = AMPLITUDE_FLOOR;
+
+/// The length of the task that the metric prior settings refer to (m): the `gp.*`
+/// length-scale prior medians ([`GpSettings::initial`]), [`AMPLITUDE_FLOOR`] and
+/// [`MARGINAL_PRIOR_STD`] are the values for demonstrations that reach this far from
+/// their start, and a fit scales them by [`task_scale`] (decision 5). 0.45 m is the
+/// mean reach of the assembly scenario's demonstrations, on which they were chosen.
+pub const REFERENCE_TASK_LENGTH: f64 = 0.45;
 
 /// Standard deviation, in natural-log units, of the log-normal priors on the length
 /// scales and on the noise-to-signal ratio: a factor e ≈ 2.7 either way is one σ.
@@ -144,7 +165,8 @@ pub struct GpSettings {
     /// Fit ℓ and ρ (MAP, priors centred on `initial`) and the per-output amplitudes;
     /// `false` uses `initial` as a plain GP for every step and axis.
     pub optimize: bool,
-    /// The fixed hyperparameters, or the prior medians of the fitted ones.
+    /// The fixed hyperparameters, or the prior medians of the fitted ones for a task
+    /// of [`REFERENCE_TASK_LENGTH`] (scaled to the task's size, decision 5).
     pub initial: Hyperparameters,
     /// At most this many time steps (evenly spaced) enter the hyperparameter
     /// objective; predictions always use all N.
@@ -240,6 +262,17 @@ impl GpSettings {
         UnitKernel {
             length_scales: self.initial.length_scales,
             noise_ratio: self.initial.noise_std / self.initial.signal_std,
+        }
+    }
+
+    /// The prior medians of the fitted hyperparameters for a task of `scale`
+    /// ([`task_scale`], decision 5): the length scales follow the task, the noise
+    /// ratio is dimensionless.
+    pub fn prior_kernel(&self, scale: f64) -> UnitKernel {
+        let initial = self.initial_kernel();
+        UnitKernel {
+            length_scales: initial.length_scales.map(|l| l * scale),
+            noise_ratio: initial.noise_ratio,
         }
     }
 }
@@ -341,6 +374,8 @@ pub struct TrajectoryGp {
     amplitudes: Vec<Vector3<f64>>,
     /// `(1/N) Σ_n Σ_a σ_{n,a}`: Eq. 5 of a context whose unit variance is 1.
     amplitude_mean_sum: f64,
+    /// [`task_scale`] of the demonstrations (decision 5).
+    task_scale: f64,
 }
 
 impl TrajectoryGp {
@@ -400,13 +435,14 @@ impl TrajectoryGp {
             n_samples,
             kernel,
             prior_mean: mean_start(&demos),
-            demos,
             contexts,
             chol,
             whitened_targets,
             whitened_ones,
             amplitudes: Vec::new(),
             amplitude_mean_sum: 0.0,
+            task_scale: task_scale(&demos),
+            demos,
         };
         gp.update_amplitudes();
         Ok(gp)
@@ -473,6 +509,7 @@ impl TrajectoryGp {
         self.demos.push(demo.clone());
         self.contexts.push(x);
         self.prior_mean = mean_start(&self.demos);
+        self.task_scale = task_scale(&self.demos);
         self.update_amplitudes();
         Ok(())
     }
@@ -500,6 +537,7 @@ impl TrajectoryGp {
         let d = self.demos.len();
         let fixed = self.settings.initial.signal_std;
         let ones = self.whitened_ones.col_as_slice(0);
+        let floor = AMPLITUDE_FLOOR * self.task_scale;
         self.amplitudes = (0..self.n_samples)
             .map(|n| {
                 Vector3::from_fn(|a, _| {
@@ -516,9 +554,11 @@ impl TrajectoryGp {
                         .sum();
                     match self.settings.treatment {
                         AmplitudeTreatment::MaximumLikelihood => {
-                            (s / d as f64 + AMPLITUDE_FLOOR * AMPLITUDE_FLOOR).sqrt()
+                            (s / d as f64 + floor * floor).sqrt()
                         }
-                        AmplitudeTreatment::Marginalised => marginal_amplitude(s, d),
+                        AmplitudeTreatment::Marginalised => {
+                            marginal_amplitude(s, d, MARGINAL_PRIOR_STD * self.task_scale)
+                        }
                     }
                 })
             })
@@ -648,6 +688,11 @@ impl TrajectoryGp {
         self.prior_mean
     }
 
+    /// [`task_scale`] of the demonstrations: the factor on the metric prior settings.
+    pub fn task_scale(&self) -> f64 {
+        self.task_scale
+    }
+
     /// The hyperparameters in the paper's terms. With `optimize` the amplitudes differ
     /// per step and axis; `signal_std` is then their root mean square and `noise_std`
     /// is `ρ` times it.
@@ -688,11 +733,11 @@ fn check_sample_counts(demos: &[Demonstration]) -> Result<usize, GpError> {
 /// posterior is scaled-inv-χ²(ν, (ν₀σ₀² + s)/ν), ν = ν₀ + D, and the prediction is
 /// Student-t with ν degrees of freedom and scale² `(ν₀σ₀² + s)/ν · (1 − vᵀv)`. The
 /// returned σ makes a Gaussian's E|e| = σ√(2/π) equal the Student-t's E|e|, so Eq. 5
-/// keeps measuring expected absolute error.
-fn marginal_amplitude(s: f64, d: usize) -> f64 {
+/// keeps measuring expected absolute error. `prior_std` is σ₀ at the task's scale.
+fn marginal_amplitude(s: f64, d: usize, prior_std: f64) -> f64 {
     let dof = MARGINAL_PRIOR_DOF + d;
     let nu = dof as f64;
-    let scale_sq = (MARGINAL_PRIOR_DOF as f64 * MARGINAL_PRIOR_STD * MARGINAL_PRIOR_STD + s) / nu;
+    let scale_sq = (MARGINAL_PRIOR_DOF as f64 * prior_std * prior_std + s) / nu;
     scale_sq.sqrt() * student_t_mean_abs(dof) / GAUSSIAN_MEAN_ABS
 }
 
@@ -825,6 +870,21 @@ pub fn student_t_central_quantile(probability: f64, dof: usize) -> f64 {
     0.5 * (low + high)
 }
 
+/// The task's size relative to [`REFERENCE_TASK_LENGTH`] (decision 5): the mean
+/// straight distance from start to context of `demos` over that length; 1 without
+/// demonstrations.
+pub fn task_scale(demos: &[Demonstration]) -> f64 {
+    if demos.is_empty() {
+        return 1.0;
+    }
+    let reach: f64 = demos
+        .iter()
+        .map(|d| (d.context() - d.start()).norm())
+        .sum::<f64>()
+        / demos.len() as f64;
+    reach / REFERENCE_TASK_LENGTH
+}
+
 fn mean_start(demos: &[Demonstration]) -> Vector3<f64> {
     if demos.is_empty() {
         return Vector3::zeros();
@@ -925,6 +985,8 @@ pub(crate) struct FitProblem {
     residuals: Mat<f64>,
     n_fit_steps: usize,
     prior_centre: [f64; 4],
+    /// ε at the task's scale (decision 5).
+    amplitude_floor: f64,
 }
 
 impl FitProblem {
@@ -935,13 +997,15 @@ impl FitProblem {
             .map(|j| ((j * (n - 1)) as f64 / (n_fit - 1) as f64).round() as usize)
             .collect();
         let mu = mean_start(demos);
+        let scale = task_scale(demos);
         FitProblem {
             contexts: demos.iter().map(Demonstration::context).collect(),
             residuals: Mat::from_fn(demos.len(), 3 * n_fit, |d, col| {
                 demos[d].positions()[steps[col / 3]][col % 3] - mu[col % 3]
             }),
             n_fit_steps: n_fit,
-            prior_centre: settings.initial_kernel().to_log(),
+            prior_centre: settings.prior_kernel(scale).to_log(),
+            amplitude_floor: AMPLITUDE_FLOOR * scale,
         }
     }
 
@@ -963,7 +1027,7 @@ impl FitProblem {
         let mut beta = self.residuals.clone();
         solve_lower_triangular_in_place(l.as_ref(), beta.as_mut(), Par::Seq);
         clear_upper_simd_state();
-        let floor = df * AMPLITUDE_FLOOR * AMPLITUDE_FLOOR;
+        let floor = df * self.amplitude_floor * self.amplitude_floor;
         let n_fit = self.n_fit_steps as f64;
         let mut log_sum = 0.0;
         let mut weighted = beta.clone();
@@ -1027,7 +1091,7 @@ impl FitProblem {
 
 fn fit_kernel(demos: &[Demonstration], settings: &GpSettings) -> Result<UnitKernel, GpError> {
     let problem = FitProblem::new(demos, settings);
-    let start = settings.initial_kernel().to_log();
+    let start = problem.prior_centre;
     let theta = maximise_posterior(&problem, start).ok_or(GpError::NotPositiveDefinite {
         index: demos.len() - 1,
     })?;
@@ -1417,6 +1481,46 @@ mod tests {
     }
 
     #[test]
+    fn scaling_the_task_about_its_start_scales_means_and_uncertainties_alike() {
+        // Decision 5: the same task at 0.3 and 2 times its size, scaled about the home
+        // position, is the same model in other units, with either treatment.
+        let demos = some_demos(30);
+        let queries = [Vector3::new(0.5, 0.0, 0.2), Vector3::new(0.9, 0.4, -0.3)];
+        let about = |p: Vector3<f64>, s: f64| home() + (p - home()) * s;
+        for treatment in [
+            AmplitudeTreatment::Marginalised,
+            AmplitudeTreatment::MaximumLikelihood,
+        ] {
+            let settings = with_treatment(treatment);
+            for s in [0.3, 2.0] {
+                let scaled: Vec<_> = demos
+                    .iter()
+                    .map(|d| {
+                        let positions = d.positions().iter().map(|p| about(*p, s)).collect();
+                        Demonstration::from_resampled(positions, d.final_orientation()).unwrap()
+                    })
+                    .collect();
+                let scaled_queries = queries.map(|q| about(q, s));
+                for d in [1, 2, 5] {
+                    let a = TrajectoryGp::fit(&demos[..d], settings).unwrap();
+                    let b = TrajectoryGp::fit(&scaled[..d], settings).unwrap();
+                    assert_relative_eq!(b.task_scale(), s * a.task_scale(), max_relative = 1e-12);
+                    let (ua, ub) = (a.uncertainties(&queries), b.uncertainties(&scaled_queries));
+                    for (x, y) in ua.iter().zip(&ub) {
+                        assert_relative_eq!(s * x, *y, max_relative = 1e-6);
+                    }
+                    for (pa, pb) in a.predict(&queries).iter().zip(b.predict(&scaled_queries)) {
+                        for n in 0..30 {
+                            assert_vec_close(about(pa.mean[n], s), pb.mean[n], 1e-6 * s);
+                            assert_vec_close(pa.std[n] * s, pb.std[n], 1e-6 * s);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn fitted_mean_reproduces_a_demonstration_at_its_own_context() {
         let demos = some_demos(50);
         let gp = TrajectoryGp::fit(&demos, GpSettings::default()).unwrap();
@@ -1597,7 +1701,9 @@ mod tests {
             gp.kernel(),
         )
         .unwrap();
-        let floor_sq = AMPLITUDE_FLOOR * AMPLITUDE_FLOOR;
+        // ε = σ₀ at the task's scale (decision 5).
+        let floor = AMPLITUDE_FLOOR * gp.task_scale();
+        let floor_sq = floor * floor;
         for (m, a) in ml.amplitudes().iter().zip(gp.amplitudes()) {
             for axis in 0..3 {
                 // ML: σ̂² = s/3 + ε², so s = 3(σ̂² − ε²).

@@ -86,7 +86,7 @@ pub fn table() -> Vec<Variable> {
         Variability::Tunable,
         Real(p.u_trig),
         m,
-        "Uncertainty threshold u_trig (Algorithm 1, line 4)",
+        "Uncertainty threshold u_trig (Algorithm 1, line 4); a metric tolerance: scale it with the task (0.09 m for reaches of about 0.45 m)",
     );
     t.parameter(
         Var::NSamples,
@@ -163,7 +163,7 @@ pub fn table() -> Vec<Variable> {
     for (i, length_scale) in p.gp.initial.length_scales.iter().enumerate() {
         let name = format!("gp.length_scale[{}]", i + 1);
         let description = format!(
-            "GP length scale of context axis {} (Eq. 1), initial or fixed",
+            "GP length scale of context axis {} (Eq. 1): fixed, or the prior median for demonstrations reaching 0.45 m, scaled with their mean reach",
             AXES[i]
         );
         t.parameter(

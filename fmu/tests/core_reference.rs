@@ -152,14 +152,15 @@ fn fitted_hyperparameters_match_numpy_and_are_its_optimum() {
     };
     let gp = TrajectoryGp::fit(&demos, settings).unwrap();
     let kernel = gp.kernel();
-    let centre = settings.initial_kernel();
+    let scale = gp.task_scale();
+    let centre = settings.prior_kernel(scale);
     let reference = run_reference(&json!({
         "mode": "fitted",
         "demos": demos.iter().map(|d| as_json(d.positions())).collect::<Vec<_>>(),
         "queries": as_json(&queries()),
         "length_scales": kernel.length_scales,
         "noise_ratio": kernel.noise_ratio,
-        "amplitude_floor": AMPLITUDE_FLOOR,
+        "amplitude_floor": AMPLITUDE_FLOOR * scale,
         "prior_log_std": PRIOR_LOG_STD,
         "prior_centre": [
             centre.length_scales[0].ln(),
@@ -200,6 +201,8 @@ fn marginalised_amplitudes_match_numpy() {
     };
     let gp = TrajectoryGp::fit(&demos, settings).unwrap();
     let kernel = gp.kernel();
+    let scale = gp.task_scale();
+    let centre = settings.prior_kernel(scale);
     let reference = run_reference(&json!({
         "mode": "fitted",
         "treatment": "marginalised",
@@ -207,12 +210,12 @@ fn marginalised_amplitudes_match_numpy() {
         "queries": as_json(&queries()),
         "length_scales": kernel.length_scales,
         "noise_ratio": kernel.noise_ratio,
-        "amplitude_floor": AMPLITUDE_FLOOR,
+        "amplitude_floor": AMPLITUDE_FLOOR * scale,
         "marginal_prior_dof": MARGINAL_PRIOR_DOF,
-        "marginal_prior_std": MARGINAL_PRIOR_STD,
+        "marginal_prior_std": MARGINAL_PRIOR_STD * scale,
         "prior_log_std": PRIOR_LOG_STD,
-        "prior_centre": settings.initial_kernel().length_scales.iter().map(|l| l.ln())
-            .chain([settings.initial_kernel().noise_ratio.ln()]).collect::<Vec<_>>(),
+        "prior_centre": centre.length_scales.iter().map(|l| l.ln())
+            .chain([centre.noise_ratio.ln()]).collect::<Vec<_>>(),
     }));
     let worst = compare_predictions(&gp, &reference);
     assert!(worst < TOLERANCE, "largest difference {worst}");
