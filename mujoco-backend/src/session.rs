@@ -58,6 +58,9 @@ pub struct SessionConfig {
     pub teacher_avoids_obstacles: bool,
     /// FMU parameters set at initialisation, as (name, value text).
     pub parameters: Vec<(String, String)>,
+    /// The task's size: the scene's objects and goals and the teacher's lengths scaled
+    /// about the hand's start by this factor, the arm unchanged (1: the scene as built).
+    pub scene_scale: f64,
 }
 
 impl Default for SessionConfig {
@@ -70,6 +73,7 @@ impl Default for SessionConfig {
             teacher: TeacherSettings::default(),
             teacher_avoids_obstacles: true,
             parameters: Vec::new(),
+            scene_scale: 1.0,
         }
     }
 }
@@ -138,13 +142,14 @@ pub struct Session {
 
 impl Session {
     pub fn new(scene: &Path, fmu: &Path, config: SessionConfig) -> Result<Self, SessionError> {
-        let sim = ArmSim::load(scene)?;
+        let sim = ArmSim::load_scaled(scene, config.scene_scale)?;
         let obstacles = if config.teacher_avoids_obstacles {
             scene::obstacles(&sim)
         } else {
             Vec::new()
         };
-        let teacher = Teacher::new(obstacles, config.teacher);
+        let home_z = sim.hand_pose().position.z;
+        let teacher = Teacher::new(obstacles, config.teacher.scaled(config.scene_scale, home_z));
         let start = sim.layout().start_posture(sim.model());
         let kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
         let goals = scene::goals(&sim);

@@ -11,6 +11,8 @@
 //!   speed of human reaching.
 //! - Orientation: slerp from the start to the goal orientation, finished at the approach point.
 //! - Variability: a seeded random sideways bow (zero at both ends) and duration.
+//! - Style: [`TeacherSettings::second_style`] lifts the hand over the route and keeps
+//!   more clearance, for evaluating on paths of another shape.
 //!
 //! The same construction without the random terms is the teacher's intended path, the
 //! ground truth against which executed movements are measured.
@@ -57,6 +59,10 @@ pub struct TeacherSettings {
     pub bow_std: f64,
     /// Relative standard deviation of a demonstration's duration.
     pub duration_jitter: f64,
+    /// Height (m) of a vertical arc added to the route up to the approach point (zero
+    /// at both of its ends): a teacher who lifts the hand higher than the obstacles
+    /// require.
+    pub lift: f64,
 }
 
 impl Default for TeacherSettings {
@@ -68,6 +74,37 @@ impl Default for TeacherSettings {
             duration: 4.0,
             bow_std: 0.015,
             duration_jitter: 0.05,
+            lift: 0.0,
+        }
+    }
+}
+
+impl TeacherSettings {
+    /// The second teacher style, used only to evaluate (docs/design.md §4): more
+    /// clearance, a shorter final approach, a 4 cm lift over the route, a wider bow
+    /// and more varied durations. No setting of the learner was chosen on it.
+    pub fn second_style() -> Self {
+        Self {
+            clearance: 0.09,
+            approach_distance: 0.07,
+            lift: 0.04,
+            bow_std: 0.025,
+            duration_jitter: 0.08,
+            ..Self::default()
+        }
+    }
+
+    /// The same teacher for the task scaled by `s` about a start at height `home_z`:
+    /// every length scales (the lowest hand height as a height about the start), the
+    /// timing stays.
+    pub fn scaled(self, s: f64, home_z: f64) -> Self {
+        Self {
+            clearance: self.clearance * s,
+            approach_distance: self.approach_distance * s,
+            floor_clearance: home_z + s * (self.floor_clearance - home_z),
+            bow_std: self.bow_std * s,
+            lift: self.lift * s,
+            ..self
         }
     }
 }
@@ -238,7 +275,9 @@ impl Teacher {
             let tau = k as f64 / steps as f64;
             let s = minimum_jerk(tau);
             let bow = variation.bow * (std::f64::consts::PI * s).sin();
-            let position = curve.at_fraction(s) + bow;
+            let lift = self.settings.lift
+                * (std::f64::consts::PI * (s / approach_fraction).min(1.0)).sin();
+            let position = curve.at_fraction(s) + bow + Vector3::z() * lift;
             let turn = smootherstep((s / approach_fraction).min(1.0));
             let orientation = slerp(&start.orientation, &goal.pose.orientation, turn);
             path.push(tau * duration, Pose::new(position, orientation));

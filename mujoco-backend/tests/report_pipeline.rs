@@ -183,6 +183,7 @@ fn synthetic_report() -> ReportData {
         seed_outcomes: Vec::new(),
         sensitivity,
         renders: Vec::new(),
+        conditions: Vec::new(),
     }
 }
 

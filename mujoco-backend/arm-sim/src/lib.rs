@@ -3,10 +3,11 @@
 //! through [`sim::ArmSim`] with the same physics settings, so the same servo
 //! references give the same joint positions.
 //!
-//! Modules: [`sim`] (MuJoCo model and state, servos, contacts) and [`pose`] (hand
-//! poses and MuJoCo's conventions).
+//! Modules: [`sim`] (MuJoCo model and state, servos, contacts), [`pose`] (hand
+//! poses and MuJoCo's conventions) and [`scene_scale`] (the task at another size).
 
 #![deny(unsafe_code)]
 
 pub mod pose;
+pub mod scene_scale;
 pub mod sim;

@@ -12,6 +12,7 @@ use mujoco_rs::prelude::*;
 use thiserror::Error;
 
 use crate::pose::Pose;
+use crate::scene_scale::scale_scene;
 
 /// Joints of the arm.
 pub const N_JOINTS: usize = 7;
@@ -196,6 +197,24 @@ impl ArmSim {
     /// Loads an MJCF scene with changed physics settings and puts the arm at its start
     /// keyframe.
     pub fn load_tuned(path: &Path, tuning: &Tuning) -> Result<Self, SimError> {
+        Self::load_with(path, tuning, 1.0)
+    }
+
+    /// Loads an MJCF scene with its objects, obstacles and goals scaled about the hand's
+    /// start position by `scene_scale` ([`crate::scene_scale`]; the arm unchanged) and
+    /// puts the arm at its start keyframe.
+    pub fn load_scaled(path: &Path, scene_scale: f64) -> Result<Self, SimError> {
+        if !(scene_scale.is_finite() && scene_scale > 0.0 && scene_scale <= 10.0) {
+            return Err(SimError::Setting {
+                what: "scene scale",
+                value: scene_scale,
+                why: "it must be in (0, 10]",
+            });
+        }
+        Self::load_with(path, &Tuning::default(), scene_scale)
+    }
+
+    fn load_with(path: &Path, tuning: &Tuning, scene_scale: f64) -> Result<Self, SimError> {
         let mut model = MjModel::from_xml(path).map_err(|e| SimError::Load {
             path: path.display().to_string(),
             message: e.to_string(),
@@ -203,6 +222,16 @@ impl ArmSim {
         let layout = ArmLayout::resolve(&model)?;
         if *tuning != Tuning::default() {
             tuning.apply(&mut model, &layout)?;
+        }
+        if scene_scale != 1.0 {
+            let home = {
+                let mut data = MjData::new(&model);
+                data.reset_keyframe(layout.start_key)
+                    .expect("the start keyframe id was resolved from this model");
+                data.forward();
+                data.site_xpos()[layout.hand_site]
+            };
+            scale_scene(&mut model, &layout, home, scene_scale);
         }
         let model = Arc::new(model);
         let data = MjData::new(model.clone());

@@ -20,8 +20,8 @@ use crate::pose::Pose;
 use crate::rehearsal::rehearse;
 use crate::render::{Polyline, render_png};
 use crate::report::data::{
-    CalibrationPair, ContextualResult, CoverageResult, Execution, Point3, Policy, Render,
-    ReportData, SeedOutcome, Setting, Target,
+    CalibrationPair, ConditionResult, ContextualResult, CoverageResult, Execution, Point3, Policy,
+    Render, ReportData, SeedOutcome, Setting, Target,
 };
 use crate::report::{ReportOptions, coverage_volumes, write_report};
 use crate::scene::{self, Goal};
@@ -66,7 +66,17 @@ pub enum Experiment {
     Coverage,
     /// Request counts against u_trig and the hyperparameter treatment.
     Sensitivity,
+    /// E1 (most uncertain), E2 and E3 again at task scales 0.3 and 0.5 and with the
+    /// second teacher style.
+    Conditions,
 }
+
+/// The conditions of the `conditions` part: (label, task scale, second teacher style).
+const CONDITIONS: [(&str, f64, bool); 3] = [
+    ("task x0.3", 0.3, false),
+    ("task x0.5", 0.5, false),
+    ("second teacher style", 1.0, true),
+];
 
 /// Run the paper's three experiments (Sec. 4) in MuJoCo with GpDmp.fmu in the loop,
 /// measure what the paper did not (calibration of u, executed movements, sensitivity)
@@ -90,7 +100,7 @@ pub struct ReportArgs {
         long,
         value_enum,
         value_delimiter = ',',
-        default_value = "assembly,contextual,coverage,sensitivity"
+        default_value = "assembly,contextual,coverage,sensitivity,conditions"
     )]
     pub only: Vec<Experiment>,
     /// Folder in which the report folder (named by the UTC time) is created.
@@ -245,30 +255,39 @@ const DIRECTION_DRAWS: usize = 1000;
 
 /// `count` goals drawn in `region` of the free scene that the teacher can
 /// demonstrate: each is rehearsed through MuJoCo first (as a person would only point
-/// at places they can guide the arm to); unreachable draws are discarded.
+/// at places they can guide the arm to); unreachable draws are discarded. With a
+/// task scale s ≠ 1 (`session.scene_scale`) each draw is scaled about the hand's start
+/// before it is rehearsed, so the goals are the unscaled task's, scaled.
 fn demonstrable_goals(
     prefix: &str,
     count: usize,
     region: GoalRegion,
     rng: &mut ChaCha8Rng,
-    teacher_settings: TeacherSettings,
-    period: f64,
+    session: &SessionConfig,
 ) -> Result<Vec<Target>> {
-    let mut sim = ArmSim::load(&scene::scene_path("free")).context("loading the free scene")?;
-    let teacher = Teacher::new(scene::obstacles(&sim), teacher_settings);
+    let scale = session.scene_scale;
+    let period = session.control_period;
+    let mut sim =
+        ArmSim::load_scaled(&scene::scene_path("free"), scale).context("loading the free scene")?;
     let start = sim.layout().start_posture(sim.model());
     let mut kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
     sim.reset();
     let hand = sim.hand_pose();
-    let (orientation, home) = (hand.orientation, hand.position.into());
+    let teacher = Teacher::new(
+        scene::obstacles(&sim),
+        session.teacher.scaled(scale, hand.position.z),
+    );
+    let (orientation, home): (_, Point3) = (hand.orientation, hand.position.into());
     let mut goals = Vec::new();
     for _ in 0..count * DRAWS_PER_GOAL {
         if goals.len() == count {
             return Ok(goals);
         }
-        let Some(position) = region.draw(rng, &home, &goals) else {
+        let Some(drawn) = region.draw(rng, &home, &goals) else {
             break;
         };
+        // Scaling about the start keeps a draw's direction, so the spread test holds.
+        let position: Point3 = std::array::from_fn(|a| home[a] + scale * (drawn[a] - home[a]));
         let goal = Goal {
             name: format!("{prefix} {}", goals.len() + 1),
             pose: Pose::new(nalgebra::Vector3::from(position), orientation),
@@ -309,9 +328,18 @@ struct Runner<'a> {
     args: &'a ReportArgs,
     work: PathBuf,
     session: SessionConfig,
+    /// u_trig of these runs: the report's, times the task's scale.
+    u_trig: f64,
+    /// Appended to the experiments' names in library files ("" for the main runs).
+    suffix: String,
 }
 
 impl Runner<'_> {
+    /// `experiment` named for these runs' library files.
+    fn experiment(&self, experiment: &str) -> String {
+        format!("{experiment}{}", self.suffix)
+    }
+
     /// Opens `scene` with `seed` and the report's u_trig for `experiment`'s run 0.
     fn open_with(
         &self,
@@ -328,7 +356,7 @@ impl Runner<'_> {
                 run: 0,
                 policy,
                 seed,
-                u_trig: self.args.u_trig,
+                u_trig: self.u_trig,
                 model,
             },
         )
@@ -395,7 +423,13 @@ fn contextual_for_seed(
     seed: u64,
     model: &ModelVariant,
 ) -> Result<(ContextualResult, Vec<CalibrationPair>)> {
-    let mut closed_loop = context.open_with("table", "E2", seed, Policy::MostUncertain, model)?;
+    let mut closed_loop = context.open_with(
+        "table",
+        &context.experiment("E2"),
+        seed,
+        Policy::MostUncertain,
+        model,
+    )?;
     let goals = scene_targets(closed_loop.session());
     let (training, tests): (Vec<Target>, Vec<Target>) = goals
         .into_iter()
@@ -408,7 +442,7 @@ fn contextual_for_seed(
         &tests,
         far_test,
         obstacles,
-        context.args.u_trig,
+        context.u_trig,
         PairSource {
             experiment: "E2",
             model: &model.name,
@@ -434,23 +468,27 @@ fn coverage_for_seed(
             spread_deg: INITIAL_SPREAD_DEG,
         },
         &mut rng,
-        context.session.teacher,
-        context.session.control_period,
+        &context.session,
     )?;
     let goals = demonstrable_goals(
         "goal",
         args.goals,
         GoalRegion::Box(COVERAGE_BOX),
         &mut rng,
-        context.session.teacher,
-        context.session.control_period,
+        &context.session,
     )?;
-    let mut closed_loop = context.open_with("free", "E3", seed, Policy::MostUncertain, model)?;
+    let mut closed_loop = context.open_with(
+        "free",
+        &context.experiment("E3"),
+        seed,
+        Policy::MostUncertain,
+        model,
+    )?;
     Ok(run_coverage(
         &mut closed_loop,
         &initial,
         &goals,
-        args.u_trig,
+        context.u_trig,
         PairSource {
             experiment: "E3",
             model: &model.name,
@@ -492,6 +530,109 @@ fn coverage_outcome(seed: u64, coverage: &CoverageResult) -> Result<SeedOutcome>
     })
 }
 
+/// E1 (most uncertain, `--runs` runs), E2 and E3 (`--seeds` seeds each) with the task
+/// scaled by `scale` about the hand's start and u_trig with it, by the first or the
+/// second teacher style (docs/design.md §4).
+fn run_condition(
+    main: &Runner,
+    label: &str,
+    scale: f64,
+    second_style: bool,
+    model: &ModelVariant,
+    progress: &ProgressBar,
+) -> Result<ConditionResult> {
+    let args = main.args;
+    let style = if second_style {
+        TeacherSettings::second_style()
+    } else {
+        TeacherSettings::default()
+    };
+    let context = Runner {
+        args,
+        work: main.work.clone(),
+        session: SessionConfig {
+            scene_scale: scale,
+            teacher: TeacherSettings {
+                duration: args.duration,
+                ..style
+            },
+            ..main.session.clone()
+        },
+        u_trig: args.u_trig * scale,
+        suffix: format!("-x{scale}{}", if second_style { "-style2" } else { "" }),
+    };
+    let probe = context.open_with(
+        "assembly",
+        &context.experiment("probe"),
+        args.seed,
+        Policy::MostUncertain,
+        model,
+    )?;
+    let targets = scene_targets(probe.session());
+    drop(probe);
+    let new_loop = |request: LoopRequest| context.open("assembly", &request);
+    let on_run = |_: &crate::report::data::AssemblyRun| progress.inc(1);
+    let (assembly, mut calibration) = run_assembly(
+        &new_loop,
+        &targets,
+        &AssemblySettings {
+            experiment: context.experiment("E1"),
+            u_trig: context.u_trig,
+            policies: vec![Policy::MostUncertain],
+            runs: args.runs,
+            max_requests: args.max_requests,
+            runs_with_predictions: 0,
+            runs_executed: 0,
+        },
+        model,
+        args.seed,
+        &on_run,
+    )?;
+    let seeds: Vec<u64> = (0..args.seeds as u64).map(|k| args.seed + k).collect();
+    // The scaled table scene can ask for a route the arm cannot follow: that is a
+    // finding about the task at that size, reported, not a failed report.
+    let mut not_run = Vec::new();
+    let contextual = seeds
+        .par_iter()
+        .map(|&seed| {
+            let result = contextual_for_seed(&context, seed, model);
+            progress.inc(1);
+            result.map(|(_, pairs)| pairs)
+        })
+        .collect::<Vec<_>>();
+    let contextual: Vec<Vec<CalibrationPair>> = seeds
+        .iter()
+        .zip(contextual)
+        .filter_map(|(seed, result)| match result {
+            Ok(pairs) => Some(pairs),
+            Err(e) => {
+                not_run.push(format!("E2 at seed {seed}: {e}"));
+                None
+            }
+        })
+        .collect();
+    let coverage = seeds
+        .par_iter()
+        .map(|&seed| {
+            let result = coverage_for_seed(&context, seed, model);
+            progress.inc(1);
+            result.map(|(_, pairs)| pairs)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    calibration.extend(contextual.into_iter().flatten());
+    calibration.extend(coverage.into_iter().flatten());
+    Ok(ConditionResult {
+        label: label.into(),
+        scale,
+        teacher_style: if second_style { "second" } else { "first" }.into(),
+        u_trig: context.u_trig,
+        e1_requests: assembly.runs.iter().map(|r| r.requests()).collect(),
+        e1_all_confident: assembly.runs.iter().filter(|r| r.all_confident).count(),
+        calibration,
+        not_run,
+    })
+}
+
 /// Runs everything `args` asks for and writes the report; returns its folder.
 pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     if !args.fmu.exists() {
@@ -530,6 +671,8 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             parameters: vec![("duration".into(), args.duration.to_string())],
             ..SessionConfig::default()
         },
+        u_trig: args.u_trig,
+        suffix: String::new(),
     };
     let wants = |e: Experiment| args.only.contains(&e);
     let variants = model_variants();
@@ -543,7 +686,12 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     } else {
         0
     } + args.seeds
-        * (usize::from(wants(Experiment::Contextual)) + usize::from(wants(Experiment::Coverage)));
+        * (usize::from(wants(Experiment::Contextual)) + usize::from(wants(Experiment::Coverage)))
+        + if wants(Experiment::Conditions) {
+            CONDITIONS.len() * (args.runs + 2 * args.seeds)
+        } else {
+            0
+        };
     let progress = bar(runs_total as u64);
     let mut data = ReportData {
         command: std::env::args().collect::<Vec<_>>().join(" "),
@@ -591,6 +739,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         seed_outcomes: Vec::new(),
         sensitivity: Vec::new(),
         renders: Vec::new(),
+        conditions: Vec::new(),
     };
     let mut fig5_targets = Vec::new();
     let new_assembly_loop = |request: LoopRequest| context.open("assembly", &request);
@@ -764,6 +913,17 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
                 data.coverage = Some(coverage);
             }
         }
+    }
+    if wants(Experiment::Conditions) {
+        progress.set_message("task x0.3, x0.5, second teacher style");
+        // The conditions run side by side: their runs fill the cores between each
+        // other's stages (results in the order of CONDITIONS whatever the threads).
+        data.conditions = CONDITIONS
+            .par_iter()
+            .map(|&(label, scale, second_style)| {
+                run_condition(&context, label, scale, second_style, &fitted, &progress)
+            })
+            .collect::<Result<Vec<_>>>()?;
     }
     progress.finish_with_message("experiments done, writing the report");
 

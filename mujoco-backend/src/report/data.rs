@@ -317,6 +317,29 @@ pub struct ReportData {
     pub seed_outcomes: Vec<SeedOutcome>,
     pub sensitivity: Vec<SensitivityRow>,
     pub renders: Vec<Render>,
+    /// The evaluation repeated at other task sizes and with the second teacher style.
+    #[serde(default)]
+    pub conditions: Vec<ConditionResult>,
+}
+
+/// The evaluation (E1 most uncertain, E2, E3) under one task size and teacher style
+/// (docs/design.md §4): nothing of the learner was chosen on these.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConditionResult {
+    pub label: String,
+    /// The task's scale about the hand's start (scene, goals, teacher's lengths).
+    pub scale: f64,
+    /// "first" (the one the settings were chosen with) or "second" (evaluation only).
+    pub teacher_style: String,
+    /// u_trig of this condition: the report's u_trig times the scale.
+    pub u_trig: f64,
+    /// E1, most-uncertain policy: requests of every run, and how many ended all-confident.
+    pub e1_requests: Vec<usize>,
+    pub e1_all_confident: usize,
+    /// E1, E2 and E3's calibration pairs (experiment names without the condition).
+    pub calibration: Vec<CalibrationPair>,
+    /// Runs that could not be done under this condition, and why.
+    pub not_run: Vec<String>,
 }
 
 /// What one seed of E2 or E3 decided.

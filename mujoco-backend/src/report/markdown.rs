@@ -23,10 +23,10 @@ const PAPER_VOLUME_ADDED: f64 = 0.197;
 /// fraction may be more than `u_trig` off (issue 5).
 const CONFIDENT_BEYOND_TARGET: f64 = 0.05;
 /// A Gaussian's probability within ±1σ and ±2σ: the calibrated coverages.
-const CALIBRATED_COVERAGE: [f64; 2] = [0.682_689_492, 0.954_499_736];
+pub(super) const CALIBRATED_COVERAGE: [f64; 2] = [0.682_689_492, 0.954_499_736];
 /// How far a coverage may be from calibrated and still read "calibrated" (the
 /// issue's target: ±5 percentage points).
-const COVERAGE_TOLERANCE: f64 = 0.05;
+pub(super) const COVERAGE_TOLERANCE: f64 = 0.05;
 
 /// Renders the report; `figures` and `data_files` are paths relative to the folder.
 pub fn render(
@@ -81,6 +81,9 @@ pub fn render(
     if !data.sensitivity.is_empty() {
         sensitivity_section(&mut md, data);
     }
+    if !data.conditions.is_empty() {
+        super::conditions::section(&mut md, &data.conditions);
+    }
     if !data.renders.is_empty() {
         let _ = writeln!(md, "## MuJoCo renders\n");
         for render in &data.renders {
@@ -112,18 +115,18 @@ fn link_figure(md: &mut String, figures: &[PathBuf], stem: &str, caption: &str) 
     }
 }
 
-fn mean(values: &[f64]) -> f64 {
+pub(super) fn mean(values: &[f64]) -> f64 {
     values.iter().sum::<f64>() / values.len() as f64
 }
 
-fn std_dev(values: &[f64]) -> f64 {
+pub(super) fn std_dev(values: &[f64]) -> f64 {
     let m = mean(values);
     (values.iter().map(|v| (v - m).powi(2)).sum::<f64>() / values.len() as f64).sqrt()
 }
 
 /// The 95 % confidence interval of the mean of `values` (Student-t with n − 1
 /// degrees of freedom), as "[low, high]"; "–" for fewer than two values.
-fn mean_interval(values: &[f64], digits: usize) -> String {
+pub(super) fn mean_interval(values: &[f64], digits: usize) -> String {
     let n = values.len();
     if n < 2 {
         return "–".into();
@@ -683,7 +686,7 @@ fn interval(i: &Interval, digits: usize) -> String {
     )
 }
 
-fn percent(i: &Interval) -> String {
+pub(super) fn percent(i: &Interval) -> String {
     format!(
         "{:.0}% [{:.0}, {:.0}]",
         i.estimate * 100.0,
@@ -1020,6 +1023,7 @@ mod tests {
             seed_outcomes: Vec::new(),
             sensitivity: Vec::new(),
             renders: Vec::new(),
+            conditions: Vec::new(),
         }
     }
 

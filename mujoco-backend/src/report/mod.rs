@@ -3,6 +3,7 @@
 //! and `report.md` tying them together.
 
 pub mod calibration;
+pub mod conditions;
 pub mod data;
 pub mod figures;
 pub mod honesty;

@@ -1,0 +1,145 @@
+//! The report's section on the evaluation under other conditions: the whole task
+//! scaled (s = 0.3, 0.5 next to the main run's 1.0) and the second teacher style.
+//! Every number comes from the same statistics as the headline ([`super::honesty`]),
+//! with u_trig scaled as the task is, and every reading from the issue's targets:
+//! coverage within ±5 points of 68.3 % / 95.4 %, no confident trajectory more than
+//! u_trig off, E1 most uncertain at most [`E1_REQUEST_TARGET`] requests on average.
+
+use std::fmt::Write;
+
+use super::data::{CalibrationPair, ConditionResult};
+use super::honesty::{coverage_reading, headlines};
+use super::markdown::{
+    CALIBRATED_COVERAGE, COVERAGE_TOLERANCE, mean, mean_interval, percent, std_dev,
+};
+
+/// The most E1 requests (mean over runs, most-uncertain policy) the target allows.
+pub const E1_REQUEST_TARGET: f64 = 6.0;
+
+/// Writes the section for `conditions` into `md`.
+pub fn section(md: &mut String, conditions: &[ConditionResult]) {
+    let _ = writeln!(
+        md,
+        "## Beyond the paper: another task size, another teacher\n\n\
+         The evaluation repeated with the whole task — scene objects, goals and the teacher's \
+         paths — scaled about the hand's start by s (the arm unchanged; u_trig = {:.2} m · s, \
+         since the learner's priors follow the demonstrations' reach and u_trig is the user's \
+         metric tolerance), and with a second teacher style used only here (more clearance, a \
+         4 cm lift over the route, a shorter final approach, a wider bow and more varied \
+         durations). Nothing of the learner was chosen on these runs. E1 is the most-uncertain \
+         policy; the statistics are the headline's (confident, never demonstrated, one per \
+         (seed, run, target), 95% bootstrap intervals). Targets: coverage {:.0}% ± {:.0} and \
+         {:.0}% ± {:.0} at 1σ/2σ, no confident trajectory more than u_trig off, E1 at most {} \
+         requests on average.\n",
+        conditions.first().map_or(0.0, |c| c.u_trig / c.scale),
+        CALIBRATED_COVERAGE[0] * 100.0,
+        COVERAGE_TOLERANCE * 100.0,
+        CALIBRATED_COVERAGE[1] * 100.0,
+        COVERAGE_TOLERANCE * 100.0,
+        E1_REQUEST_TARGET
+    );
+    let _ = writeln!(
+        md,
+        "| condition | scale | teacher | u_trig (m) | E1 requests, mean ± std | 95% interval | runs all confident |\n|---|---|---|---|---|---|---|"
+    );
+    for c in conditions {
+        let requests: Vec<f64> = c.e1_requests.iter().map(|&r| r as f64).collect();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:.3} | {:.1} ± {:.1} | {} | {}/{} |",
+            c.label,
+            c.scale,
+            c.teacher_style,
+            c.u_trig,
+            mean(&requests),
+            std_dev(&requests),
+            mean_interval(&requests, 1),
+            c.e1_all_confident,
+            c.e1_requests.len()
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n| condition | experiment | seeds | trajectories | coverage 1σ | coverage 2σ | > u_trig off | largest error / u_trig |\n|---|---|---|---|---|---|---|---|"
+    );
+    let mut misses = Vec::new();
+    for c in conditions {
+        let requests: Vec<f64> = c.e1_requests.iter().map(|&r| r as f64).collect();
+        if !requests.is_empty() && mean(&requests) > E1_REQUEST_TARGET {
+            misses.push(format!(
+                "{}: E1 needs {:.1} requests on average (target ≤ {})",
+                c.label,
+                mean(&requests),
+                E1_REQUEST_TARGET
+            ));
+        }
+        for h in headlines(&c.calibration, c.u_trig) {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} | {} | {:.2} |",
+                c.label,
+                h.experiment,
+                h.seeds,
+                h.trajectories,
+                percent(&h.coverage_1sigma),
+                percent(&h.coverage_2sigma),
+                h.beyond_threshold,
+                h.largest_error / c.u_trig
+            );
+            for (k, coverage) in [h.coverage_1sigma, h.coverage_2sigma].iter().enumerate() {
+                let reading = coverage_reading(
+                    coverage.estimate,
+                    CALIBRATED_COVERAGE[k],
+                    COVERAGE_TOLERANCE,
+                );
+                if reading != "calibrated" {
+                    misses.push(format!(
+                        "{} {}: {} at {}σ ({:.0}%)",
+                        c.label,
+                        h.experiment,
+                        reading,
+                        k + 1,
+                        coverage.estimate * 100.0
+                    ));
+                }
+            }
+            if h.beyond_threshold > 0 {
+                misses.push(format!(
+                    "{} {}: {} confident trajectories more than u_trig off",
+                    c.label, h.experiment, h.beyond_threshold
+                ));
+            }
+        }
+        for experiment in ["E1", "E2", "E3"] {
+            if !has_confident(&c.calibration, experiment) {
+                misses.push(format!(
+                    "{} {experiment}: no confident prediction to judge",
+                    c.label
+                ));
+            }
+        }
+    }
+    for c in conditions {
+        for reason in &c.not_run {
+            misses.push(format!("{}: not run: {reason}", c.label));
+        }
+    }
+    if misses.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n**Reading.** Every target holds under every condition.\n"
+        );
+    } else {
+        let _ = writeln!(
+            md,
+            "\n**Reading.** Targets missed: {}. Everything else holds.\n",
+            misses.join("; ")
+        );
+    }
+}
+
+fn has_confident(pairs: &[CalibrationPair], experiment: &str) -> bool {
+    pairs
+        .iter()
+        .any(|p| p.experiment == experiment && p.confident)
+}
