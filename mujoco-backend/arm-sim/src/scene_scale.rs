@@ -102,3 +102,59 @@ pub fn scale_scene(model: &mut MjModel, layout: &ArmLayout, home: [f64; 3], s: f
     }
     model.opt_mut().disableflags |= MjtDisableBit::mjDSBL_MIDPHASE as i32;
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use crate::sim::ArmSim;
+
+    fn scene(name: &str) -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../models/scenes/{name}.xml"))
+    }
+
+    #[test]
+    fn goals_and_obstacles_scale_about_the_start_and_the_arm_stays() {
+        let s = 0.4;
+        let plain = ArmSim::load(&scene("assembly")).unwrap();
+        let scaled = ArmSim::load_scaled(&scene("assembly"), s).unwrap();
+        let home = plain.hand_pose().position;
+        assert!((scaled.hand_pose().position - home).norm() < 1e-12);
+        let (a, b) = (plain.data().site_xpos(), scaled.data().site_xpos());
+        let mut goals = 0;
+        for site in 0..plain.model().ffi().nsite as usize {
+            if site == plain.layout().hand_site {
+                continue;
+            }
+            let expected: [f64; 3] = std::array::from_fn(|k| home[k] + s * (a[site][k] - home[k]));
+            for k in 0..3 {
+                assert!(
+                    (b[site][k] - expected[k]).abs() < 1e-9,
+                    "site {site} axis {k}"
+                );
+            }
+            goals += 1;
+        }
+        assert!(goals >= 10);
+        let (ga, gb) = (plain.model().geom_size(), scaled.model().geom_size());
+        let types = plain.model().geom_type();
+        let mut obstacles = 0;
+        for g in 0..plain.model().ffi().ngeom as usize {
+            let body = plain.model().geom_bodyid()[g] as usize;
+            if plain.layout().is_arm_body(plain.model(), body) {
+                assert_eq!(ga[g], gb[g]);
+                continue;
+            }
+            if types[g] == mujoco_rs::prelude::MjtGeomBase::mjGEOM_PLANE {
+                continue;
+            }
+            for k in 0..3 {
+                assert!((gb[g][k] - s * ga[g][k]).abs() < 1e-12);
+            }
+            assert_eq!(scaled.model().geom_conaffinity()[g], 0);
+            obstacles += 1;
+        }
+        assert!(obstacles > 10);
+        assert!(ArmSim::load_scaled(&scene("assembly"), 0.0).is_err());
+    }
+}

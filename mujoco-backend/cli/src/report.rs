@@ -741,7 +741,6 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         renders: Vec::new(),
         conditions: Vec::new(),
     };
-    let mut fig5_targets = Vec::new();
     let new_assembly_loop = |request: LoopRequest| context.open("assembly", &request);
     let on_run = |run: &gpdmp_experiments::report::data::AssemblyRun| {
         progress.set_message(format!(
@@ -753,7 +752,10 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         progress.inc(1);
     };
 
-    if wants(Experiment::Assembly) || wants(Experiment::Sensitivity) {
+    // Every part is independent of the others: they all run at once on the pool, so
+    // no part's last runs leave a core idle (the results are assembled below in a
+    // fixed order, the same whatever the thread count).
+    let targets = if wants(Experiment::Assembly) || wants(Experiment::Sensitivity) {
         // The scene's goals are the candidates; a probe session reads them.
         let probe = context.open_with(
             "assembly",
@@ -762,169 +764,185 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             Policy::MostUncertain,
             &fitted,
         )?;
-        let targets = scene_targets(probe.session());
-        drop(probe);
-        fig5_targets = targets
-            .iter()
-            .enumerate()
-            .filter(|(_, t)| t.name.starts_with("screw_"))
-            .map(|(i, _)| i)
-            .collect();
-        let settings = AssemblySettings {
-            experiment: "E1".into(),
-            u_trig: args.u_trig,
-            policies: Policy::ALL.to_vec(),
-            runs: args.runs,
-            max_requests: args.max_requests,
-            runs_with_predictions: 1,
-            runs_executed: args.executed_runs,
-        };
-        if wants(Experiment::Assembly) {
-            let (assembly, pairs) = run_assembly(
-                &new_assembly_loop,
-                &targets,
-                &settings,
-                &fitted,
-                args.seed,
-                &on_run,
-            )?;
-            data.calibration.extend(pairs);
-            if !args.no_renders
-                && let Some(run) = assembly.runs.iter().find(|r| !r.executions.is_empty())
-            {
-                let mut closed_loop =
-                    context.open_with("assembly", "render", args.seed, run.policy, &fitted)?;
-                data.renders.push(render(
-                    &mut closed_loop,
-                    &run.demonstrations,
-                    &run.executions,
-                    &dir,
-                    "render_assembly.png",
-                    format!(
-                        "Assembly scene: the demonstrations of {} run {} (red) and the executed primitives (blue)",
-                        run.policy.label(),
-                        run.run
-                    ),
-                )?);
-            }
-            data.assembly = Some(assembly);
-        }
-        if wants(Experiment::Sensitivity) {
-            let (rows, pairs) = run_sensitivity(
-                &new_assembly_loop,
-                &targets,
-                &AssemblySettings {
-                    experiment: "sensitivity".into(),
-                    runs: args.sensitivity_runs,
-                    ..settings
-                },
-                &variants,
-                &args.sensitivity_u_trig,
-                args.seed,
-                args.u_trig,
-                &on_run,
-            )?;
-            data.sensitivity = rows;
-            // The default variant's pairs are already in from E1 when it ran.
-            data.calibration.extend(
-                pairs
-                    .into_iter()
-                    .filter(|p| p.model != fitted.name || !wants(Experiment::Assembly)),
-            );
-        }
-    }
-
+        scene_targets(probe.session())
+    } else {
+        Vec::new()
+    };
+    let fig5_targets = targets
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| t.name.starts_with("screw_"))
+        .map(|(i, _)| i)
+        .collect();
+    let settings = AssemblySettings {
+        experiment: "E1".into(),
+        u_trig: args.u_trig,
+        policies: Policy::ALL.to_vec(),
+        runs: args.runs,
+        max_requests: args.max_requests,
+        runs_with_predictions: 1,
+        runs_executed: args.executed_runs,
+    };
     let seeds: Vec<u64> = (0..args.seeds as u64).map(|k| args.seed + k).collect();
-    if wants(Experiment::Contextual) {
-        progress.set_message("E2 contextual (table scene)");
-        let results = seeds
+    let assembly_part = || {
+        wants(Experiment::Assembly)
+            .then(|| {
+                run_assembly(
+                    &new_assembly_loop,
+                    &targets,
+                    &settings,
+                    &fitted,
+                    args.seed,
+                    &on_run,
+                )
+            })
+            .transpose()
+    };
+    let sensitivity_part = || {
+        wants(Experiment::Sensitivity)
+            .then(|| {
+                run_sensitivity(
+                    &new_assembly_loop,
+                    &targets,
+                    &AssemblySettings {
+                        experiment: "sensitivity".into(),
+                        runs: args.sensitivity_runs,
+                        ..settings.clone()
+                    },
+                    &variants,
+                    &args.sensitivity_u_trig,
+                    args.seed,
+                    args.u_trig,
+                    &on_run,
+                )
+            })
+            .transpose()
+    };
+    let contextual_part = || -> Result<Vec<_>> {
+        if !wants(Experiment::Contextual) {
+            return Ok(Vec::new());
+        }
+        seeds
             .par_iter()
             .map(|&seed| {
                 let result = contextual_for_seed(&context, seed, &fitted);
                 progress.inc(1);
                 result
             })
-            .collect::<Result<Vec<_>>>()?;
-        for (seed, (contextual, pairs)) in seeds.iter().zip(results) {
-            data.calibration.extend(pairs);
-            data.seed_outcomes
-                .push(contextual_outcome(*seed, &contextual));
-            if data.contextual.is_none() {
-                if !args.no_renders {
-                    let mut closed_loop = context.open_with(
-                        "table",
-                        "render",
-                        *seed,
-                        Policy::MostUncertain,
-                        &fitted,
-                    )?;
-                    data.renders.push(render(
-                        &mut closed_loop,
-                        &contextual.demonstrations,
-                        &contextual.executions,
-                        &dir,
-                        "render_table.png",
-                        "Table scene: demonstrations (red) and executed generalisations (blue)"
-                            .into(),
-                    )?);
-                }
-                data.contextual = Some(contextual);
-            }
+            .collect()
+    };
+    let coverage_part = || -> Result<Vec<_>> {
+        if !wants(Experiment::Coverage) {
+            return Ok(Vec::new());
         }
-    }
-
-    if wants(Experiment::Coverage) {
-        progress.set_message("E3 coverage (free workspace)");
-        let results = seeds
+        seeds
             .par_iter()
             .map(|&seed| {
                 let result = coverage_for_seed(&context, seed, &fitted);
                 progress.inc(1);
                 result
             })
-            .collect::<Result<Vec<_>>>()?;
-        for (seed, (coverage, pairs)) in seeds.iter().zip(results) {
-            data.calibration.extend(pairs);
-            data.seed_outcomes.push(coverage_outcome(*seed, &coverage)?);
-            if data.coverage.is_none() {
-                if !args.no_renders {
-                    let taught: Vec<Vec<Point3>> = coverage
-                        .initial
-                        .iter()
-                        .cloned()
-                        .chain(coverage.added().map(|g| g.path.clone()))
-                        .collect();
-                    let mut closed_loop = context.open_with(
-                        "free",
-                        "render",
-                        *seed,
-                        Policy::MostUncertain,
-                        &fitted,
-                    )?;
-                    data.renders.push(render(
-                        &mut closed_loop,
-                        &taught,
-                        &coverage.executions,
-                        &dir,
-                        "render_free.png",
-                        "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
-                    )?);
-                }
-                data.coverage = Some(coverage);
-            }
+            .collect()
+    };
+    let conditions_part = || -> Result<Vec<_>> {
+        if !wants(Experiment::Conditions) {
+            return Ok(Vec::new());
         }
-    }
-    if wants(Experiment::Conditions) {
-        progress.set_message("task x0.3, x0.5, second teacher style");
-        // The conditions run side by side: their runs fill the cores between each
-        // other's stages (results in the order of CONDITIONS whatever the threads).
-        data.conditions = CONDITIONS
+        CONDITIONS
             .par_iter()
             .map(|&(label, scale, second_style)| {
                 run_condition(&context, label, scale, second_style, &fitted, &progress)
             })
-            .collect::<Result<Vec<_>>>()?;
+            .collect()
+    };
+    progress.set_message("E1, sensitivity, E2, E3 and the other conditions");
+    let ((assembly, sensitivity), ((contextual, coverage), conditions)) = rayon::join(
+        || rayon::join(assembly_part, sensitivity_part),
+        || {
+            rayon::join(
+                || rayon::join(contextual_part, coverage_part),
+                conditions_part,
+            )
+        },
+    );
+
+    if let Some((assembly, pairs)) = assembly? {
+        data.calibration.extend(pairs);
+        if !args.no_renders
+            && let Some(run) = assembly.runs.iter().find(|r| !r.executions.is_empty())
+        {
+            let mut closed_loop =
+                context.open_with("assembly", "render", args.seed, run.policy, &fitted)?;
+            data.renders.push(render(
+                &mut closed_loop,
+                &run.demonstrations,
+                &run.executions,
+                &dir,
+                "render_assembly.png",
+                format!(
+                    "Assembly scene: the demonstrations of {} run {} (red) and the executed primitives (blue)",
+                    run.policy.label(),
+                    run.run
+                ),
+            )?);
+        }
+        data.assembly = Some(assembly);
     }
+    if let Some((rows, pairs)) = sensitivity? {
+        data.sensitivity = rows;
+        // The default variant's pairs are already in from E1 when it ran.
+        data.calibration.extend(
+            pairs
+                .into_iter()
+                .filter(|p| p.model != fitted.name || !wants(Experiment::Assembly)),
+        );
+    }
+    for (seed, (contextual, pairs)) in seeds.iter().zip(contextual?) {
+        data.calibration.extend(pairs);
+        data.seed_outcomes
+            .push(contextual_outcome(*seed, &contextual));
+        if data.contextual.is_none() {
+            if !args.no_renders {
+                let mut closed_loop =
+                    context.open_with("table", "render", *seed, Policy::MostUncertain, &fitted)?;
+                data.renders.push(render(
+                    &mut closed_loop,
+                    &contextual.demonstrations,
+                    &contextual.executions,
+                    &dir,
+                    "render_table.png",
+                    "Table scene: demonstrations (red) and executed generalisations (blue)".into(),
+                )?);
+            }
+            data.contextual = Some(contextual);
+        }
+    }
+    for (seed, (coverage, pairs)) in seeds.iter().zip(coverage?) {
+        data.calibration.extend(pairs);
+        data.seed_outcomes.push(coverage_outcome(*seed, &coverage)?);
+        if data.coverage.is_none() {
+            if !args.no_renders {
+                let taught: Vec<Vec<Point3>> = coverage
+                    .initial
+                    .iter()
+                    .cloned()
+                    .chain(coverage.added().map(|g| g.path.clone()))
+                    .collect();
+                let mut closed_loop =
+                    context.open_with("free", "render", *seed, Policy::MostUncertain, &fitted)?;
+                data.renders.push(render(
+                    &mut closed_loop,
+                    &taught,
+                    &coverage.executions,
+                    &dir,
+                    "render_free.png",
+                    "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
+                )?);
+            }
+            data.coverage = Some(coverage);
+        }
+    }
+    data.conditions = conditions?;
     progress.finish_with_message("experiments done, writing the report");
 
     data.elapsed_s = began.elapsed().as_secs_f64();

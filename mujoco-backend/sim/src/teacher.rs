@@ -589,6 +589,59 @@ mod tests {
     }
 
     #[test]
+    fn the_task_scaled_about_the_start_gives_the_scaled_path() {
+        // Obstacle, goal and the teacher's lengths scaled by s about the start: the
+        // intended path is the unscaled one scaled (up to the metric spline spacing).
+        let wall = Aabb {
+            name: "wall".into(),
+            min: Vector3::new(0.48, -0.5, 0.0),
+            max: Vector3::new(0.52, 0.5, 0.5),
+        };
+        let home = start().position;
+        let about = |p: Vector3<f64>, s: f64| home + (p - home) * s;
+        for style in [TeacherSettings::default(), TeacherSettings::second_style()] {
+            let reference = Teacher::new(vec![wall.clone()], style)
+                .intended_path(&start(), &goal_at(0.65, 0.0, 0.2), 0.01)
+                .unwrap();
+            for s in [0.3, 0.5] {
+                let scaled_wall = Aabb {
+                    name: "wall".into(),
+                    min: about(wall.min, s),
+                    max: about(wall.max, s),
+                };
+                let teacher = Teacher::new(vec![scaled_wall], style.scaled(s, home.z));
+                let mut goal = goal_at(0.65, 0.0, 0.2);
+                goal.pose.position = about(goal.pose.position, s);
+                let path = teacher.intended_path(&start(), &goal, 0.01).unwrap();
+                assert_eq!(path.len(), reference.len());
+                for (p, q) in path.positions().zip(reference.positions()) {
+                    let off = (p - about(q, s)).norm();
+                    assert!(off < 0.01 * s, "{off} m off the scaled path at s = {s}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_second_style_lifts_the_route_and_ends_on_the_goal() {
+        let goal = goal_at(0.5, 0.3, 0.2);
+        let first = Teacher::new(Vec::new(), TeacherSettings::default())
+            .intended_path(&start(), &goal, 0.01)
+            .unwrap();
+        let second = Teacher::new(Vec::new(), TeacherSettings::second_style())
+            .intended_path(&start(), &goal, 0.01)
+            .unwrap();
+        let lifted = second
+            .positions()
+            .zip(first.positions())
+            .map(|(a, b)| a.z - b.z)
+            .fold(f64::MIN, f64::max);
+        assert!(lifted > 0.02, "lifted by {lifted} m at most");
+        let end = second.positions().last().unwrap();
+        assert!((end - goal.pose.position).norm() < 1e-9);
+    }
+
+    #[test]
     fn demonstrations_vary_but_the_intended_path_does_not() {
         use rand::SeedableRng;
         let teacher = Teacher::new(Vec::new(), TeacherSettings::default());

@@ -120,8 +120,12 @@ pub fn section(md: &mut String, conditions: &[ConditionResult]) {
         }
     }
     for c in conditions {
-        for reason in &c.not_run {
-            misses.push(format!("{}: not run: {reason}", c.label));
+        if let Some(first) = c.not_run.first() {
+            misses.push(format!(
+                "{}: {} run(s) not done, e.g. {first}",
+                c.label,
+                c.not_run.len()
+            ));
         }
     }
     if misses.is_empty() {
@@ -142,4 +146,82 @@ fn has_confident(pairs: &[CalibrationPair], experiment: &str) -> bool {
     pairs
         .iter()
         .any(|p| p.experiment == experiment && p.confident)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair(experiment: &str, seed: u64, within: [usize; 2], error: f64) -> CalibrationPair {
+        CalibrationPair {
+            experiment: experiment.into(),
+            model: "m".into(),
+            seed,
+            run: 0,
+            target: "t".into(),
+            demonstrations: 3,
+            uncertainty: 0.02,
+            true_error: error,
+            aligned_error: error,
+            confident: true,
+            within_1sigma: within[0],
+            within_2sigma: within[1],
+            components: 100,
+        }
+    }
+
+    fn condition(requests: Vec<usize>, within_e2: [usize; 2], error_e3: f64) -> ConditionResult {
+        let mut calibration = Vec::new();
+        for seed in 0..4 {
+            calibration.push(pair("E1", seed, [68, 95], 0.01));
+            calibration.push(pair("E2", seed, within_e2, 0.01));
+            calibration.push(pair("E3", seed, [68, 95], error_e3));
+        }
+        ConditionResult {
+            label: "task x0.5".into(),
+            scale: 0.5,
+            teacher_style: "first".into(),
+            u_trig: 0.045,
+            e1_all_confident: requests.len(),
+            e1_requests: requests,
+            calibration,
+            not_run: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn readings_follow_the_targets() {
+        let mut md = String::new();
+        section(&mut md, &[condition(vec![5, 6, 5], [68, 95], 0.01)]);
+        assert!(md.contains("Every target holds"), "{md}");
+
+        let mut md = String::new();
+        section(&mut md, &[condition(vec![7, 7, 6], [50, 80], 0.05)]);
+        assert!(md.contains("E1 needs 6.7 requests"), "{md}");
+        assert!(
+            md.contains("task x0.5 E2: overconfident at 1σ (50%)"),
+            "{md}"
+        );
+        assert!(
+            md.contains("task x0.5 E3: 4 confident trajectories more than u_trig off"),
+            "{md}"
+        );
+    }
+
+    #[test]
+    fn runs_that_could_not_be_done_are_listed() {
+        let mut c = condition(vec![5], [68, 95], 0.01);
+        c.calibration.retain(|p| p.experiment != "E2");
+        c.not_run.push("E2 at seed 3: unreachable".into());
+        let mut md = String::new();
+        section(&mut md, &[c]);
+        assert!(
+            md.contains("task x0.5 E2: no confident prediction to judge"),
+            "{md}"
+        );
+        assert!(
+            md.contains("1 run(s) not done, e.g. E2 at seed 3: unreachable"),
+            "{md}"
+        );
+    }
 }

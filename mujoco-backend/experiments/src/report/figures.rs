@@ -18,10 +18,10 @@ use super::data::{
     CoverageVolumes, Point3, Policy, Prediction, Target,
 };
 
-const FONT: &str = "sans-serif";
-const CONFIDENT: RGBColor = RGBColor(31, 90, 200);
-const UNCERTAIN: RGBColor = RGBColor(210, 40, 40);
-const DEMONSTRATION: RGBColor = RGBColor(60, 60, 60);
+pub(super) const FONT: &str = "sans-serif";
+pub(super) const CONFIDENT: RGBColor = RGBColor(31, 90, 200);
+pub(super) const UNCERTAIN: RGBColor = RGBColor(210, 40, 40);
+pub(super) const DEMONSTRATION: RGBColor = RGBColor(60, 60, 60);
 const EXECUTED: RGBColor = RGBColor(20, 150, 60);
 const OBSTACLE: RGBColor = RGBColor(170, 170, 170);
 const LIGHT_GRID: RGBColor = RGBColor(245, 245, 245);
@@ -46,17 +46,21 @@ pub enum FigureError {
 }
 
 /// A figure that can be drawn on any plotters backend.
-trait Figure {
+pub(super) trait Figure {
     fn size(&self) -> (u32, u32);
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
 }
 
-fn draw_error<E: std::fmt::Display>(error: E) -> String {
+pub(super) fn draw_error<E: std::fmt::Display>(error: E) -> String {
     error.to_string()
 }
 
 /// Writes `figure` as `<dir>/<stem>.svg` and `.png`; returns both paths relative to `dir`.
-fn save(dir: &Path, stem: &str, figure: &impl Figure) -> Result<Vec<PathBuf>, FigureError> {
+pub(super) fn save(
+    dir: &Path,
+    stem: &str,
+    figure: &impl Figure,
+) -> Result<Vec<PathBuf>, FigureError> {
     let failed = |message: String| FigureError::Draw {
         stem: stem.to_owned(),
         message,
@@ -1035,6 +1039,7 @@ pub fn write_figures(
                     "fig4_predictions",
                     &PredictionsFigure { assembly, run },
                 )?);
+                written.extend(super::fig2::write(dir, assembly, run)?);
             }
             let run = fig5_run
                 .and_then(|(policy, number)| {

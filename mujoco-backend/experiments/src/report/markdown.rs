@@ -61,6 +61,13 @@ pub fn render(
     }
     if let Some(assembly) = &data.assembly {
         assembly_section(&mut md, assembly, derived.fig5_run, figures);
+        super::e1_gap::section(&mut md, assembly);
+        link_figure(
+            &mut md,
+            figures,
+            "fig2_dmp_end",
+            "Fig. 2: the GP mean (Eq. 3) and the DMP trained on it with the goal set exactly (Eq. 6), for the nearest and the farthest object after the first demonstration of most uncertain run 0",
+        );
     }
     if let Some(contextual) = &data.contextual {
         contextual_section(&mut md, contextual, figures);

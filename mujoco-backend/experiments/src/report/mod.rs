@@ -5,6 +5,8 @@
 pub mod calibration;
 pub mod conditions;
 pub mod data;
+pub mod e1_gap;
+pub mod fig2;
 pub mod figures;
 pub mod honesty;
 pub mod hull;

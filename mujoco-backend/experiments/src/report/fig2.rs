@@ -1,0 +1,173 @@
+//! Fig. 2 of the paper redrawn: the GP's mean trajectory (Eq. 3) for a context, and the
+//! DMP (Eq. 6) trained on it with the goal set exactly, which corrects the mean's end
+//! onto the goal. Drawn for a near and a far context of E1's first step (one
+//! demonstration): near, the mean already ends close to the goal; far, the mean falls
+//! back towards the start (the prior mean, docs/design.md §2) and the DMP's attractor
+//! pulls the movement's end to the goal.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use gpdmp_core::dmp::{CartesianDmp, DmpSettings};
+
+use super::data::{AssemblyResult, AssemblyRun, Point3};
+use super::figures::{
+    CONFIDENT, DEMONSTRATION, FONT, Figure, FigureError, UNCERTAIN, draw_error, save,
+};
+
+/// One panel column: a context's GP mean, the DMP rollout and the goal.
+struct Panel {
+    title: String,
+    mean: Vec<Point3>,
+    dmp: Vec<Point3>,
+    goal: Point3,
+}
+
+struct DmpEndFigure {
+    panels: Vec<Panel>,
+}
+
+/// Samples of the DMP trained on `mean` and rolled out to `goal` over normalised time,
+/// as many as the mean has.
+fn dmp_of(mean: &[Point3], goal: Point3) -> Result<Vec<Point3>, String> {
+    let trajectory: Vec<Vector3<f64>> = mean.iter().map(|p| Vector3::from(*p)).collect();
+    let dmp = CartesianDmp::fit(&trajectory, DmpSettings::default()).map_err(draw_error)?;
+    let n = mean.len();
+    let rollout = dmp
+        .rollout(trajectory[0], Vector3::from(goal), 1.0)
+        .map_err(draw_error)?;
+    let samples = rollout.sample(1.0 / (n - 1) as f64).map_err(draw_error)?;
+    Ok(samples.iter().take(n).map(|p| [p.x, p.y, p.z]).collect())
+}
+
+/// Writes `fig2_dmp_end` for `run`'s first step: the never-demonstrated target of
+/// lowest u (near) and of highest u (far). Nothing when that step kept no predictions.
+pub fn write(
+    dir: &Path,
+    assembly: &AssemblyResult,
+    run: &AssemblyRun,
+) -> Result<Vec<PathBuf>, FigureError> {
+    let Some(step) = run.steps.first().filter(|s| !s.predictions.is_empty()) else {
+        return Ok(Vec::new());
+    };
+    let candidates: Vec<usize> = (0..assembly.targets.len())
+        .filter(|&t| t != step.requested && t < step.predictions.len())
+        .collect();
+    let by_u = |t: &&usize| step.predictions[**t].uncertainty;
+    let (Some(&near), Some(&far)) = (
+        candidates.iter().min_by(|a, b| by_u(a).total_cmp(&by_u(b))),
+        candidates.iter().max_by(|a, b| by_u(a).total_cmp(&by_u(b))),
+    ) else {
+        return Ok(Vec::new());
+    };
+    let panel = |t: usize, kind: &str| -> Result<Panel, FigureError> {
+        let target = &assembly.targets[t];
+        let mean = step.predictions[t].mean.clone();
+        let dmp = dmp_of(&mean, target.position).map_err(|message| FigureError::Draw {
+            stem: "fig2_dmp_end".into(),
+            message,
+        })?;
+        Ok(Panel {
+            title: format!(
+                "{kind}: {} (u = {:.3} m)",
+                target.name, step.predictions[t].uncertainty
+            ),
+            mean,
+            dmp,
+            goal: target.position,
+        })
+    };
+    let figure = DmpEndFigure {
+        panels: vec![panel(near, "near")?, panel(far, "far")?],
+    };
+    save(dir, "fig2_dmp_end", &figure)
+}
+
+impl Figure for DmpEndFigure {
+    fn size(&self) -> (u32, u32) {
+        (1200, 900)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let columns = root.split_evenly((3, self.panels.len()));
+        for (c, panel) in self.panels.iter().enumerate() {
+            for axis in 0..3 {
+                let area = &columns[axis * self.panels.len() + c];
+                let values = panel
+                    .mean
+                    .iter()
+                    .chain(&panel.dmp)
+                    .map(|p| p[axis])
+                    .chain([panel.goal[axis]]);
+                let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                    (l.min(v), h.max(v))
+                });
+                let pad = ((hi - lo) * 0.1).max(0.005);
+                let caption = if axis == 0 {
+                    panel.title.clone()
+                } else {
+                    String::new()
+                };
+                let mut chart = ChartBuilder::on(area)
+                    .caption(caption, (FONT, 18))
+                    .margin(8)
+                    .x_label_area_size(30)
+                    .y_label_area_size(60)
+                    .build_cartesian_2d(0.0..1.0, (lo - pad)..(hi + pad))
+                    .map_err(draw_error)?;
+                chart
+                    .configure_mesh()
+                    .x_desc("normalised time")
+                    .y_desc(format!("{} (m)", ["x", "y", "z"][axis]))
+                    .label_style((FONT, 13))
+                    .draw()
+                    .map_err(draw_error)?;
+                let n = panel.mean.len();
+                let time = |k: usize| k as f64 / (n - 1) as f64;
+                chart
+                    .draw_series(LineSeries::new(
+                        panel
+                            .mean
+                            .iter()
+                            .enumerate()
+                            .map(|(k, p)| (time(k), p[axis])),
+                        DEMONSTRATION.stroke_width(2),
+                    ))
+                    .map_err(draw_error)?
+                    .label("GP mean (Eq. 3)")
+                    .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], DEMONSTRATION));
+                chart
+                    .draw_series(LineSeries::new(
+                        panel
+                            .dmp
+                            .iter()
+                            .enumerate()
+                            .map(|(k, p)| (time(k), p[axis])),
+                        CONFIDENT.stroke_width(2),
+                    ))
+                    .map_err(draw_error)?
+                    .label("DMP to the goal (Eq. 6)")
+                    .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], CONFIDENT));
+                chart
+                    .draw_series([Circle::new((1.0, panel.goal[axis]), 5, UNCERTAIN.filled())])
+                    .map_err(draw_error)?
+                    .label("goal")
+                    .legend(|(x, y)| Circle::new((x + 10, y), 4, UNCERTAIN.filled()));
+                if axis == 0 {
+                    chart
+                        .configure_series_labels()
+                        .background_style(WHITE.mix(0.8))
+                        .border_style(BLACK)
+                        .label_font((FONT, 13))
+                        .position(SeriesLabelPosition::UpperLeft)
+                        .draw()
+                        .map_err(draw_error)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
