@@ -5,7 +5,7 @@
 //! A scene may add a keyframe `start` for where its demonstrations begin (the table scene
 //! starts with the hand behind the table); otherwise they begin at `home`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use mujoco_rs::prelude::*;
@@ -21,8 +21,10 @@ pub type JointVector = [f64; N_JOINTS];
 
 #[derive(Debug, Error)]
 pub enum SimError {
-    #[error("cannot load MuJoCo model {path}: {message}")]
-    Load { path: String, message: String },
+    #[error("cannot load MuJoCo model {}: {source}", path.display())]
+    Load { path: PathBuf, source: MjModelError },
+    #[error("cannot restore a saved MuJoCo state: {0}")]
+    Restore(#[source] MjDataError),
     #[error("a saved MuJoCo state of {got} numbers does not fit this scene ({needed})")]
     State { got: usize, needed: usize },
     #[error("{what} {value} is not usable: {why}")]
@@ -215,9 +217,9 @@ impl ArmSim {
     }
 
     fn load_with(path: &Path, tuning: &Tuning, scene_scale: f64) -> Result<Self, SimError> {
-        let mut model = MjModel::from_xml(path).map_err(|e| SimError::Load {
-            path: path.display().to_string(),
-            message: e.to_string(),
+        let mut model = MjModel::from_xml(path).map_err(|source| SimError::Load {
+            path: path.to_owned(),
+            source,
         })?;
         let layout = ArmLayout::resolve(&model)?;
         if *tuning != Tuning::default() {
@@ -314,10 +316,7 @@ impl ArmSim {
         }
         self.data
             .set_state(state, spec)
-            .map_err(|e| SimError::Load {
-                path: "(saved state)".into(),
-                message: e.to_string(),
-            })?;
+            .map_err(SimError::Restore)?;
         self.data.forward();
         Ok(())
     }
@@ -381,7 +380,7 @@ impl ArmSim {
 mod tests {
     use super::*;
 
-    fn free_scene() -> std::path::PathBuf {
+    fn free_scene() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/scenes/free.xml")
     }
 

@@ -6,7 +6,9 @@
 //! calls the safe [`Instance`] inside `catch_unwind`, so that no panic ever unwinds
 //! into the importer. The checks that several functions share live in one helper
 //! each; the functions whose C signatures differ only by the value type are written
-//! once, as macros. This file and `logger.rs` hold all the unsafe code of an FMU.
+//! once, as macros. This module (with its children `values`, the getters and setters,
+//! and `state`, the FMU-state functions) and `logger.rs` hold all the unsafe code of
+//! an FMU.
 
 #![allow(non_snake_case)]
 
@@ -20,6 +22,12 @@ use crate::instance::{Instance, SavedState};
 use crate::logger::Logger;
 use crate::model::{LogCategory, Model, ValueType};
 use crate::resource::resource_path;
+
+mod state;
+mod values;
+
+pub use state::*;
+pub use values::*;
 
 fn panic_message(payload: &(dyn Any + Send)) -> String {
     payload
@@ -51,7 +59,7 @@ pub unsafe fn with_instance<M: Model>(
             let message = panic_message(payload.as_ref());
             // The closure's borrow ended with the unwind.
             let _ = catch_unwind(AssertUnwindSafe(|| {
-                unsafe { &mut *instance }.poison(function, &message)
+                unsafe { &mut *instance }.poison(function, &message);
             }));
             fmi2Fatal
         }
@@ -303,388 +311,6 @@ pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe { with_instance::<M>("fmi2Reset", c, Instance::<M>::reset) }
 }
 
-/// `fmi2Get*`: checks the C arrays, reads the values of `vr` with `fetch` and copies
-/// them into `value`.
-///
-/// # Safety
-/// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-unsafe fn get_values<M: Model, C>(
-    function: &str,
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut C,
-    fetch: impl FnOnce(&mut Instance<M>, &[u32]) -> Result<Vec<C>, fmi2Status>,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(function, c, |instance| {
-            let Some(vrs) = slice(vr, nvr) else {
-                return null_argument(instance, function, "vr");
-            };
-            if nvr > 0 && value.is_null() {
-                return null_argument(instance, function, "value");
-            }
-            match fetch(instance, vrs) {
-                Ok(values) => {
-                    for (i, v) in values.into_iter().enumerate() {
-                        // SAFETY: `value` holds `nvr` elements by contract.
-                        *value.add(i) = v;
-                    }
-                    fmi2OK
-                }
-                Err(status) => status,
-            }
-        })
-    }
-}
-
-/// `fmi2Set*`: checks the C arrays, then hands the value references and values to
-/// `store`.
-///
-/// # Safety
-/// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-unsafe fn set_values<M: Model, C>(
-    function: &str,
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const C,
-    store: impl FnOnce(&mut Instance<M>, &[u32], &[C]) -> fmi2Status,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(function, c, |instance| {
-            let (Some(vrs), Some(values)) = (slice(vr, nvr), slice(value, nvr)) else {
-                return null_argument(instance, function, "vr or value");
-            };
-            store(instance, vrs, values)
-        })
-    }
-}
-
-/// `fmi2Get<Type>` and `fmi2Set<Type>` for a value type whose C values the model
-/// reads and writes directly: `read` converts a model value to C, `write` sets one C
-/// value (FMI 2.0 §2.1.7).
-macro_rules! get_set {
-    ($($get:ident, $set:ident, $get_name:literal, $set_name:literal: $c:ty, $value_type:ident, $read:expr, $write:expr;)*) => {$(
-        /// # Safety
-        /// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-        pub unsafe fn $get<M: Model>(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            nvr: usize,
-            value: *mut $c,
-        ) -> fmi2Status {
-            const F: &str = $get_name;
-            unsafe {
-                get_values::<M, _>(F, c, vr, nvr, value, |instance, vrs| {
-                    instance.get(F, ValueType::$value_type, vrs, $read)
-                })
-            }
-        }
-
-        /// # Safety
-        /// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-        pub unsafe fn $set<M: Model>(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            nvr: usize,
-            value: *const $c,
-        ) -> fmi2Status {
-            const F: &str = $set_name;
-            unsafe {
-                set_values::<M, _>(F, c, vr, nvr, value, |instance, vrs, values| {
-                    instance.set(F, ValueType::$value_type, vrs, values, $write)
-                })
-            }
-        }
-    )*};
-}
-
-get_set! {
-    get_real, set_real, "fmi2GetReal", "fmi2SetReal": fmi2Real, Real, M::get_real, M::set_real;
-    get_integer, set_integer, "fmi2GetInteger", "fmi2SetInteger": fmi2Integer, Integer,
-        M::get_integer, M::set_integer;
-    get_boolean, set_boolean, "fmi2GetBoolean", "fmi2SetBoolean": fmi2Boolean, Boolean,
-        |model: &M, id| if model.get_boolean(id) { fmi2True } else { fmi2False },
-        |model: &mut M, id, v| model.set_boolean(id, v != fmi2False);
-}
-
-/// The strings stay valid until the next `fmi2GetString` on this instance.
-///
-/// # Safety
-/// `c` is a live instance; `vr` and `value` point to `nvr` elements.
-pub unsafe fn get_string<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2String,
-) -> fmi2Status {
-    unsafe {
-        get_values::<M, _>("fmi2GetString", c, vr, nvr, value, |instance, vrs| {
-            let strings = instance.get_strings(vrs)?;
-            Ok(strings.iter().map(|s| s.as_ptr()).collect())
-        })
-    }
-}
-
-/// # Safety
-/// `c` is a live instance; `vr` and `value` point to `nvr` elements, each a valid string.
-pub unsafe fn set_string<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2String,
-) -> fmi2Status {
-    const F: &str = "fmi2SetString";
-    unsafe {
-        set_values::<M, _>(F, c, vr, nvr, value, |instance, vrs, pointers| {
-            let Some(strings) = strings(pointers) else {
-                return null_argument(instance, F, "a string value");
-            };
-            instance.set(F, ValueType::String, vrs, &strings, M::set_string)
-        })
-    }
-}
-
-/// Runs `body` on the instance and the `fmi2FMUstate` that `FMUstate` points to; a
-/// null `FMUstate` is refused.
-///
-/// # Safety
-/// `c` is a live instance; `FMUstate` is null or valid.
-unsafe fn with_state_slot<M: Model>(
-    function: &str,
-    c: fmi2Component,
-    FMUstate: *mut fmi2FMUstate,
-    body: impl FnOnce(&mut Instance<M>, &mut fmi2FMUstate) -> fmi2Status,
-) -> fmi2Status {
-    unsafe {
-        with_instance::<M>(function, c, |instance| match FMUstate.as_mut() {
-            Some(slot) => body(instance, slot),
-            None => null_argument(instance, function, "FMUstate"),
-        })
-    }
-}
-
-/// Stores a state into a new `fmi2FMUstate`, or over the one `slot` holds; a
-/// refusal is passed on.
-///
-/// # Safety
-/// `slot` is null or a state allocated by this FMU.
-unsafe fn store_state<M: Model>(
-    slot: &mut fmi2FMUstate,
-    state: Result<SavedState<M>, fmi2Status>,
-) -> fmi2Status {
-    let state = match state {
-        Ok(state) => state,
-        Err(status) => return status,
-    };
-    // SAFETY: by the caller's contract a non-null slot holds a `State` of this FMU.
-    match unsafe { slot.cast::<SavedState<M>>().as_mut() } {
-        Some(existing) => *existing = state,
-        None => *slot = Box::into_raw(Box::new(state)).cast(),
-    }
-    fmi2OK
-}
-
-/// Saves the state into a new `fmi2FMUstate`, or over the one `*FMUstate` points to.
-///
-/// # Safety
-/// `c` is a live instance; `FMUstate` is valid, `*FMUstate` null or from this FMU.
-pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
-    unsafe {
-        with_state_slot::<M>("fmi2GetFMUstate", c, FMUstate, |instance, slot| {
-            store_state(slot, instance.get_state())
-        })
-    }
-}
-
-/// # Safety
-/// `c` is a live instance; `FMUstate` null or a state from this FMU.
-pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2SetFMUstate";
-    unsafe {
-        with_instance::<M>(F, c, |instance| {
-            match FMUstate.cast::<SavedState<M>>().as_ref() {
-                Some(state) => instance.set_state(state),
-                None => null_argument(instance, F, "FMUstate"),
-            }
-        })
-    }
-}
-
-/// # Safety
-/// `c` is a live instance; `FMUstate` valid, `*FMUstate` null or a state from this FMU.
-pub unsafe fn free_fmu_state<M: Model>(
-    c: fmi2Component,
-    FMUstate: *mut fmi2FMUstate,
-) -> fmi2Status {
-    unsafe {
-        with_state_slot::<M>("fmi2FreeFMUstate", c, FMUstate, |_, slot| {
-            if !slot.is_null() {
-                // SAFETY: allocated by Box::into_raw in `store_state`.
-                drop(Box::from_raw(slot.cast::<SavedState<M>>()));
-                *slot = ptr::null_mut();
-            }
-            fmi2OK
-        })
-    }
-}
-
-/// The bytes of the state behind `FMUstate`, after the checks that
-/// `fmi2SerializedFMUstateSize` and `fmi2SerializeFMUstate` share: the call's
-/// state, then the pointer arguments, which `pointers` names if `FMUstate` is null
-/// or `output_null` is true.
-///
-/// # Safety
-/// `FMUstate` is null or a state from this FMU.
-unsafe fn serialize_state<M: Model>(
-    instance: &Instance<M>,
-    function: &str,
-    FMUstate: fmi2FMUstate,
-    output_null: bool,
-    pointers: &str,
-) -> Result<Vec<u8>, fmi2Status> {
-    instance.check_state_call(function)?;
-    match unsafe { FMUstate.cast::<SavedState<M>>().as_ref() } {
-        Some(state) if !output_null => instance.serialize(function, state),
-        _ => Err(null_argument(instance, function, pointers)),
-    }
-}
-
-/// # Safety
-/// `c` is a live instance; `FMUstate` a state from this FMU; `size` valid.
-pub unsafe fn serialized_fmu_state_size<M: Model>(
-    c: fmi2Component,
-    FMUstate: fmi2FMUstate,
-    size: *mut usize,
-) -> fmi2Status {
-    const F: &str = "fmi2SerializedFMUstateSize";
-    unsafe {
-        with_instance::<M>(F, c, |instance| {
-            match serialize_state(instance, F, FMUstate, size.is_null(), "FMUstate or size") {
-                Ok(bytes) => {
-                    *size = bytes.len();
-                    fmi2OK
-                }
-                Err(status) => status,
-            }
-        })
-    }
-}
-
-/// # Safety
-/// `c` is a live instance; `FMUstate` a state from this FMU; `serializedState` holds `size` bytes.
-pub unsafe fn serialize_fmu_state<M: Model>(
-    c: fmi2Component,
-    FMUstate: fmi2FMUstate,
-    serializedState: *mut fmi2Byte,
-    size: usize,
-) -> fmi2Status {
-    const F: &str = "fmi2SerializeFMUstate";
-    unsafe {
-        with_instance::<M>(F, c, |instance| {
-            let bytes = match serialize_state(instance, F, FMUstate, false, "FMUstate") {
-                Ok(bytes) => bytes,
-                Err(status) => return status,
-            };
-            if serializedState.is_null() || size < bytes.len() {
-                return instance.refuse(
-                    F,
-                    fmi2Error,
-                    &format!("buffer of {size} bytes, need {}", bytes.len()),
-                );
-            }
-            ptr::copy_nonoverlapping(bytes.as_ptr(), serializedState.cast::<u8>(), bytes.len());
-            fmi2OK
-        })
-    }
-}
-
-/// # Safety
-/// `c` is a live instance; `serializedState` holds `size` bytes; `FMUstate` valid,
-/// `*FMUstate` null or a state from this FMU.
-pub unsafe fn deserialize_fmu_state<M: Model>(
-    c: fmi2Component,
-    serializedState: *const fmi2Byte,
-    size: usize,
-    FMUstate: *mut fmi2FMUstate,
-) -> fmi2Status {
-    const F: &str = "fmi2DeSerializeFMUstate";
-    unsafe {
-        with_instance::<M>(F, c, |instance| {
-            let (Some(bytes), false) = (
-                slice(serializedState.cast::<u8>(), size),
-                FMUstate.is_null(),
-            ) else {
-                return null_argument(instance, F, "serializedState or FMUstate");
-            };
-            store_state(&mut *FMUstate, instance.deserialize(bytes))
-        })
-    }
-}
-
-/// Not supported: the FMU declares no directional derivatives.
-///
-/// # Safety
-/// `c` is a live instance.
-pub unsafe fn get_directional_derivative<M: Model>(
-    c: fmi2Component,
-    _vUnknown_ref: *const fmi2ValueReference,
-    _nUnknown: usize,
-    _vKnown_ref: *const fmi2ValueReference,
-    _nKnown: usize,
-    _dvKnown: *const fmi2Real,
-    _dvUnknown: *mut fmi2Real,
-) -> fmi2Status {
-    unsafe {
-        refuse_always::<M>(
-            "fmi2GetDirectionalDerivative",
-            c,
-            "not supported (providesDirectionalDerivative is false)",
-        )
-    }
-}
-
-/// Not supported: the FMU does not interpolate inputs (`canInterpolateInputs` false).
-///
-/// # Safety
-/// `c` is a live instance.
-pub unsafe fn set_real_input_derivatives<M: Model>(
-    c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *const fmi2Real,
-) -> fmi2Status {
-    unsafe {
-        refuse_always::<M>(
-            "fmi2SetRealInputDerivatives",
-            c,
-            "not supported (canInterpolateInputs is false)",
-        )
-    }
-}
-
-/// Not supported: `maxOutputDerivativeOrder` is 0.
-///
-/// # Safety
-/// `c` is a live instance.
-pub unsafe fn get_real_output_derivatives<M: Model>(
-    c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *mut fmi2Real,
-) -> fmi2Status {
-    unsafe {
-        refuse_always::<M>(
-            "fmi2GetRealOutputDerivatives",
-            c,
-            "not supported (maxOutputDerivativeOrder is 0)",
-        )
-    }
-}
-
 /// Steps are synchronous, so there is never a step to cancel.
 ///
 /// # Safety
@@ -708,7 +334,7 @@ unsafe fn get_status<M: Model, T>(
     function: &str,
     c: fmi2Component,
     value: *mut T,
-    answer: impl FnOnce(&Instance<M>) -> Result<T, String>,
+    answer: impl FnOnce(&Instance<M>) -> Result<T, StatusUnavailable>,
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(function, c, |instance| {
@@ -723,15 +349,24 @@ unsafe fn get_status<M: Model, T>(
                     *value = status_value;
                     fmi2OK
                 }
-                Err(message) => instance.refuse(function, fmi2Discard, &message),
+                Err(why) => instance.refuse(function, fmi2Discard, &why.to_string()),
             }
         })
     }
 }
 
-/// Why a status kind of a pending asynchronous step has no value here.
-fn never_pending(kind: fmi2StatusKind) -> String {
-    format!("status kind {kind} is not available: steps are never pending")
+/// Why a status kind has no value here (the query answers `fmi2Discard`).
+#[derive(Debug, thiserror::Error)]
+enum StatusUnavailable {
+    /// A status kind of a pending asynchronous step.
+    #[error("status kind {0} is not available: steps are never pending")]
+    NeverPending(fmi2StatusKind),
+    /// A status kind of another type, or none; `of` is "a Real", "an Integer", ...
+    #[error("status kind {kind} is not {of} status")]
+    OtherType {
+        kind: fmi2StatusKind,
+        of: &'static str,
+    },
 }
 
 /// `fmi2Get<Type>Status`, with `answer` run on the instance and the status kind `s`.
@@ -753,24 +388,24 @@ macro_rules! get_status_kind {
 
 get_status_kind! {
     /// `fmi2DoStepStatus` only exists while an asynchronous step is pending: never here.
-    get_status_value, "fmi2GetStatus": fmi2Status, |_, s| Err(never_pending(s));
+    get_status_value, "fmi2GetStatus": fmi2Status, |_, s| Err(StatusUnavailable::NeverPending(s));
     /// `fmi2LastSuccessfulTime`: the time reached by the last step.
     get_real_status, "fmi2GetRealStatus": fmi2Real, |instance, s| if s == fmi2LastSuccessfulTime {
         Ok(instance.time())
     } else {
-        Err(format!("status kind {s} is not a Real status"))
+        Err(StatusUnavailable::OtherType { kind: s, of: "a Real" })
     };
     /// No Integer status kind exists in FMI 2.0.
     get_integer_status, "fmi2GetIntegerStatus": fmi2Integer,
-        |_, s| Err(format!("status kind {s} is not an Integer status"));
+        |_, s| Err(StatusUnavailable::OtherType { kind: s, of: "an Integer" });
     /// `fmi2Terminated`: this slave never asks the master to stop.
     get_boolean_status, "fmi2GetBooleanStatus": fmi2Boolean, |_, s| if s == fmi2Terminated {
         Ok(fmi2False)
     } else {
-        Err(format!("status kind {s} is not a Boolean status"))
+        Err(StatusUnavailable::OtherType { kind: s, of: "a Boolean" })
     };
     /// `fmi2PendingStatus` only exists while an asynchronous step is pending: never here.
-    get_string_status, "fmi2GetStringStatus": fmi2String, |_, s| Err(never_pending(s));
+    get_string_status, "fmi2GetStringStatus": fmi2String, |_, s| Err(StatusUnavailable::NeverPending(s));
 }
 
 /// # Safety

@@ -11,11 +11,12 @@ use nalgebra::Vector3;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use gpdmp_core::dmp::{CartesianDmp, DmpSettings};
+use gpdmp_core::dmp::{CartesianDmp, DmpError, DmpSettings};
 
-use super::data::{AssemblyResult, AssemblyRun, Point3};
-use super::figures::{
-    CONFIDENT, DEMONSTRATION, FONT, Figure, FigureError, UNCERTAIN, draw_error, save,
+use super::super::data::{AssemblyResult, AssemblyRun, Point3};
+use super::{
+    Backend, CONFIDENT, DEMONSTRATION, DrawError, FONT, Figure, FigureError, UNCERTAIN, draw_error,
+    save,
 };
 
 /// One panel column: a context's GP mean, the DMP rollout and the goal.
@@ -32,14 +33,12 @@ struct DmpEndFigure {
 
 /// Samples of the DMP trained on `mean` and rolled out to `goal` over normalised time,
 /// as many as the mean has.
-fn dmp_of(mean: &[Point3], goal: Point3) -> Result<Vec<Point3>, String> {
+fn dmp_of(mean: &[Point3], goal: Point3) -> Result<Vec<Point3>, DmpError> {
     let trajectory: Vec<Vector3<f64>> = mean.iter().map(|p| Vector3::from(*p)).collect();
-    let dmp = CartesianDmp::fit(&trajectory, DmpSettings::default()).map_err(draw_error)?;
+    let dmp = CartesianDmp::fit(&trajectory, DmpSettings::default())?;
     let n = mean.len();
-    let rollout = dmp
-        .rollout(trajectory[0], Vector3::from(goal), 1.0)
-        .map_err(draw_error)?;
-    let samples = rollout.sample(1.0 / (n - 1) as f64).map_err(draw_error)?;
+    let rollout = dmp.rollout(trajectory[0], Vector3::from(goal), 1.0)?;
+    let samples = rollout.sample(1.0 / (n - 1) as f64)?;
     Ok(samples.iter().take(n).map(|p| [p.x, p.y, p.z]).collect())
 }
 
@@ -66,9 +65,9 @@ pub fn write(
     let panel = |t: usize, kind: &str| -> Result<Panel, FigureError> {
         let target = &assembly.targets[t];
         let mean = step.predictions[t].mean.clone();
-        let dmp = dmp_of(&mean, target.position).map_err(|message| FigureError::Draw {
+        let dmp = dmp_of(&mean, target.position).map_err(|e| FigureError::Draw {
             stem: "fig2_dmp_end".into(),
-            message,
+            source: draw_error(e),
         })?;
         Ok(Panel {
             title: format!(
@@ -91,7 +90,7 @@ impl Figure for DmpEndFigure {
         (1200, 900)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: Backend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
         let columns = root.split_evenly((3, self.panels.len()));
         for (c, panel) in self.panels.iter().enumerate() {
             for axis in 0..3 {

@@ -5,13 +5,9 @@
 //! coverage within ±5 points of 68.3 % / 95.4 %, no confident trajectory more than
 //! u_trig off, E1 most uncertain at most [`E1_REQUEST_TARGET`] requests on average.
 
-use std::fmt::Write;
-
-use super::data::{CalibrationPair, ConditionResult};
-use super::honesty::{coverage_reading, headlines};
-use super::markdown::{
-    CALIBRATED_COVERAGE, COVERAGE_TOLERANCE, mean, mean_interval, percent, std_dev,
-};
+use super::super::data::{CalibrationPair, ConditionResult};
+use super::super::honesty::headlines;
+use super::*;
 
 /// The most E1 requests (mean over runs, most-uncertain policy) the target allows.
 pub const E1_REQUEST_TARGET: f64 = 6.0;

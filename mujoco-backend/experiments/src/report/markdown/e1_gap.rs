@@ -3,9 +3,8 @@
 //! u_trig after that many demonstrations, with their u against u_trig, generated from
 //! the runs' own per-step uncertainties.
 
-use std::fmt::Write;
-
-use super::data::{AssemblyResult, Policy};
+use super::super::data::{AssemblyResult, Policy};
+use super::*;
 
 /// The paper's request count for the most-uncertain policy (Fig. 6a).
 pub const PAPER_REQUESTS: usize = 5;
