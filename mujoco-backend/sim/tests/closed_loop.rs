@@ -107,8 +107,13 @@ fn a_far_goal_is_requested_and_executed_once_it_has_been_demonstrated() {
 /// demonstration's and the execution's contacts with the table are detected and reported.
 #[test]
 fn a_run_into_a_goal_behind_the_table_reports_its_contacts() {
+    // The table stops the hand short of the goal, so the goal is a few cm from the
+    // demonstration's context; for this short reach (priors scaled with the task,
+    // docs/design.md §2) that reads u ≈ 0.092 m. The test is about contacts, so
+    // u_trig is generous.
     let config = SessionConfig {
         teacher_avoids_obstacles: false,
+        parameters: vec![("u_trig".into(), "0.15".into())],
         ..SessionConfig::default()
     };
     let mut s = session("table", config);
@@ -126,9 +131,12 @@ fn a_run_into_a_goal_behind_the_table_reports_its_contacts() {
     );
     s.return_to_start().unwrap();
     let attempt = s.attempt(&under_table).unwrap();
-    let execution = attempt
-        .execution
-        .expect("confident at its own demonstration");
+    let execution = attempt.execution.unwrap_or_else(|| {
+        panic!(
+            "confident at its own demonstration: u = {}",
+            attempt.uncertainty
+        )
+    });
     let table = execution
         .metrics
         .contacts
