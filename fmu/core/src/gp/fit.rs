@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 
 use super::amplitude::AMPLITUDE_FLOOR;
 use super::kernel::{GpSettings, UnitKernel, kernel_matrix};
-use super::trajectory::mean_start;
+use super::trajectory::{mean_start, task_scale};
 use super::{GpError, linalg};
 use crate::demonstration::Demonstration;
 
@@ -33,6 +33,8 @@ pub(crate) struct FitProblem {
     residuals: Mat<f64>,
     n_fit_steps: usize,
     prior_centre: [f64; 4],
+    /// ε at the task's scale (decision 5).
+    amplitude_floor: f64,
 }
 
 impl FitProblem {
@@ -43,13 +45,15 @@ impl FitProblem {
             .map(|j| ((j * (n - 1)) as f64 / (n_fit - 1) as f64).round() as usize)
             .collect();
         let mu = mean_start(demos);
+        let scale = task_scale(demos);
         FitProblem {
             contexts: demos.iter().map(Demonstration::context).collect(),
             residuals: Mat::from_fn(demos.len(), 3 * n_fit, |d, col| {
                 demos[d].positions()[steps[col / 3]][col % 3] - mu[col % 3]
             }),
             n_fit_steps: n_fit,
-            prior_centre: settings.initial_kernel().to_log(),
+            prior_centre: settings.prior_kernel(scale).to_log(),
+            amplitude_floor: AMPLITUDE_FLOOR * scale,
         }
     }
 
@@ -70,7 +74,7 @@ impl FitProblem {
         let l = linalg::cholesky_of(&k)?;
         let mut beta = self.residuals.clone();
         linalg::solve_lower_in_place(l.as_ref(), beta.as_mut());
-        let floor = df * AMPLITUDE_FLOOR * AMPLITUDE_FLOOR;
+        let floor = df * self.amplitude_floor * self.amplitude_floor;
         let n_fit = self.n_fit_steps as f64;
         let mut log_sum = 0.0;
         let mut weighted = beta.clone();
@@ -135,7 +139,7 @@ pub(super) fn fit_kernel(
     settings: &GpSettings,
 ) -> Result<UnitKernel, GpError> {
     let problem = FitProblem::new(demos, settings);
-    let start = settings.initial_kernel().to_log();
+    let start = problem.prior_centre;
     let theta = maximise_posterior(&problem, start).ok_or(GpError::NotPositiveDefinite {
         index: demos.len() - 1,
     })?;

@@ -39,7 +39,8 @@ pub struct GpSettings {
     /// Fit ℓ and ρ (MAP, priors centred on `initial`) and the per-output amplitudes;
     /// `false` uses `initial` as a plain GP for every step and axis.
     pub optimize: bool,
-    /// The fixed hyperparameters, or the prior medians of the fitted ones.
+    /// The fixed hyperparameters, or the prior medians of the fitted ones for a task
+    /// of [`super::REFERENCE_TASK_LENGTH`] (scaled to the task's size, decision 5).
     pub initial: Hyperparameters,
     /// At most this many time steps (evenly spaced) enter the hyperparameter
     /// objective; predictions always use all N.
@@ -118,6 +119,17 @@ impl GpSettings {
         UnitKernel {
             length_scales: self.initial.length_scales,
             noise_ratio: self.initial.noise_std / self.initial.signal_std,
+        }
+    }
+
+    /// The prior medians of the fitted hyperparameters for a task of `scale`
+    /// ([`super::task_scale`], decision 5): the length scales follow the task, the
+    /// noise ratio is dimensionless.
+    pub fn prior_kernel(&self, scale: f64) -> UnitKernel {
+        let initial = self.initial_kernel();
+        UnitKernel {
+            length_scales: initial.length_scales.map(|l| l * scale),
+            noise_ratio: initial.noise_ratio,
         }
     }
 }

@@ -255,6 +255,46 @@ fn one_demonstration_is_uncertain_far_from_its_context() {
 }
 
 #[test]
+fn scaling_the_task_about_its_start_scales_means_and_uncertainties_alike() {
+    // Decision 5: the same task at 0.3 and 2 times its size, scaled about the home
+    // position, is the same model in other units, with either treatment.
+    let demos = some_demos(30);
+    let queries = [Vector3::new(0.5, 0.0, 0.2), Vector3::new(0.9, 0.4, -0.3)];
+    let about = |p: Vector3<f64>, s: f64| home() + (p - home()) * s;
+    for treatment in [
+        AmplitudeTreatment::Marginalised,
+        AmplitudeTreatment::MaximumLikelihood,
+    ] {
+        let settings = with_treatment(treatment);
+        for s in [0.3, 2.0] {
+            let scaled: Vec<_> = demos
+                .iter()
+                .map(|d| {
+                    let positions = d.positions().iter().map(|p| about(*p, s)).collect();
+                    Demonstration::from_resampled(positions, d.final_orientation()).unwrap()
+                })
+                .collect();
+            let scaled_queries = queries.map(|q| about(q, s));
+            for d in [1, 2, 5] {
+                let a = TrajectoryGp::fit(&demos[..d], settings).unwrap();
+                let b = TrajectoryGp::fit(&scaled[..d], settings).unwrap();
+                assert_relative_eq!(b.task_scale(), s * a.task_scale(), max_relative = 1e-12);
+                let (ua, ub) = (a.uncertainties(&queries), b.uncertainties(&scaled_queries));
+                for (x, y) in ua.iter().zip(&ub) {
+                    assert_relative_eq!(s * x, *y, max_relative = 1e-6);
+                }
+                for (pa, pb) in a.predict(&queries).iter().zip(b.predict(&scaled_queries)) {
+                    for n in 0..30 {
+                        assert_vec_close(about(pa.mean[n], s), pb.mean[n], 1e-6 * s);
+                        assert_vec_close(pa.std[n] * s, pb.std[n], 1e-6 * s);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn translating_everything_translates_the_means_and_keeps_the_uncertainties() {
     let demos = some_demos(30);
     let offset = Vector3::new(1.7, -2.3, 0.9);
@@ -456,7 +496,9 @@ fn marginalised_amplitudes_match_the_student_t_closed_form() {
         gp.kernel(),
     )
     .unwrap();
-    let floor_sq = AMPLITUDE_FLOOR * AMPLITUDE_FLOOR;
+    // ε = σ₀ at the task's scale (decision 5).
+    let floor = AMPLITUDE_FLOOR * gp.task_scale();
+    let floor_sq = floor * floor;
     for (m, a) in ml.amplitudes().iter().zip(gp.amplitudes()) {
         for axis in 0..3 {
             // ML: σ̂² = s/3 + ε², so s = 3(σ̂² − ε²).

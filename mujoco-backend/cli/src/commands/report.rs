@@ -16,8 +16,8 @@ use gpdmp_experiments::protocol::{
     run_contextual, run_coverage, run_sensitivity,
 };
 use gpdmp_experiments::report::data::{
-    CalibrationPair, ContextualResult, CoverageResult, Execution, Point3, Policy, Render,
-    ReportData, SeedOutcome, Setting, Target,
+    CalibrationPair, ConditionResult, ContextualResult, CoverageResult, Execution, Point3, Policy,
+    Render, ReportData, SeedOutcome, Setting, Target,
 };
 use gpdmp_experiments::report::{ReportOptions, coverage_volumes, write_report};
 use gpdmp_models::scenes::{TABLE_FAR_TEST, TABLE_TRAINING};
@@ -49,7 +49,7 @@ const RENDER_SIZE: (u32, u32) = (960, 720);
 /// Where the model's settings came from, for the report: the amplitude treatment and
 /// prior and u_trig were chosen in closed loop on E1 seeds 1-10 and E2/E3 seeds 1-6;
 /// the trim threshold from the minimum-jerk profile, not from data.
-pub const TUNING_SEEDS: &str = "amplitude treatment and prior chosen on E1 seeds 1-10 and E2/E3 seeds 1-6; demo.trim_speed = 0.02 from the minimum-jerk speed profile, not fitted";
+pub const TUNING_SEEDS: &str = "amplitude treatment and prior chosen on E1 seeds 1-10 and E2/E3 seeds 1-6, first teacher style, scale 1; the priors scale with the demonstrations' reach (reference 0.45 m, the assembly objects' mean reach); demo.trim_speed = 0.02 from the minimum-jerk speed profile, not fitted; the second teacher style and the scales 0.3 and 0.5 only evaluate";
 
 /// Which parts of the report to run.
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,7 +62,17 @@ pub enum Experiment {
     Coverage,
     /// Request counts against u_trig and the hyperparameter treatment.
     Sensitivity,
+    /// E1 (most uncertain), E2 and E3 again at task scales 0.3 and 0.5 and with the
+    /// second teacher style.
+    Conditions,
 }
+
+/// The conditions of the `conditions` part: (label, task scale, second teacher style).
+const CONDITIONS: [(&str, f64, bool); 3] = [
+    ("task x0.3", 0.3, false),
+    ("task x0.5", 0.5, false),
+    ("second teacher style", 1.0, true),
+];
 
 /// Run the paper's three experiments (Sec. 4) in MuJoCo with GpDmp.fmu in the loop,
 /// measure what the paper did not (calibration of u, executed movements, sensitivity)
@@ -86,7 +96,7 @@ pub struct ReportArgs {
         long,
         value_enum,
         value_delimiter = ',',
-        default_value = "assembly,contextual,coverage,sensitivity"
+        default_value = "assembly,contextual,coverage,sensitivity,conditions"
     )]
     pub only: Vec<Experiment>,
     /// Folder in which the report folder (named by the UTC time) is created [default:
@@ -233,30 +243,39 @@ const DIRECTION_DRAWS: usize = 1000;
 
 /// `count` goals drawn in `region` of the free scene that the teacher can
 /// demonstrate: each is rehearsed through MuJoCo first (as a person would only point
-/// at places they can guide the arm to); unreachable draws are discarded.
+/// at places they can guide the arm to); unreachable draws are discarded. With a
+/// task scale s ≠ 1 (`session.scene_scale`) each draw is scaled about the hand's start
+/// before it is rehearsed, so the goals are the unscaled task's, scaled.
 fn demonstrable_goals(
     prefix: &str,
     count: usize,
     region: GoalRegion,
     rng: &mut ChaCha8Rng,
-    teacher_settings: TeacherSettings,
-    period: f64,
+    session: &SessionConfig,
 ) -> Result<Vec<Target>> {
-    let mut sim = ArmSim::load(&scene::scene_path("free")).context("loading the free scene")?;
-    let teacher = Teacher::new(scene::obstacles(&sim), teacher_settings);
+    let scale = session.scene_scale;
+    let period = session.control_period;
+    let mut sim =
+        ArmSim::load_scaled(&scene::scene_path("free"), scale).context("loading the free scene")?;
     let start = sim.layout().start_posture(sim.model());
     let mut kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
     sim.reset();
     let hand = sim.hand_pose();
-    let (orientation, home) = (hand.orientation, hand.position.into());
+    let teacher = Teacher::new(
+        scene::obstacles(&sim),
+        session.teacher.scaled(scale, hand.position.z),
+    );
+    let (orientation, home): (_, Point3) = (hand.orientation, hand.position.into());
     let mut goals = Vec::new();
     for _ in 0..count * DRAWS_PER_GOAL {
         if goals.len() == count {
             return Ok(goals);
         }
-        let Some(position) = region.draw(rng, &home, &goals) else {
+        let Some(drawn) = region.draw(rng, &home, &goals) else {
             break;
         };
+        // Scaling about the start keeps a draw's direction, so the spread test holds.
+        let position: Point3 = std::array::from_fn(|a| home[a] + scale * (drawn[a] - home[a]));
         let goal = Goal {
             name: format!("{prefix} {}", goals.len() + 1),
             pose: Pose::new(nalgebra::Vector3::from(position), orientation),
@@ -288,9 +307,18 @@ struct Runner<'a> {
     fmu: PathBuf,
     work: PathBuf,
     session: SessionConfig,
+    /// u_trig of these runs: the report's, times the task's scale.
+    u_trig: f64,
+    /// Appended to the experiments' names in library files ("" for the main runs).
+    suffix: String,
 }
 
 impl Runner<'_> {
+    /// `experiment` named for these runs' library files.
+    fn experiment(&self, experiment: &str) -> String {
+        format!("{experiment}{}", self.suffix)
+    }
+
     /// Opens `scene` with `seed` and the report's u_trig for `experiment`'s run 0.
     fn open_with(
         &self,
@@ -307,7 +335,7 @@ impl Runner<'_> {
                 run: 0,
                 policy,
                 seed,
-                u_trig: self.args.u_trig,
+                u_trig: self.u_trig,
                 model,
             },
         )
@@ -403,7 +431,13 @@ fn contextual_for_seed(
     seed: u64,
     model: &ModelVariant,
 ) -> Result<(ContextualResult, Vec<CalibrationPair>)> {
-    let mut closed_loop = context.open_with("table", "E2", seed, Policy::MostUncertain, model)?;
+    let mut closed_loop = context.open_with(
+        "table",
+        &context.experiment("E2"),
+        seed,
+        Policy::MostUncertain,
+        model,
+    )?;
     let goals = scene_targets(closed_loop.session());
     let (training, tests): (Vec<Target>, Vec<Target>) = goals
         .into_iter()
@@ -416,7 +450,7 @@ fn contextual_for_seed(
         &tests,
         far_test,
         obstacles,
-        context.args.u_trig,
+        context.u_trig,
         PairSource {
             experiment: "E2",
             model: &model.name,
@@ -442,23 +476,27 @@ fn coverage_for_seed(
             spread_deg: INITIAL_SPREAD_DEG,
         },
         &mut rng,
-        context.session.teacher,
-        context.session.control_period,
+        &context.session,
     )?;
     let goals = demonstrable_goals(
         "goal",
         args.goals,
         GoalRegion::Box(COVERAGE_BOX),
         &mut rng,
-        context.session.teacher,
-        context.session.control_period,
+        &context.session,
     )?;
-    let mut closed_loop = context.open_with("free", "E3", seed, Policy::MostUncertain, model)?;
+    let mut closed_loop = context.open_with(
+        "free",
+        &context.experiment("E3"),
+        seed,
+        Policy::MostUncertain,
+        model,
+    )?;
     Ok(run_coverage(
         &mut closed_loop,
         &initial,
         &goals,
-        args.u_trig,
+        context.u_trig,
         PairSource {
             experiment: "E3",
             model: &model.name,
@@ -497,6 +535,110 @@ fn coverage_outcome(seed: u64, coverage: &CoverageResult) -> Result<SeedOutcome>
             coverage_volumes(coverage)
                 .with_context(|| format!("E3 hull volumes at seed {seed}"))?,
         ),
+    })
+}
+
+/// E1 (most uncertain, `--runs` runs), E2 and E3 (`--seeds` seeds each) with the task
+/// scaled by `scale` about the hand's start and u_trig with it, by the first or the
+/// second teacher style (docs/design.md §4).
+fn run_condition(
+    main: &Runner,
+    label: &str,
+    scale: f64,
+    second_style: bool,
+    model: &ModelVariant,
+    progress: &ProgressBar,
+) -> Result<ConditionResult> {
+    let args = main.args;
+    let style = if second_style {
+        TeacherSettings::second_style()
+    } else {
+        TeacherSettings::default()
+    };
+    let context = Runner {
+        args,
+        fmu: main.fmu.clone(),
+        work: main.work.clone(),
+        session: SessionConfig {
+            scene_scale: scale,
+            teacher: TeacherSettings {
+                duration: args.duration,
+                ..style
+            },
+            ..main.session.clone()
+        },
+        u_trig: args.u_trig * scale,
+        suffix: format!("-x{scale}{}", if second_style { "-style2" } else { "" }),
+    };
+    let probe = context.open_with(
+        "assembly",
+        &context.experiment("probe"),
+        args.seed,
+        Policy::MostUncertain,
+        model,
+    )?;
+    let targets = scene_targets(probe.session());
+    drop(probe);
+    let new_loop = |request: LoopRequest| context.open("assembly", &request);
+    let on_run = |_: &gpdmp_experiments::report::data::AssemblyRun| progress.inc(1);
+    let (assembly, mut calibration) = run_assembly(
+        &new_loop,
+        &targets,
+        &AssemblySettings {
+            experiment: context.experiment("E1"),
+            u_trig: context.u_trig,
+            policies: vec![Policy::MostUncertain],
+            runs: args.runs,
+            max_requests: args.max_requests,
+            runs_with_predictions: 0,
+            runs_executed: 0,
+        },
+        model,
+        args.seed,
+        &on_run,
+    )?;
+    let seeds: Vec<u64> = (0..args.seeds as u64).map(|k| args.seed + k).collect();
+    // The scaled table scene can ask for a route the arm cannot follow: that is a
+    // finding about the task at that size, reported, not a failed report.
+    let mut not_run = Vec::new();
+    let contextual = seeds
+        .par_iter()
+        .map(|&seed| {
+            let result = contextual_for_seed(&context, seed, model);
+            progress.inc(1);
+            result.map(|(_, pairs)| pairs)
+        })
+        .collect::<Vec<_>>();
+    let contextual: Vec<Vec<CalibrationPair>> = seeds
+        .iter()
+        .zip(contextual)
+        .filter_map(|(seed, result)| match result {
+            Ok(pairs) => Some(pairs),
+            Err(e) => {
+                not_run.push(format!("E2 at seed {seed}: {e}"));
+                None
+            }
+        })
+        .collect();
+    let coverage = seeds
+        .par_iter()
+        .map(|&seed| {
+            let result = coverage_for_seed(&context, seed, model);
+            progress.inc(1);
+            result.map(|(_, pairs)| pairs)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    calibration.extend(contextual.into_iter().flatten());
+    calibration.extend(coverage.into_iter().flatten());
+    Ok(ConditionResult {
+        label: label.into(),
+        scale,
+        teacher_style: if second_style { "second" } else { "first" }.into(),
+        u_trig: context.u_trig,
+        e1_requests: assembly.runs.iter().map(|r| r.requests()).collect(),
+        e1_all_confident: assembly.runs.iter().filter(|r| r.all_confident).count(),
+        calibration,
+        not_run,
     })
 }
 
@@ -539,6 +681,8 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             parameters: vec![("duration".into(), args.duration.to_string())],
             ..SessionConfig::default()
         },
+        u_trig: args.u_trig,
+        suffix: String::new(),
     };
     let wants = |e: Experiment| args.only.contains(&e);
     let variants = model_variants();
@@ -552,7 +696,12 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     } else {
         0
     } + args.seeds
-        * (usize::from(wants(Experiment::Contextual)) + usize::from(wants(Experiment::Coverage)));
+        * (usize::from(wants(Experiment::Contextual)) + usize::from(wants(Experiment::Coverage)))
+        + if wants(Experiment::Conditions) {
+            CONDITIONS.len() * (args.runs + 2 * args.seeds)
+        } else {
+            0
+        };
     let progress = bar(runs_total as u64, "report");
     let mut data = ReportData {
         command: std::env::args().collect::<Vec<_>>().join(" "),
@@ -600,8 +749,8 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         seed_outcomes: Vec::new(),
         sensitivity: Vec::new(),
         renders: Vec::new(),
+        conditions: Vec::new(),
     };
-    let mut fig5_targets = Vec::new();
     let new_assembly_loop = |request: LoopRequest| context.open("assembly", &request);
     let on_run = |run: &gpdmp_experiments::report::data::AssemblyRun| {
         progress.set_message(format!(
@@ -613,7 +762,10 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         progress.inc(1);
     };
 
-    if wants(Experiment::Assembly) || wants(Experiment::Sensitivity) {
+    // Every part is independent of the others: they all run at once on the pool, so
+    // no part's last runs leave a core idle (the results are assembled below in a
+    // fixed order, the same whatever the thread count).
+    let targets = if wants(Experiment::Assembly) || wants(Experiment::Sensitivity) {
         // The scene's goals are the candidates; a probe session reads them.
         let probe = context.open_with(
             "assembly",
@@ -622,96 +774,143 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             Policy::MostUncertain,
             &fitted,
         )?;
-        let targets = scene_targets(probe.session());
-        drop(probe);
-        fig5_targets = targets
-            .iter()
-            .enumerate()
-            .filter(|(_, t)| t.name.starts_with("screw_"))
-            .map(|(i, _)| i)
-            .collect();
-        let settings = AssemblySettings {
-            experiment: "E1".into(),
-            u_trig: args.u_trig,
-            policies: Policy::ALL.to_vec(),
-            runs: args.runs,
-            max_requests: args.max_requests,
-            runs_with_predictions: 1,
-            runs_executed: args.executed_runs,
-        };
-        if wants(Experiment::Assembly) {
-            let (assembly, pairs) = run_assembly(
-                &new_assembly_loop,
-                &targets,
-                &settings,
-                &fitted,
-                args.seed,
-                &on_run,
-            )?;
-            data.calibration.extend(pairs);
-            if !args.no_renders
-                && let Some(run) = assembly.runs.iter().find(|r| !r.executions.is_empty())
-            {
-                data.renders.push(context.render(
-                    RenderRequest {
-                        scene: "assembly",
-                        seed: args.seed,
-                        policy: run.policy,
-                        demonstrations: &run.demonstrations,
-                        executions: &run.executions,
-                        file: "render_assembly.png",
-                        caption: format!(
-                            "Assembly scene: the demonstrations of {} run {} (red) and the executed primitives (blue)",
-                            run.policy.label(),
-                            run.run
-                        ),
-                    },
-                    &fitted,
-                    &dir,
-                )?);
-            }
-            data.assembly = Some(assembly);
-        }
-        if wants(Experiment::Sensitivity) {
-            let (rows, pairs) = run_sensitivity(
-                &new_assembly_loop,
-                &targets,
-                &AssemblySettings {
-                    experiment: "sensitivity".into(),
-                    runs: args.sensitivity_runs,
-                    ..settings
-                },
-                &variants,
-                &args.sensitivity_u_trig,
-                args.seed,
-                args.u_trig,
-                &on_run,
-            )?;
-            data.sensitivity = rows;
-            // The default variant's pairs are already in from E1 when it ran.
-            data.calibration.extend(
-                pairs
-                    .into_iter()
-                    .filter(|p| p.model != fitted.name || !wants(Experiment::Assembly)),
-            );
-        }
-    }
-
+        scene_targets(probe.session())
+    } else {
+        Vec::new()
+    };
+    let fig5_targets = targets
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| t.name.starts_with("screw_"))
+        .map(|(i, _)| i)
+        .collect();
+    let settings = AssemblySettings {
+        experiment: "E1".into(),
+        u_trig: args.u_trig,
+        policies: Policy::ALL.to_vec(),
+        runs: args.runs,
+        max_requests: args.max_requests,
+        runs_with_predictions: 1,
+        runs_executed: args.executed_runs,
+    };
     let seeds: Vec<u64> = (0..args.seeds as u64).map(|k| args.seed + k).collect();
-    if wants(Experiment::Contextual) {
-        let results = at_every_seed(&seeds, &progress, "E2 contextual (table scene)", |seed| {
+    let assembly_part = || {
+        wants(Experiment::Assembly)
+            .then(|| {
+                run_assembly(
+                    &new_assembly_loop,
+                    &targets,
+                    &settings,
+                    &fitted,
+                    args.seed,
+                    &on_run,
+                )
+            })
+            .transpose()
+    };
+    let sensitivity_part = || {
+        wants(Experiment::Sensitivity)
+            .then(|| {
+                run_sensitivity(
+                    &new_assembly_loop,
+                    &targets,
+                    &AssemblySettings {
+                        experiment: "sensitivity".into(),
+                        runs: args.sensitivity_runs,
+                        ..settings.clone()
+                    },
+                    &variants,
+                    &args.sensitivity_u_trig,
+                    args.seed,
+                    args.u_trig,
+                    &on_run,
+                )
+            })
+            .transpose()
+    };
+    let contextual_part = || -> Result<Vec<_>> {
+        if !wants(Experiment::Contextual) {
+            return Ok(Vec::new());
+        }
+        at_every_seed(&seeds, &progress, "E2 contextual (table scene)", |seed| {
             contextual_for_seed(&context, seed, &fitted)
-        })?;
-        for (k, (&seed, (contextual, pairs))) in seeds.iter().zip(results).enumerate() {
-            data.calibration.extend(pairs);
-            data.seed_outcomes
-                .push(contextual_outcome(seed, &contextual));
-            // The figures and the render show the first seed's run.
-            if k > 0 {
-                continue;
-            }
-            if !args.no_renders {
-                data.renders.push(context.render(
+        })
+    };
+    let coverage_part = || -> Result<Vec<_>> {
+        if !wants(Experiment::Coverage) {
+            return Ok(Vec::new());
+        }
+        at_every_seed(&seeds, &progress, "E3 coverage (free workspace)", |seed| {
+            coverage_for_seed(&context, seed, &fitted)
+        })
+    };
+    let conditions_part = || -> Result<Vec<_>> {
+        if !wants(Experiment::Conditions) {
+            return Ok(Vec::new());
+        }
+        CONDITIONS
+            .par_iter()
+            .map(|&(label, scale, second_style)| {
+                run_condition(&context, label, scale, second_style, &fitted, &progress)
+            })
+            .collect()
+    };
+    progress.set_message("E1, sensitivity, E2, E3 and the other conditions");
+    let ((assembly, sensitivity), ((contextual, coverage), conditions)) = rayon::join(
+        || rayon::join(assembly_part, sensitivity_part),
+        || {
+            rayon::join(
+                || rayon::join(contextual_part, coverage_part),
+                conditions_part,
+            )
+        },
+    );
+
+    if let Some((assembly, pairs)) = assembly? {
+        data.calibration.extend(pairs);
+        if !args.no_renders
+            && let Some(run) = assembly.runs.iter().find(|r| !r.executions.is_empty())
+        {
+            data.renders.push(context.render(
+                RenderRequest {
+                    scene: "assembly",
+                    seed: args.seed,
+                    policy: run.policy,
+                    demonstrations: &run.demonstrations,
+                    executions: &run.executions,
+                    file: "render_assembly.png",
+                    caption: format!(
+                        "Assembly scene: the demonstrations of {} run {} (red) and the executed primitives (blue)",
+                        run.policy.label(),
+                        run.run
+                    ),
+                },
+                &fitted,
+                &dir,
+            )?);
+        }
+        data.assembly = Some(assembly);
+    }
+    if let Some((rows, pairs)) = sensitivity? {
+        data.sensitivity = rows;
+        // The default variant's pairs are already in from E1 when it ran.
+        data.calibration.extend(
+            pairs
+                .into_iter()
+                .filter(|p| p.model != fitted.name || !wants(Experiment::Assembly)),
+        );
+    }
+    for (k, (&seed, (contextual, pairs))) in seeds.iter().zip(contextual?).enumerate() {
+        data.calibration.extend(pairs);
+        data.seed_outcomes
+            .push(contextual_outcome(seed, &contextual));
+        // The figures and the render show the first seed's run.
+        if k > 0 {
+            continue;
+        }
+        if !args.no_renders {
+            data.renders.push(
+                context.render(
                     RenderRequest {
                         scene: "table",
                         seed,
@@ -725,46 +924,41 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
                     },
                     &fitted,
                     &dir,
-                )?);
-            }
-            data.contextual = Some(contextual);
+                )?,
+            );
         }
+        data.contextual = Some(contextual);
     }
-
-    if wants(Experiment::Coverage) {
-        let results = at_every_seed(&seeds, &progress, "E3 coverage (free workspace)", |seed| {
-            coverage_for_seed(&context, seed, &fitted)
-        })?;
-        for (k, (&seed, (coverage, pairs))) in seeds.iter().zip(results).enumerate() {
-            data.calibration.extend(pairs);
-            data.seed_outcomes.push(coverage_outcome(seed, &coverage)?);
-            if k > 0 {
-                continue;
-            }
-            if !args.no_renders {
-                let taught: Vec<Vec<Point3>> = coverage
-                    .initial
-                    .iter()
-                    .cloned()
-                    .chain(coverage.added().map(|g| g.path.clone()))
-                    .collect();
-                data.renders.push(context.render(
-                    RenderRequest {
-                        scene: "free",
-                        seed,
-                        policy: Policy::MostUncertain,
-                        demonstrations: &taught,
-                        executions: &coverage.executions,
-                        file: "render_free.png",
-                        caption: "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
-                    },
-                    &fitted,
-                    &dir,
-                )?);
-            }
-            data.coverage = Some(coverage);
+    for (k, (&seed, (coverage, pairs))) in seeds.iter().zip(coverage?).enumerate() {
+        data.calibration.extend(pairs);
+        data.seed_outcomes.push(coverage_outcome(seed, &coverage)?);
+        if k > 0 {
+            continue;
         }
+        if !args.no_renders {
+            let taught: Vec<Vec<Point3>> = coverage
+                .initial
+                .iter()
+                .cloned()
+                .chain(coverage.added().map(|g| g.path.clone()))
+                .collect();
+            data.renders.push(context.render(
+                RenderRequest {
+                    scene: "free",
+                    seed,
+                    policy: Policy::MostUncertain,
+                    demonstrations: &taught,
+                    executions: &coverage.executions,
+                    file: "render_free.png",
+                    caption: "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
+                },
+                &fitted,
+                &dir,
+            )?);
+        }
+        data.coverage = Some(coverage);
     }
+    data.conditions = conditions?;
     progress.finish_with_message("experiments done, writing the report");
 
     data.elapsed_s = began.elapsed().as_secs_f64();

@@ -14,8 +14,10 @@ use crate::stats::{self, Interval, mean, median, std_dev};
 
 mod assembly;
 mod calibration;
+mod conditions;
 mod contextual;
 mod coverage;
+mod e1_gap;
 
 use assembly::{assembly_section, sensitivity_section};
 use calibration::{calibration_section, executions_section, headline_section};
@@ -72,6 +74,13 @@ pub fn render(
     }
     if let Some(assembly) = &data.assembly {
         assembly_section(&mut md, assembly, derived.fig5_run, figures);
+        e1_gap::section(&mut md, assembly);
+        link_figure(
+            &mut md,
+            figures,
+            "fig2_dmp_end",
+            "Fig. 2: the GP mean (Eq. 3) and the DMP trained on it with the goal set exactly (Eq. 6), for the nearest and the farthest object after the first demonstration of most uncertain run 0",
+        );
     }
     if let Some(contextual) = &data.contextual {
         contextual_section(&mut md, contextual, figures);
@@ -91,6 +100,9 @@ pub fn render(
     executions_section(&mut md, data);
     if !data.sensitivity.is_empty() {
         sensitivity_section(&mut md, data);
+    }
+    if !data.conditions.is_empty() {
+        conditions::section(&mut md, &data.conditions);
     }
     if !data.renders.is_empty() {
         let _ = writeln!(md, "## MuJoCo renders\n");
@@ -202,6 +214,7 @@ mod tests {
             seed_outcomes: Vec::new(),
             sensitivity: Vec::new(),
             renders: Vec::new(),
+            conditions: Vec::new(),
         }
     }
 
