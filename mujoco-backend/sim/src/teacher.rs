@@ -11,6 +11,8 @@
 //!   speed of human reaching.
 //! - Orientation: slerp from the start to the goal orientation, finished at the approach point.
 //! - Variability: a seeded random sideways bow (zero at both ends) and duration.
+//! - Style: [`TeacherSettings::second_style`] lifts the hand over the route and keeps
+//!   more clearance, for evaluating on paths of another shape.
 //!
 //! The same construction without the random terms is the teacher's intended path, the
 //! ground truth against which executed movements are measured.
@@ -57,6 +59,10 @@ pub struct TeacherSettings {
     pub bow_std: f64,
     /// Relative standard deviation of a demonstration's duration.
     pub duration_jitter: f64,
+    /// Height (m) of a vertical arc added to the route up to the approach point (zero
+    /// at both of its ends): a teacher who lifts the hand higher than the obstacles
+    /// require.
+    pub lift: f64,
 }
 
 impl Default for TeacherSettings {
@@ -68,6 +74,37 @@ impl Default for TeacherSettings {
             duration: 4.0,
             bow_std: 0.015,
             duration_jitter: 0.05,
+            lift: 0.0,
+        }
+    }
+}
+
+impl TeacherSettings {
+    /// The second teacher style, used only to evaluate (docs/design.md §4): more
+    /// clearance, a shorter final approach, a 4 cm lift over the route, a wider bow
+    /// and more varied durations. No setting of the learner was chosen on it.
+    pub fn second_style() -> Self {
+        Self {
+            clearance: 0.09,
+            approach_distance: 0.07,
+            lift: 0.04,
+            bow_std: 0.025,
+            duration_jitter: 0.08,
+            ..Self::default()
+        }
+    }
+
+    /// The same teacher for the task scaled by `s` about a start at height `home_z`:
+    /// every length scales (the lowest hand height as a height about the start), the
+    /// timing stays.
+    pub fn scaled(self, s: f64, home_z: f64) -> Self {
+        Self {
+            clearance: self.clearance * s,
+            approach_distance: self.approach_distance * s,
+            floor_clearance: home_z + s * (self.floor_clearance - home_z),
+            bow_std: self.bow_std * s,
+            lift: self.lift * s,
+            ..self
         }
     }
 }
@@ -238,7 +275,9 @@ impl Teacher {
             let tau = k as f64 / steps as f64;
             let s = minimum_jerk(tau);
             let bow = variation.bow * (std::f64::consts::PI * s).sin();
-            let position = curve.at_fraction(s) + bow;
+            let lift = self.settings.lift
+                * (std::f64::consts::PI * (s / approach_fraction).min(1.0)).sin();
+            let position = curve.at_fraction(s) + bow + Vector3::z() * lift;
             let turn = smootherstep((s / approach_fraction).min(1.0));
             let orientation = slerp(&start.orientation, &goal.pose.orientation, turn);
             path.push(tau * duration, Pose::new(position, orientation));
@@ -547,6 +586,59 @@ mod tests {
             highest > 0.5 + settings.clearance * 0.8,
             "went over at {highest}"
         );
+    }
+
+    #[test]
+    fn the_task_scaled_about_the_start_gives_the_scaled_path() {
+        // Obstacle, goal and the teacher's lengths scaled by s about the start: the
+        // intended path is the unscaled one scaled (up to the metric spline spacing).
+        let wall = Aabb {
+            name: "wall".into(),
+            min: Vector3::new(0.48, -0.5, 0.0),
+            max: Vector3::new(0.52, 0.5, 0.5),
+        };
+        let home = start().position;
+        let about = |p: Vector3<f64>, s: f64| home + (p - home) * s;
+        for style in [TeacherSettings::default(), TeacherSettings::second_style()] {
+            let reference = Teacher::new(vec![wall.clone()], style)
+                .intended_path(&start(), &goal_at(0.65, 0.0, 0.2), 0.01)
+                .unwrap();
+            for s in [0.3, 0.5] {
+                let scaled_wall = Aabb {
+                    name: "wall".into(),
+                    min: about(wall.min, s),
+                    max: about(wall.max, s),
+                };
+                let teacher = Teacher::new(vec![scaled_wall], style.scaled(s, home.z));
+                let mut goal = goal_at(0.65, 0.0, 0.2);
+                goal.pose.position = about(goal.pose.position, s);
+                let path = teacher.intended_path(&start(), &goal, 0.01).unwrap();
+                assert_eq!(path.len(), reference.len());
+                for (p, q) in path.positions().zip(reference.positions()) {
+                    let off = (p - about(q, s)).norm();
+                    assert!(off < 0.01 * s, "{off} m off the scaled path at s = {s}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_second_style_lifts_the_route_and_ends_on_the_goal() {
+        let goal = goal_at(0.5, 0.3, 0.2);
+        let first = Teacher::new(Vec::new(), TeacherSettings::default())
+            .intended_path(&start(), &goal, 0.01)
+            .unwrap();
+        let second = Teacher::new(Vec::new(), TeacherSettings::second_style())
+            .intended_path(&start(), &goal, 0.01)
+            .unwrap();
+        let lifted = second
+            .positions()
+            .zip(first.positions())
+            .map(|(a, b)| a.z - b.z)
+            .fold(f64::MIN, f64::max);
+        assert!(lifted > 0.02, "lifted by {lifted} m at most");
+        let end = second.positions().last().unwrap();
+        assert!((end - goal.pose.position).norm() < 1e-9);
     }
 
     #[test]

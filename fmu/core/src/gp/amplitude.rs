@@ -19,13 +19,15 @@ pub const MARGINAL_PRIOR_STD: f64 = AMPLITUDE_FLOOR;
 
 /// σ_{n,a} of one output from `s = rᵀK̃⁻¹r`, its residuals' squared whitened norm over
 /// `d` ≥ 1 demonstrations: the maximum-likelihood value plus the floor
-/// (`σ̂² = s/D + ε²`), or the Student-t amplitude of the marginalised σ².
-pub(super) fn output_amplitude(treatment: AmplitudeTreatment, s: f64, d: usize) -> f64 {
+/// (`σ̂² = s/D + ε²`), or the Student-t amplitude of the marginalised σ²; ε and σ₀ at
+/// the task's `scale` ([`super::task_scale`], decision 5).
+pub(super) fn output_amplitude(treatment: AmplitudeTreatment, s: f64, d: usize, scale: f64) -> f64 {
     match treatment {
         AmplitudeTreatment::MaximumLikelihood => {
-            (s / d as f64 + AMPLITUDE_FLOOR * AMPLITUDE_FLOOR).sqrt()
+            let floor = AMPLITUDE_FLOOR * scale;
+            (s / d as f64 + floor * floor).sqrt()
         }
-        AmplitudeTreatment::Marginalised => marginal_amplitude(s, d),
+        AmplitudeTreatment::Marginalised => marginal_amplitude(s, d, MARGINAL_PRIOR_STD * scale),
     }
 }
 
@@ -34,11 +36,11 @@ pub(super) fn output_amplitude(treatment: AmplitudeTreatment, s: f64, d: usize) 
 /// posterior is scaled-inv-χ²(ν, (ν₀σ₀² + s)/ν), ν = ν₀ + D, and the prediction is
 /// Student-t with ν degrees of freedom and scale² `(ν₀σ₀² + s)/ν · (1 − vᵀv)`. The
 /// returned σ makes a Gaussian's E|e| = σ√(2/π) equal the Student-t's E|e|, so Eq. 5
-/// keeps measuring expected absolute error.
-pub(super) fn marginal_amplitude(s: f64, d: usize) -> f64 {
+/// keeps measuring expected absolute error. `prior_std` is σ₀ at the task's scale.
+pub(super) fn marginal_amplitude(s: f64, d: usize, prior_std: f64) -> f64 {
     let dof = MARGINAL_PRIOR_DOF + d;
     let nu = dof as f64;
-    let scale_sq = (MARGINAL_PRIOR_DOF as f64 * MARGINAL_PRIOR_STD * MARGINAL_PRIOR_STD + s) / nu;
+    let scale_sq = (MARGINAL_PRIOR_DOF as f64 * prior_std * prior_std + s) / nu;
     scale_sq.sqrt() * student_t_mean_abs(dof) / GAUSSIAN_MEAN_ABS
 }
 

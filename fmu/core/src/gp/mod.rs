@@ -58,6 +58,20 @@
 //! to 1 as D grows. The hyperparameter fit (decision 2) is the same for both.
 //! The measured effect of the two treatments in closed loop is in docs/design.md §5.
 //!
+//! **Decision 5 — priors in the task's own units.** Everything metric in the fit —
+//! the length-scale prior medians, the amplitude floor ε and σ₀ of the marginal prior
+//! — is multiplied by [`task_scale`]: the demonstrations' mean reach (straight distance
+//! from start to context) over [`REFERENCE_TASK_LENGTH`]. The whole model is then
+//! equivariant under scaling the task about its start: demonstrations scaled by s give
+//! means scaled by s and every σ and u scaled by s (a test), so the same task at 30 cm
+//! or 1 m is equally calibrated without retuning; only `u_trig`, a metric tolerance
+//! the user sets for the task (FMU parameter), has to follow the task's size (u_trig ∝
+//! s). The reach, not the spread of the contexts, sets the scale because it is defined
+//! from the first demonstration on and barely moves as more arrive. What stays metric:
+//! the fixed hyperparameters (`optimize = false`, the user's own numbers), the empty
+//! GP's prior (no demonstration, no task size yet), and the noise-to-signal ratio,
+//! which is dimensionless.
+//!
 //! **Fixed hyperparameters** (`optimize = false`): a plain GP per step and axis, with
 //! `signal_std` and `noise_std` absolute for every output (ρ = noise/signal). This is
 //! the case the independent numpy implementation in `tests/reference/` checks.
@@ -90,7 +104,7 @@ pub use amplitude::{
 };
 pub use fit::PRIOR_LOG_STD;
 pub use kernel::{AmplitudeTreatment, GpSettings, Hyperparameters, UnitKernel};
-pub use trajectory::{TrajectoryGp, TrajectoryPrediction};
+pub use trajectory::{REFERENCE_TASK_LENGTH, TrajectoryGp, TrajectoryPrediction, task_scale};
 
 /// Why a GP cannot be built or updated.
 #[derive(Debug, Error, PartialEq)]

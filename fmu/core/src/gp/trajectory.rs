@@ -49,6 +49,8 @@ pub struct TrajectoryGp {
     amplitudes: Vec<Vector3<f64>>,
     /// `(1/N) Σ_n Σ_a σ_{n,a}`: Eq. 5 of a context whose unit variance is 1.
     amplitude_mean_sum: f64,
+    /// [`task_scale`] of the demonstrations (decision 5).
+    task_scale: f64,
 }
 
 impl TrajectoryGp {
@@ -117,6 +119,7 @@ impl TrajectoryGp {
                 n_samples,
                 kernel,
                 prior_mean: mean_start(&demos),
+                task_scale: task_scale(&demos),
                 demos: Arc::new(demos),
                 contexts,
                 chol: Mat::zeros(0, 0),
@@ -139,6 +142,7 @@ impl TrajectoryGp {
             n_samples,
             kernel,
             prior_mean: mean_start(&demos),
+            task_scale: task_scale(&demos),
             demos: Arc::new(demos),
             contexts,
             chol,
@@ -178,6 +182,7 @@ impl TrajectoryGp {
             Arc::make_mut(&mut self.demos).push(demo.clone());
             self.contexts.push(x);
             self.prior_mean = mean_start(&self.demos);
+            self.task_scale = task_scale(&self.demos);
             self.update_amplitudes();
             return Ok(());
         }
@@ -227,6 +232,7 @@ impl TrajectoryGp {
         Arc::make_mut(&mut self.demos).push(demo.clone());
         self.contexts.push(x);
         self.prior_mean = mean_start(&self.demos);
+        self.task_scale = task_scale(&self.demos);
         self.update_amplitudes();
         Ok(())
     }
@@ -284,7 +290,7 @@ impl TrajectoryGp {
                             ((sparse.residual_squares(3 * n + a, mu) - whitened) / rho2).max(0.0)
                         }
                     };
-                    output_amplitude(self.settings.treatment, s, d)
+                    output_amplitude(self.settings.treatment, s, d, self.task_scale)
                 })
             })
             .collect();
@@ -434,6 +440,11 @@ impl TrajectoryGp {
         self.prior_mean
     }
 
+    /// [`task_scale`] of the demonstrations: the factor on the metric prior settings.
+    pub fn task_scale(&self) -> f64 {
+        self.task_scale
+    }
+
     /// The hyperparameters in the paper's terms. With `optimize` the amplitudes differ
     /// per step and axis; `signal_std` is then their root mean square and `noise_std`
     /// is `ρ` times it.
@@ -517,6 +528,29 @@ impl TrajectoryGp {
             _ => PredictiveShape::Gaussian,
         }
     }
+}
+
+/// The length of the task that the metric prior settings refer to (m): the `gp.*`
+/// length-scale prior medians ([`GpSettings::initial`]), [`super::AMPLITUDE_FLOOR`]
+/// and [`super::MARGINAL_PRIOR_STD`] are the values for demonstrations that reach this
+/// far from their start, and a fit scales them by [`task_scale`] (decision 5). 0.45 m
+/// is the mean reach of the assembly scenario's demonstrations, on which they were
+/// chosen.
+pub const REFERENCE_TASK_LENGTH: f64 = 0.45;
+
+/// The task's size relative to [`REFERENCE_TASK_LENGTH`] (decision 5): the mean
+/// straight distance from start to context of `demos` over that length; 1 without
+/// demonstrations.
+pub fn task_scale(demos: &[Demonstration]) -> f64 {
+    if demos.is_empty() {
+        return 1.0;
+    }
+    let reach: f64 = demos
+        .iter()
+        .map(|d| (d.context() - d.start()).norm())
+        .sum::<f64>()
+        / demos.len() as f64;
+    reach / REFERENCE_TASK_LENGTH
 }
 
 pub(super) fn mean_start(demos: &[Demonstration]) -> Vector3<f64> {

@@ -21,6 +21,7 @@ use crate::stats;
 
 mod assembly;
 mod calibration_plot;
+mod fig2;
 mod plot;
 mod workspace;
 
@@ -141,6 +142,7 @@ pub fn write_figures(
                     "fig4_predictions",
                     &PredictionsFigure { assembly, run },
                 )?);
+                written.extend(fig2::write(dir, assembly, run)?);
             }
             let run = fig5_run
                 .and_then(|(policy, number)| {
