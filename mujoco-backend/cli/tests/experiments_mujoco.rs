@@ -8,7 +8,7 @@ use gpdmp_experiments::protocol::{
     AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
     run_contextual, run_coverage,
 };
-use gpdmp_experiments::report::data::{Policy, Target};
+use gpdmp_experiments::report::data::{ExperimentPolicy, Target};
 use gpdmp_sim::artefacts;
 use gpdmp_sim::scene::scene_path;
 use gpdmp_sim::session::SessionConfig;
@@ -44,7 +44,7 @@ fn request(model: &ModelVariant, seed: u64) -> LoopRequest<'_> {
     LoopRequest {
         experiment: "test",
         run: 0,
-        policy: Policy::MostUncertain,
+        policy: ExperimentPolicy::MostUncertain,
         seed,
         u_trig: U_TRIG,
         model,
@@ -62,7 +62,7 @@ fn most_uncertain_reaches_all_confident_within_ten_requests() {
     let settings = AssemblySettings {
         experiment: "E1".into(),
         u_trig: U_TRIG,
-        policies: vec![Policy::MostUncertain],
+        policies: vec![ExperimentPolicy::MostUncertain],
         runs: 2,
         max_requests: 10,
         runs_with_predictions: 1,

@@ -10,7 +10,8 @@ use rayon::prelude::*;
 use crate::report::calibration::{self, CalibrationError};
 use crate::report::data::{
     AssemblyResult, AssemblyRun, BoxObstacle, CalibrationPair, ContextualResult, CoverageGoal,
-    CoverageResult, Execution, Point3, Policy, Prediction, RequestStep, SensitivityRow, Target,
+    CoverageResult, Execution, ExperimentPolicy, Point3, Prediction, RequestStep, SensitivityRow,
+    Target,
 };
 
 /// The learner's ranking of its candidate contexts (docs/design.md §3 outputs).
@@ -67,7 +68,7 @@ pub enum ExperimentError {
         "{policy:?} run {run}: the learner requested nothing after {step} demonstrations although not all candidates are confident"
     )]
     NoRequest {
-        policy: Policy,
+        policy: ExperimentPolicy,
         run: usize,
         step: usize,
     },
@@ -157,7 +158,7 @@ pub struct AssemblySettings {
     /// Names the runs' library files (e.g. "E1").
     pub experiment: String,
     pub u_trig: f64,
-    pub policies: Vec<Policy>,
+    pub policies: Vec<ExperimentPolicy>,
     /// Runs per policy; run r starts from object r mod n, as in the paper's Fig. 6.
     pub runs: usize,
     /// A run stops after this many requests even if not all are confident.
@@ -174,7 +175,7 @@ pub struct LoopRequest<'a> {
     /// The experiment and run, for naming the run's library file.
     pub experiment: &'a str,
     pub run: usize,
-    pub policy: Policy,
+    pub policy: ExperimentPolicy,
     pub seed: u64,
     pub u_trig: f64,
     pub model: &'a ModelVariant,
@@ -267,7 +268,7 @@ pub fn assembly_run<L: ClosedLoop>(
     closed_loop: &mut L,
     targets: &[Target],
     settings: &AssemblySettings,
-    policy: Policy,
+    policy: ExperimentPolicy,
     source: PairSource,
     keep_predictions: bool,
     execute: bool,
@@ -324,7 +325,7 @@ pub fn assembly_run<L: ClosedLoop>(
         request = match policy {
             // The paper's baseline: uniform among all objects not demonstrated yet,
             // drawn here (the FMU's policy 2 draws among the still-uncertain ones).
-            Policy::UniformRandom => {
+            ExperimentPolicy::UniformRandom => {
                 let open: Vec<usize> = (0..targets.len()).filter(|&i| !demonstrated[i]).collect();
                 if open.is_empty() {
                     return Err(ExperimentError::NoRequest {
@@ -377,7 +378,7 @@ pub fn run_assembly<L: ClosedLoop>(
     seed: u64,
     progress: &(dyn Fn(&AssemblyRun) + Sync),
 ) -> Result<(AssemblyResult, Vec<CalibrationPair>), ExperimentError> {
-    let jobs: Vec<(Policy, usize)> = settings
+    let jobs: Vec<(ExperimentPolicy, usize)> = settings
         .policies
         .iter()
         .flat_map(|&policy| (0..settings.runs).map(move |run| (policy, run)))
@@ -417,7 +418,7 @@ pub fn run_assembly<L: ClosedLoop>(
     for (result, run_pairs) in results {
         // Only the paper's policy feeds the calibration: the others ask for the same
         // kind of predictions and would count the same situations again.
-        if result.policy == Policy::MostUncertain {
+        if result.policy == ExperimentPolicy::MostUncertain {
             pairs.extend(run_pairs);
         }
         runs.push(result);
@@ -457,7 +458,7 @@ pub fn run_sensitivity<L: ClosedLoop>(
             let settings = AssemblySettings {
                 experiment: format!("{}-{}-u{u_trig}", base.experiment, model.slug()),
                 u_trig,
-                policies: vec![Policy::MostUncertain],
+                policies: vec![ExperimentPolicy::MostUncertain],
                 runs_with_predictions: 0,
                 runs_executed: 0,
                 ..base.clone()
@@ -474,7 +475,7 @@ pub fn run_sensitivity<L: ClosedLoop>(
         rows.push(SensitivityRow {
             model: model.name.clone(),
             u_trig,
-            policy: Policy::MostUncertain,
+            policy: ExperimentPolicy::MostUncertain,
             requests: result.runs.iter().map(AssemblyRun::requests).collect(),
             runs_all_confident: result.runs.iter().filter(|r| r.all_confident).count(),
         });

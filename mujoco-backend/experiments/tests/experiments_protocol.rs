@@ -7,14 +7,14 @@ use gpdmp_experiments::protocol::{
     AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
     run_contextual, run_coverage, run_sensitivity,
 };
-use gpdmp_experiments::report::data::{Policy, Target};
+use gpdmp_experiments::report::data::{ExperimentPolicy, Target};
 use report_support::{SyntheticLoop, U_TRIG, assembly_targets};
 
 fn settings(runs: usize) -> AssemblySettings {
     AssemblySettings {
         experiment: "E1".into(),
         u_trig: U_TRIG,
-        policies: Policy::ALL.to_vec(),
+        policies: ExperimentPolicy::ALL.to_vec(),
         runs,
         max_requests: 10,
         runs_with_predictions: 1,
@@ -47,7 +47,7 @@ fn assembly_runs_follow_the_learners_requests_until_all_confident() {
     .unwrap();
     assert_eq!(finished.into_inner(), 16);
     assert_eq!(result.runs.len(), 16);
-    for run in result.runs_of(Policy::MostUncertain) {
+    for run in result.runs_of(ExperimentPolicy::MostUncertain) {
         assert!(run.all_confident, "run {} did not finish", run.run);
         assert!(run.requests() <= 10);
         assert_eq!(run.first, run.run % targets.len());
@@ -76,7 +76,7 @@ fn assembly_runs_follow_the_learners_requests_until_all_confident() {
     }
     // Calibration pairs come from the most-uncertain runs, never from taught targets.
     let expected: usize = result
-        .runs_of(Policy::MostUncertain)
+        .runs_of(ExperimentPolicy::MostUncertain)
         .map(|run| {
             (1..=run.requests())
                 .map(|k| {
@@ -102,7 +102,7 @@ fn a_budget_stops_a_run_that_is_not_confident() {
     let targets = assembly_targets();
     let mut tight = settings(1);
     tight.max_requests = 2;
-    tight.policies = vec![Policy::UniformRandom];
+    tight.policies = vec![ExperimentPolicy::UniformRandom];
     let (result, _) = run_assembly(&new_loop, &targets, &tight, &model(), 1, &|_| {}).unwrap();
     let run = &result.runs[0];
     assert_eq!(run.requests(), 2);
@@ -139,7 +139,7 @@ fn target(name: &str, position: [f64; 3]) -> Target {
 
 #[test]
 fn contextual_flags_the_far_block_and_executes_the_confident_ones() {
-    let mut closed_loop = SyntheticLoop::new(Policy::MostUncertain, U_TRIG, 3);
+    let mut closed_loop = SyntheticLoop::new(ExperimentPolicy::MostUncertain, U_TRIG, 3);
     let training = [
         target("t1", [0.55, -0.2, 0.12]),
         target("t2", [0.7, 0.0, 0.12]),
@@ -174,7 +174,7 @@ fn contextual_flags_the_far_block_and_executes_the_confident_ones() {
 
 #[test]
 fn coverage_executes_confident_goals_and_teaches_the_others() {
-    let mut closed_loop = SyntheticLoop::new(Policy::MostUncertain, U_TRIG, 4);
+    let mut closed_loop = SyntheticLoop::new(ExperimentPolicy::MostUncertain, U_TRIG, 4);
     let initial: Vec<Target> = (0..3)
         .map(|k| target(&format!("i{k}"), [0.5 + 0.05 * k as f64, 0.0, 0.3]))
         .collect();
@@ -225,5 +225,5 @@ fn assembly_results_do_not_depend_on_the_thread_count() {
     let (many, many_pairs) = with_threads(4);
     assert_eq!(one, many);
     assert_eq!(one_pairs, many_pairs);
-    assert_eq!(one.runs.len(), 6 * Policy::ALL.len());
+    assert_eq!(one.runs.len(), 6 * ExperimentPolicy::ALL.len());
 }

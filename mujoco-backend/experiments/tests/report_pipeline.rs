@@ -14,7 +14,7 @@ use gpdmp_experiments::protocol::{
     run_contextual, run_coverage, run_sensitivity,
 };
 use gpdmp_experiments::report::data::{
-    AssemblyRun, BoxObstacle, Point3, Policy, ReportData, Setting, Target,
+    AssemblyRun, BoxObstacle, ExperimentPolicy, Point3, ReportData, Setting, Target,
 };
 use gpdmp_experiments::report::{ReportOptions, write_report};
 use rand::{RngExt, SeedableRng};
@@ -52,7 +52,7 @@ fn synthetic_report() -> ReportData {
     let settings = AssemblySettings {
         experiment: "E1".into(),
         u_trig: U_TRIG,
-        policies: Policy::ALL.to_vec(),
+        policies: ExperimentPolicy::ALL.to_vec(),
         runs: 10,
         max_requests: 15,
         runs_with_predictions: 2,
@@ -61,7 +61,7 @@ fn synthetic_report() -> ReportData {
     let (assembly, mut calibration) =
         run_assembly(&new_loop, &targets, &settings, &improved, 11, &|_| {}).unwrap();
     let paper_only = AssemblySettings {
-        policies: vec![Policy::MostUncertain],
+        policies: vec![ExperimentPolicy::MostUncertain],
         runs_with_predictions: 0,
         runs_executed: 0,
         ..settings.clone()
@@ -112,7 +112,7 @@ fn synthetic_report() -> ReportData {
             half_size: [0.03, 0.03, 0.25],
         },
     ];
-    let mut closed_loop = SyntheticLoop::new(Policy::MostUncertain, U_TRIG, 12);
+    let mut closed_loop = SyntheticLoop::new(ExperimentPolicy::MostUncertain, U_TRIG, 12);
     let (contextual, pairs) = run_contextual(
         &mut closed_loop,
         &training,
@@ -151,7 +151,7 @@ fn synthetic_report() -> ReportData {
             target(&format!("goal {k}"), goal)
         })
         .collect();
-    let mut closed_loop = SyntheticLoop::new(Policy::MostUncertain, U_TRIG, 14);
+    let mut closed_loop = SyntheticLoop::new(ExperimentPolicy::MostUncertain, U_TRIG, 14);
     let (coverage, pairs) = run_coverage(
         &mut closed_loop,
         &initial,
@@ -189,7 +189,7 @@ fn synthetic_report() -> ReportData {
 
 fn options() -> ReportOptions {
     ReportOptions {
-        fig4_run: Some((Policy::MostUncertain, 1)),
+        fig4_run: Some((ExperimentPolicy::MostUncertain, 1)),
         fig5_targets: vec![7, 8, 9],
         calibration_bins: 6,
     }
@@ -316,7 +316,7 @@ fn the_synthetic_learner_behaves_like_the_paper() {
     // Guards the realism of the data the figures are checked on.
     let data = synthetic_report();
     let assembly = data.assembly.unwrap();
-    for run in assembly.runs_of(Policy::MostUncertain) {
+    for run in assembly.runs_of(ExperimentPolicy::MostUncertain) {
         assert!(run.all_confident, "run {} did not finish", run.run);
         assert_eq!(run.requests_to_confident_targets(U_TRIG), 0);
         assert!(run.steps[0].uncertainty.iter().any(|&u| u >= U_TRIG));

@@ -16,7 +16,7 @@ type Jacobian = SMatrix<f64, 6, N_JOINTS>;
 
 /// Settings of the damped-least-squares solver.
 #[derive(Debug, Clone, Copy)]
-pub struct IkSettings {
+pub struct HandIkSettings {
     pub max_iterations: usize,
     /// Converged when the position error (m) is below this ...
     pub position_tolerance: f64,
@@ -32,7 +32,7 @@ pub struct IkSettings {
     pub max_step: f64,
 }
 
-impl Default for IkSettings {
+impl Default for HandIkSettings {
     fn default() -> Self {
         Self {
             max_iterations: 200,
@@ -61,7 +61,7 @@ pub struct HandKinematics {
     data: MjData<Arc<MjModel>>,
     layout: ArmLayout,
     rest: JointVector,
-    settings: IkSettings,
+    settings: HandIkSettings,
 }
 
 impl HandKinematics {
@@ -71,11 +71,11 @@ impl HandKinematics {
             data: MjData::new(model),
             layout,
             rest,
-            settings: IkSettings::default(),
+            settings: HandIkSettings::default(),
         }
     }
 
-    pub fn with_settings(mut self, settings: IkSettings) -> Self {
+    pub fn with_settings(mut self, settings: HandIkSettings) -> Self {
         self.settings = settings;
         self
     }
@@ -193,9 +193,9 @@ mod tests {
         q[1] -= 0.2;
         q[3] += 0.25;
         let target = kin.forward(&q);
-        let limited = IkSettings {
+        let limited = HandIkSettings {
             max_iterations: 30,
-            ..IkSettings::default()
+            ..HandIkSettings::default()
         };
         let mut kin = kin.with_settings(limited);
         let solution = kin.solve(&target, &start);

@@ -60,12 +60,12 @@ fn indexed(prefix: &str, n: usize, suffix: &str) -> Vec<String> {
 }
 
 /// A loaded, initialised `GpDmp.fmu` instance.
-pub struct Learner {
+pub struct GpDmpInstance {
     fmu: Fmu,
     ports: Ports,
 }
 
-impl Learner {
+impl GpDmpInstance {
     /// Loads the FMU, sets `parameters` (name, text parsed by the variable's declared type)
     /// during initialisation, and leaves it ready for its first step at `start_time`.
     pub fn load(

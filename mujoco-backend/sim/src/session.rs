@@ -20,13 +20,13 @@ use gpdmp_fmu::event::Event;
 
 use crate::fmu::{FmuError, Value};
 use crate::ik::HandKinematics;
-use crate::learner::{Learner, LearnerOutputs};
+use crate::learner::{GpDmpInstance, LearnerOutputs};
 use crate::metrics::MovementMetrics;
 use crate::path::HandPath;
 use crate::pose::Pose;
 use crate::scene::{self, Goal};
 use crate::sim::{ArmContact, ArmSim, JointVector, SimError};
-use crate::teacher::{Demonstration, Teacher, TeacherError, TeacherSettings, minimum_jerk};
+use crate::teacher::{JointDemonstration, Teacher, TeacherError, TeacherSettings, minimum_jerk};
 
 #[derive(Debug, Error)]
 pub enum SessionError {
@@ -87,7 +87,7 @@ pub struct TeachRecord {
     pub measured: HandPath,
     /// The teacher's demonstration (with its variability) and its noise-free intention.
     #[serde(skip)]
-    pub demonstration: Demonstration,
+    pub demonstration: JointDemonstration,
     pub metrics: MovementMetrics,
     /// Largest distance (m) between the hand and the teacher's hand path while the servos
     /// followed it (each sample against the pose commanded one control period earlier).
@@ -129,7 +129,7 @@ pub struct ExecutionRecord {
 /// A scene, its teacher and the learner FMU, coupled.
 pub struct Session {
     sim: ArmSim,
-    learner: Learner,
+    learner: GpDmpInstance,
     teacher: Teacher,
     kinematics: HandKinematics,
     rng: ChaCha8Rng,
@@ -156,7 +156,7 @@ impl Session {
         let substeps = (config.control_period / sim.timestep()).round().max(1.0) as usize;
         let mut config = config;
         config.control_period = substeps as f64 * sim.timestep();
-        let learner = Learner::load(fmu, "gpdmp-host", &config.parameters, 0.0)?;
+        let learner = GpDmpInstance::load(fmu, "gpdmp-host", &config.parameters, 0.0)?;
         Ok(Self {
             sim,
             learner,
@@ -182,7 +182,7 @@ impl Session {
         &mut self.sim
     }
 
-    pub fn learner(&mut self) -> &mut Learner {
+    pub fn learner(&mut self) -> &mut GpDmpInstance {
         &mut self.learner
     }
 

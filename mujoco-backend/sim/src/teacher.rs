@@ -111,7 +111,7 @@ impl TeacherSettings {
 
 /// A demonstration as joint motion for the servos, and the hand path it is meant to produce.
 #[derive(Debug, Clone)]
-pub struct Demonstration {
+pub struct JointDemonstration {
     pub goal: String,
     /// Joint references, one per control period.
     pub joints: Vec<JointVector>,
@@ -175,7 +175,7 @@ impl Teacher {
         period: f64,
         kinematics: &mut HandKinematics,
         rng: &mut impl Rng,
-    ) -> Result<Demonstration, TeacherError> {
+    ) -> Result<JointDemonstration, TeacherError> {
         let direction = (goal.pose.position - start.position).normalize();
         let mut attempt = 1;
         loop {
@@ -205,7 +205,7 @@ impl Teacher {
         goal: &Goal,
         period: f64,
         kinematics: &mut HandKinematics,
-    ) -> Result<Demonstration, TeacherError> {
+    ) -> Result<JointDemonstration, TeacherError> {
         let variation = Variation {
             duration_scale: 1.0,
             ..Variation::default()
@@ -222,7 +222,7 @@ impl Teacher {
         period: f64,
         kinematics: &mut HandKinematics,
         variation: Variation,
-    ) -> Result<Demonstration, TeacherError> {
+    ) -> Result<JointDemonstration, TeacherError> {
         let hand = self.path(start, goal, period, variation)?;
         let mut joints = Vec::with_capacity(hand.len());
         let mut seed = *q_start;
@@ -244,7 +244,7 @@ impl Teacher {
             seed = solution.q;
             joints.push(solution.q);
         }
-        Ok(Demonstration {
+        Ok(JointDemonstration {
             goal: goal.name.clone(),
             joints,
             hand,

@@ -16,8 +16,8 @@ use gpdmp_experiments::protocol::{
     run_contextual, run_coverage, run_sensitivity,
 };
 use gpdmp_experiments::report::data::{
-    CalibrationPair, ConditionResult, ContextualResult, CoverageResult, Execution, Point3, Policy,
-    Render, ReportData, SeedOutcome, Setting, Target,
+    CalibrationPair, ConditionResult, ContextualResult, CoverageResult, Execution,
+    ExperimentPolicy, Point3, Render, ReportData, SeedOutcome, Setting, Target,
 };
 use gpdmp_experiments::report::{ReportOptions, coverage_volumes, write_report};
 use gpdmp_models::scenes::{TABLE_FAR_TEST, TABLE_TRAINING};
@@ -325,7 +325,7 @@ impl Runner<'_> {
         scene: &str,
         experiment: &str,
         seed: u64,
-        policy: Policy,
+        policy: ExperimentPolicy,
         model: &ModelVariant,
     ) -> Result<MujocoLoop, ExperimentError> {
         self.open(
@@ -361,7 +361,7 @@ impl Runner<'_> {
 struct RenderRequest<'a> {
     scene: &'a str,
     seed: u64,
-    policy: Policy,
+    policy: ExperimentPolicy,
     demonstrations: &'a [Vec<Point3>],
     executions: &'a [Execution],
     file: &'a str,
@@ -435,7 +435,7 @@ fn contextual_for_seed(
         "table",
         &context.experiment("E2"),
         seed,
-        Policy::MostUncertain,
+        ExperimentPolicy::MostUncertain,
         model,
     )?;
     let goals = scene_targets(closed_loop.session());
@@ -489,7 +489,7 @@ fn coverage_for_seed(
         "free",
         &context.experiment("E3"),
         seed,
-        Policy::MostUncertain,
+        ExperimentPolicy::MostUncertain,
         model,
     )?;
     Ok(run_coverage(
@@ -574,7 +574,7 @@ fn run_condition(
         "assembly",
         &context.experiment("probe"),
         args.seed,
-        Policy::MostUncertain,
+        ExperimentPolicy::MostUncertain,
         model,
     )?;
     let targets = scene_targets(probe.session());
@@ -587,7 +587,7 @@ fn run_condition(
         &AssemblySettings {
             experiment: context.experiment("E1"),
             u_trig: context.u_trig,
-            policies: vec![Policy::MostUncertain],
+            policies: vec![ExperimentPolicy::MostUncertain],
             runs: args.runs,
             max_requests: args.max_requests,
             runs_with_predictions: 0,
@@ -688,7 +688,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     let variants = model_variants();
     let fitted = variants[0].clone();
     let runs_total = if wants(Experiment::Assembly) {
-        Policy::ALL.len() * args.runs
+        ExperimentPolicy::ALL.len() * args.runs
     } else {
         0
     } + if wants(Experiment::Sensitivity) {
@@ -771,7 +771,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             "assembly",
             "probe",
             args.seed,
-            Policy::MostUncertain,
+            ExperimentPolicy::MostUncertain,
             &fitted,
         )?;
         scene_targets(probe.session())
@@ -787,7 +787,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     let settings = AssemblySettings {
         experiment: "E1".into(),
         u_trig: args.u_trig,
-        policies: Policy::ALL.to_vec(),
+        policies: ExperimentPolicy::ALL.to_vec(),
         runs: args.runs,
         max_requests: args.max_requests,
         runs_with_predictions: 1,
@@ -914,7 +914,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
                     RenderRequest {
                         scene: "table",
                         seed,
-                        policy: Policy::MostUncertain,
+                        policy: ExperimentPolicy::MostUncertain,
                         demonstrations: &contextual.demonstrations,
                         executions: &contextual.executions,
                         file: "render_table.png",
@@ -946,7 +946,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
                 RenderRequest {
                     scene: "free",
                     seed,
-                    policy: Policy::MostUncertain,
+                    policy: ExperimentPolicy::MostUncertain,
                     demonstrations: &taught,
                     executions: &coverage.executions,
                     file: "render_free.png",
@@ -963,7 +963,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
 
     data.elapsed_s = began.elapsed().as_secs_f64();
     let options = ReportOptions {
-        fig4_run: Some((Policy::MostUncertain, 0)),
+        fig4_run: Some((ExperimentPolicy::MostUncertain, 0)),
         fig5_targets,
         calibration_bins: 8,
     };

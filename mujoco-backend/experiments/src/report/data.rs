@@ -41,9 +41,10 @@ pub struct Prediction {
     pub interval_half_widths: [f64; 2],
 }
 
-/// Which demonstration the learner asks for next (docs/design.md §2).
+/// Which demonstration the learner asks for next in an experiment: the FMU's
+/// `RequestPolicy` or a baseline the host draws itself (docs/design.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Policy {
+pub enum ExperimentPolicy {
     /// The paper's criterion (Sec. 4.1): the most uncertain candidate.
     MostUncertain,
     /// The paper's baseline (Fig. 6b): uniformly random among all objects not yet
@@ -56,40 +57,40 @@ pub enum Policy {
     ExpectedReduction,
 }
 
-impl Policy {
-    pub const ALL: [Policy; 4] = [
-        Policy::MostUncertain,
-        Policy::UniformRandom,
-        Policy::UniformRandomUncertain,
-        Policy::ExpectedReduction,
+impl ExperimentPolicy {
+    pub const ALL: [ExperimentPolicy; 4] = [
+        ExperimentPolicy::MostUncertain,
+        ExperimentPolicy::UniformRandom,
+        ExperimentPolicy::UniformRandomUncertain,
+        ExperimentPolicy::ExpectedReduction,
     ];
 
     /// The value of the FMU's `policy` parameter. For the paper's random baseline the
     /// host draws the request itself and the FMU's ranking is not used.
     pub fn fmu_code(self) -> i32 {
         match self {
-            Policy::MostUncertain => 1,
-            Policy::UniformRandom | Policy::UniformRandomUncertain => 2,
-            Policy::ExpectedReduction => 3,
+            ExperimentPolicy::MostUncertain => 1,
+            ExperimentPolicy::UniformRandom | ExperimentPolicy::UniformRandomUncertain => 2,
+            ExperimentPolicy::ExpectedReduction => 3,
         }
     }
 
     pub fn label(self) -> &'static str {
         match self {
-            Policy::MostUncertain => "most uncertain",
-            Policy::UniformRandom => "uniform random",
-            Policy::UniformRandomUncertain => "uniform random among the uncertain",
-            Policy::ExpectedReduction => "greatest expected reduction",
+            ExperimentPolicy::MostUncertain => "most uncertain",
+            ExperimentPolicy::UniformRandom => "uniform random",
+            ExperimentPolicy::UniformRandomUncertain => "uniform random among the uncertain",
+            ExperimentPolicy::ExpectedReduction => "greatest expected reduction",
         }
     }
 
     /// A short name for file names and CSV cells.
     pub fn slug(self) -> &'static str {
         match self {
-            Policy::MostUncertain => "most_uncertain",
-            Policy::UniformRandom => "uniform_random",
-            Policy::UniformRandomUncertain => "uniform_random_uncertain",
-            Policy::ExpectedReduction => "expected_reduction",
+            ExperimentPolicy::MostUncertain => "most_uncertain",
+            ExperimentPolicy::UniformRandom => "uniform_random",
+            ExperimentPolicy::UniformRandomUncertain => "uniform_random_uncertain",
+            ExperimentPolicy::ExpectedReduction => "expected_reduction",
         }
     }
 }
@@ -139,7 +140,7 @@ pub struct RequestStep {
 /// targets are below `u_trig` or the request budget is spent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AssemblyRun {
-    pub policy: Policy,
+    pub policy: ExperimentPolicy,
     pub run: usize,
     /// The index of the object demonstrated first.
     pub first: usize,
@@ -187,7 +188,7 @@ pub struct AssemblyResult {
 }
 
 impl AssemblyResult {
-    pub fn runs_of(&self, policy: Policy) -> impl Iterator<Item = &AssemblyRun> {
+    pub fn runs_of(&self, policy: ExperimentPolicy) -> impl Iterator<Item = &AssemblyRun> {
         self.runs.iter().filter(move |run| run.policy == policy)
     }
 }
@@ -279,7 +280,7 @@ pub struct CalibrationPair {
 pub struct SensitivityRow {
     pub model: String,
     pub u_trig: f64,
-    pub policy: Policy,
+    pub policy: ExperimentPolicy,
     /// Number of requests of each run.
     pub requests: Vec<usize>,
     pub runs_all_confident: usize,

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use calibration::CalibrationSummary;
-use data::{CoverageResult, CoverageVolumes, Policy, ReportData};
+use data::{CoverageResult, CoverageVolumes, ExperimentPolicy, ReportData};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
@@ -43,7 +43,7 @@ pub enum ReportError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReportOptions {
     /// The assembly run drawn in Fig. 4 and Fig. 5; `None`: the first run.
-    pub fig4_run: Option<(Policy, usize)>,
+    pub fig4_run: Option<(ExperimentPolicy, usize)>,
     /// The targets of Fig. 5 (the paper: the three screws).
     pub fig5_targets: Vec<usize>,
     /// Number of u bins of the calibration table.
@@ -64,7 +64,7 @@ pub struct DerivedNumbers {
     /// The E1 run Fig. 5 shows: the first in which none of its targets was
     /// demonstrated (the paper's point), most uncertain first, with `true`; or, when
     /// every run demonstrated one, Fig. 4's run with `false`.
-    pub fig5_run: Option<(Policy, usize, bool)>,
+    pub fig5_run: Option<(ExperimentPolicy, usize, bool)>,
     /// Confident, never-demonstrated, one per (seed, run, target), per experiment.
     pub headlines: Vec<honesty::Headline>,
     /// All predictions of never-demonstrated targets pooled, per model.
@@ -128,7 +128,7 @@ pub fn calibration_by_model(
 }
 
 /// See [`DerivedNumbers::fig5_run`].
-fn fig5_run(data: &ReportData, options: &ReportOptions) -> Option<(Policy, usize, bool)> {
+fn fig5_run(data: &ReportData, options: &ReportOptions) -> Option<(ExperimentPolicy, usize, bool)> {
     let assembly = data.assembly.as_ref()?;
     if options.fig5_targets.is_empty() {
         return None;
@@ -140,13 +140,15 @@ fn fig5_run(data: &ReportData, options: &ReportOptions) -> Option<(Policy, usize
     };
     // The paper's policy first, then any other.
     let found = assembly
-        .runs_of(Policy::MostUncertain)
+        .runs_of(ExperimentPolicy::MostUncertain)
         .find(untouched)
         .or_else(|| assembly.runs.iter().find(untouched));
     match found {
         Some(run) => Some((run.policy, run.run, true)),
         None => {
-            let (policy, run) = options.fig4_run.unwrap_or((Policy::MostUncertain, 0));
+            let (policy, run) = options
+                .fig4_run
+                .unwrap_or((ExperimentPolicy::MostUncertain, 0));
             Some((policy, run, false))
         }
     }

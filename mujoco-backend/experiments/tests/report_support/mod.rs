@@ -4,7 +4,9 @@
 #![allow(dead_code)] // each test crate uses a different part
 
 use gpdmp_experiments::protocol::{Attempt, ClosedLoop, Ranking};
-use gpdmp_experiments::report::data::{Contact, Execution, Point3, Policy, Prediction, Target};
+use gpdmp_experiments::report::data::{
+    Contact, Execution, ExperimentPolicy, Point3, Prediction, Target,
+};
 use nalgebra::{DMatrix, DVector};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -158,14 +160,14 @@ pub fn execute(target: &Target, rng: &mut ChaCha8Rng, touch: Option<&str>) -> Ex
 /// request policies (docs/design.md §2).
 pub struct SyntheticLoop {
     pub gp: Gp,
-    pub policy: Policy,
+    pub policy: ExperimentPolicy,
     pub u_trig: f64,
     pub candidates: Vec<Target>,
     pub rng: ChaCha8Rng,
 }
 
 impl SyntheticLoop {
-    pub fn new(policy: Policy, u_trig: f64, seed: u64) -> Self {
+    pub fn new(policy: ExperimentPolicy, u_trig: f64, seed: u64) -> Self {
         Self {
             gp: Gp {
                 contexts: Vec::new(),
@@ -218,14 +220,14 @@ impl ClosedLoop for SyntheticLoop {
             None
         } else {
             Some(match self.policy {
-                Policy::MostUncertain => *uncertain
+                ExperimentPolicy::MostUncertain => *uncertain
                     .iter()
                     .max_by(|&&a, &&b| u[a].total_cmp(&u[b]))
                     .unwrap(),
-                Policy::UniformRandom | Policy::UniformRandomUncertain => {
+                ExperimentPolicy::UniformRandom | ExperimentPolicy::UniformRandomUncertain => {
                     uncertain[self.rng.random_range(0..uncertain.len())]
                 }
-                Policy::ExpectedReduction => *uncertain
+                ExperimentPolicy::ExpectedReduction => *uncertain
                     .iter()
                     .min_by(|&&a, &&b| self.total_after(a).total_cmp(&self.total_after(b)))
                     .unwrap(),

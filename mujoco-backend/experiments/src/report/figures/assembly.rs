@@ -196,7 +196,7 @@ fn mean_std(values: &[f64]) -> (f64, f64) {
 /// Fig. 6: per object, mean ± std of u over the runs of one policy after each request.
 pub(super) struct PolicyUncertaintyFigure<'a> {
     pub(super) assembly: &'a AssemblyResult,
-    pub(super) policy: Policy,
+    pub(super) policy: ExperimentPolicy,
 }
 
 impl PolicyUncertaintyFigure<'_> {

@@ -15,7 +15,7 @@ use plotters::prelude::*;
 use super::calibration::CALIBRATED_RATIO;
 use super::data::{
     AssemblyResult, AssemblyRun, BoxObstacle, CalibrationPair, ContextualResult, CoverageResult,
-    CoverageVolumes, Point3, Policy, Prediction, Target,
+    CoverageVolumes, ExperimentPolicy, Point3, Prediction, Target,
 };
 use crate::stats;
 
@@ -121,8 +121,8 @@ pub fn write_figures(
     dir: &Path,
     data: &super::data::ReportData,
     volumes: Option<CoverageVolumes>,
-    fig4_run: Option<(Policy, usize)>,
-    fig5_run: Option<(Policy, usize)>,
+    fig4_run: Option<(ExperimentPolicy, usize)>,
+    fig5_run: Option<(ExperimentPolicy, usize)>,
     fig5_targets: &[usize],
 ) -> Result<Vec<PathBuf>, FigureError> {
     let mut written = Vec::new();
@@ -167,7 +167,7 @@ pub fn write_figures(
                 )?);
             }
         }
-        for (policy, letter) in Policy::ALL.into_iter().zip(['a', 'b', 'c', 'd']) {
+        for (policy, letter) in ExperimentPolicy::ALL.into_iter().zip(['a', 'b', 'c', 'd']) {
             if assembly.runs_of(policy).any(|r| !r.steps.is_empty()) {
                 written.extend(save(
                     dir,

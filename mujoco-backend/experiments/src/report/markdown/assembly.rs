@@ -10,7 +10,7 @@ struct PolicyCounts {
     to_confident: usize,
 }
 
-fn policy_counts(assembly: &AssemblyResult, policy: Policy) -> Option<PolicyCounts> {
+fn policy_counts(assembly: &AssemblyResult, policy: ExperimentPolicy) -> Option<PolicyCounts> {
     let runs: Vec<_> = assembly.runs_of(policy).collect();
     if runs.is_empty() {
         return None;
@@ -28,7 +28,7 @@ fn policy_counts(assembly: &AssemblyResult, policy: Policy) -> Option<PolicyCoun
 /// Mean over runs and targets of u after `request` demonstrations.
 fn mean_uncertainty_after(
     assembly: &AssemblyResult,
-    policy: Policy,
+    policy: ExperimentPolicy,
     request: usize,
 ) -> Option<f64> {
     let values: Vec<f64> = assembly
@@ -43,7 +43,7 @@ fn mean_uncertainty_after(
 pub(super) fn assembly_section(
     md: &mut String,
     assembly: &AssemblyResult,
-    fig5_run: Option<(Policy, usize, bool)>,
+    fig5_run: Option<(ExperimentPolicy, usize, bool)>,
     figures: &[PathBuf],
 ) {
     let _ = writeln!(md, "## E1 — assembly scenario (Sec. 4.1, Figs. 4-6)\n");
@@ -59,20 +59,20 @@ pub(super) fn assembly_section(
         md,
         "| policy | runs | requests, mean ± std (min-max) | 95% interval of the mean | runs all confident | requests to already-confident objects | paper |\n|---|---|---|---|---|---|---|"
     );
-    for policy in Policy::ALL {
+    for policy in ExperimentPolicy::ALL {
         let Some(counts) = policy_counts(assembly, policy) else {
             continue;
         };
         let r = &counts.requests;
         let paper = match policy {
-            Policy::MostUncertain => format!("{PAPER_REQUESTS} in every run"),
-            Policy::UniformRandom => {
+            ExperimentPolicy::MostUncertain => format!("{PAPER_REQUESTS} in every run"),
+            ExperimentPolicy::UniformRandom => {
                 "much slower decrease; large variance after 5 requests (Fig. 6b)".into()
             }
-            Policy::UniformRandomUncertain => {
+            ExperimentPolicy::UniformRandomUncertain => {
                 "not in the paper (draws only among u ≥ u_trig)".into()
             }
-            Policy::ExpectedReduction => "not in the paper".into(),
+            ExperimentPolicy::ExpectedReduction => "not in the paper".into(),
         };
         let _ = writeln!(
             md,
@@ -112,7 +112,7 @@ pub(super) fn assembly_section(
         let _ = write!(md, "---|");
     }
     md.push('\n');
-    for policy in Policy::ALL {
+    for policy in ExperimentPolicy::ALL {
         if assembly.runs_of(policy).next().is_none() {
             continue;
         }
@@ -173,7 +173,7 @@ pub(super) fn assembly_section(
         None => "Fig. 5: the screws' uncertainty over the requests".to_owned(),
     };
     link_figure(md, figures, "fig5_screws_uncertainty", &fig5);
-    for (policy, letter) in Policy::ALL.into_iter().zip(['a', 'b', 'c', 'd']) {
+    for (policy, letter) in ExperimentPolicy::ALL.into_iter().zip(['a', 'b', 'c', 'd']) {
         link_figure(
             md,
             figures,
@@ -188,7 +188,7 @@ pub(super) fn assembly_section(
 
 pub(super) fn assembly_reading(assembly: &AssemblyResult) -> String {
     let mut sentences = Vec::new();
-    if let Some(counts) = policy_counts(assembly, Policy::MostUncertain) {
+    if let Some(counts) = policy_counts(assembly, ExperimentPolicy::MostUncertain) {
         let r = &counts.requests;
         let (lo, hi) = (
             r.iter().copied().fold(f64::MAX, f64::min) as usize,
@@ -217,7 +217,7 @@ pub(super) fn assembly_reading(assembly: &AssemblyResult) -> String {
                 counts.to_confident
             ));
         }
-        if let Some(random) = policy_counts(assembly, Policy::UniformRandom) {
+        if let Some(random) = policy_counts(assembly, ExperimentPolicy::UniformRandom) {
             let difference = mean(&random.requests) - mean(r);
             let verdict = if difference >= 1.0 {
                 "consistent with the paper's slower decrease for random requests"
@@ -236,15 +236,15 @@ pub(super) fn assembly_reading(assembly: &AssemblyResult) -> String {
                 random.requests.len(),
             ));
             if let (Some(mu), Some(ra)) = (
-                mean_uncertainty_after(assembly, Policy::MostUncertain, PAPER_REQUESTS),
-                mean_uncertainty_after(assembly, Policy::UniformRandom, PAPER_REQUESTS),
+                mean_uncertainty_after(assembly, ExperimentPolicy::MostUncertain, PAPER_REQUESTS),
+                mean_uncertainty_after(assembly, ExperimentPolicy::UniformRandom, PAPER_REQUESTS),
             ) {
                 sentences.push(format!(
                     "After {PAPER_REQUESTS} requests the mean u was {mu:.3} m (most uncertain) against {ra:.3} m (random)."
                 ));
             }
         }
-        if let Some(reduction) = policy_counts(assembly, Policy::ExpectedReduction) {
+        if let Some(reduction) = policy_counts(assembly, ExperimentPolicy::ExpectedReduction) {
             let difference = mean(&reduction.requests) - mean(r);
             sentences.push(format!(
                 "Our greatest-expected-reduction policy needed {:.1} on average ({}).",

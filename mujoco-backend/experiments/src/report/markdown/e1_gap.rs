@@ -3,7 +3,7 @@
 //! u_trig after that many demonstrations, with their u against u_trig, generated from
 //! the runs' own per-step uncertainties.
 
-use super::super::data::{AssemblyResult, Policy};
+use super::super::data::{AssemblyResult, ExperimentPolicy};
 use super::*;
 
 /// The paper's request count for the most-uncertain policy (Fig. 6a).
@@ -11,7 +11,7 @@ pub const PAPER_REQUESTS: usize = 5;
 
 /// Writes the explanation of the gap into `md`; nothing without most-uncertain runs.
 pub fn section(md: &mut String, assembly: &AssemblyResult) {
-    let runs: Vec<_> = assembly.runs_of(Policy::MostUncertain).collect();
+    let runs: Vec<_> = assembly.runs_of(ExperimentPolicy::MostUncertain).collect();
     if runs.is_empty() {
         return;
     }
@@ -74,7 +74,7 @@ mod tests {
 
     fn run(run: usize, uncertainties: &[[f64; 3]]) -> AssemblyRun {
         AssemblyRun {
-            policy: Policy::MostUncertain,
+            policy: ExperimentPolicy::MostUncertain,
             run,
             first: 0,
             steps: uncertainties

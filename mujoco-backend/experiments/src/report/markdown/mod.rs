@@ -5,7 +5,7 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use super::data::{
-    AssemblyResult, ContextualResult, CoverageResult, CoverageVolumes, Execution, Policy,
+    AssemblyResult, ContextualResult, CoverageResult, CoverageVolumes, Execution, ExperimentPolicy,
     ReportData, SeedOutcome,
 };
 use super::honesty::{Headline, coverage_reading};
@@ -176,7 +176,7 @@ mod tests {
     }
 
     /// A run whose u falls below u_trig for every target after `requests` steps.
-    fn run(policy: Policy, index: usize, requests: usize) -> AssemblyRun {
+    fn run(policy: ExperimentPolicy, index: usize, requests: usize) -> AssemblyRun {
         let steps = (1..=requests)
             .map(|k| RequestStep {
                 requested: (index + k) % 3,
@@ -229,7 +229,11 @@ mod tests {
 
     #[test]
     fn reading_compares_request_counts_with_the_paper() {
-        let same = report((0..3).map(|i| run(Policy::MostUncertain, i, 5)).collect());
+        let same = report(
+            (0..3)
+                .map(|i| run(ExperimentPolicy::MostUncertain, i, 5))
+                .collect(),
+        );
         let md = render(&same, &no_derived(), &[], &[]);
         assert!(md.contains("exactly the paper's 5 in every run"), "{md}");
         assert!(
@@ -237,8 +241,10 @@ mod tests {
             "{md}"
         );
 
-        let mut runs: Vec<_> = (0..3).map(|i| run(Policy::MostUncertain, i, 3)).collect();
-        runs.extend((0..3).map(|i| run(Policy::UniformRandom, i, 7)));
+        let mut runs: Vec<_> = (0..3)
+            .map(|i| run(ExperimentPolicy::MostUncertain, i, 3))
+            .collect();
+        runs.extend((0..3).map(|i| run(ExperimentPolicy::UniformRandom, i, 7)));
         let md = render(&report(runs), &no_derived(), &[], &[]);
         assert!(md.contains("fewer than the paper's 5 in every run"), "{md}");
         assert!(md.contains("more by 4.0 than most uncertain"), "{md}");
@@ -250,7 +256,7 @@ mod tests {
 
     #[test]
     fn requests_to_confident_objects_are_reported() {
-        let mut bad = run(Policy::MostUncertain, 0, 3);
+        let mut bad = run(ExperimentPolicy::MostUncertain, 0, 3);
         let next = bad.steps[2].requested;
         bad.steps[1].uncertainty[next] = 0.01;
         let md = render(&report(vec![bad]), &no_derived(), &[], &[]);
@@ -307,7 +313,11 @@ mod tests {
 
     #[test]
     fn figures_are_linked_only_when_written() {
-        let data = report((0..2).map(|i| run(Policy::MostUncertain, i, 5)).collect());
+        let data = report(
+            (0..2)
+                .map(|i| run(ExperimentPolicy::MostUncertain, i, 5))
+                .collect(),
+        );
         let md = render(
             &data,
             &no_derived(),
