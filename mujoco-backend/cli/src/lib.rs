@@ -5,4 +5,5 @@
 
 #![forbid(unsafe_code)]
 
+pub mod demonstrable;
 pub mod mujoco_loop;

@@ -6,6 +6,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod goal_region;
 pub mod predictions;
 pub mod protocol;
 pub mod report;

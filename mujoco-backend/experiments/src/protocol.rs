@@ -593,3 +593,37 @@ pub fn run_coverage<L: ClosedLoop>(
         pairs,
     ))
 }
+
+/// The model variants compared: the FMU's default (fitted hyperparameters, per-step
+/// amplitudes marginalised: Student-t predictions), the same fit with plug-in
+/// maximum-likelihood amplitudes (the treatment before calibration, `gp.treatment = 1`),
+/// and the fixed initial hyperparameters (docs/design.md §2, `gp.optimize`).
+pub fn model_variants() -> [ModelVariant; 3] {
+    [
+        ModelVariant {
+            name: "fitted, marginalised amplitudes".into(),
+            parameters: vec![
+                ("gp.optimize".into(), "true".into()),
+                ("gp.treatment".into(), "2".into()),
+            ],
+        },
+        ModelVariant {
+            name: "fitted, plug-in amplitudes".into(),
+            parameters: vec![
+                ("gp.optimize".into(), "true".into()),
+                ("gp.treatment".into(), "1".into()),
+            ],
+        },
+        ModelVariant {
+            name: "fixed hyperparameters".into(),
+            parameters: vec![("gp.optimize".into(), "false".into())],
+        },
+    ]
+}
+
+/// The conditions of the `conditions` part: (label, task scale, second teacher style).
+pub const CONDITIONS: [(&str, f64, bool); 3] = [
+    ("task x0.3", 0.3, false),
+    ("task x0.5", 0.5, false),
+    ("second teacher style", 1.0, true),
+];

@@ -6,14 +6,16 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use gpdmp_cli::demonstrable::demonstrable_goals;
 use gpdmp_cli::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
+use gpdmp_experiments::goal_region::GoalRegion;
 use gpdmp_experiments::protocol::{
-    AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
-    run_contextual, run_coverage, run_sensitivity,
+    AssemblySettings, CONDITIONS, ExperimentError, LoopRequest, ModelVariant, PairSource,
+    model_variants, run_assembly, run_contextual, run_coverage, run_sensitivity,
 };
 use gpdmp_experiments::report::data::{
     CalibrationPair, ConditionResult, ContextualResult, CoverageResult, Execution,
@@ -22,29 +24,16 @@ use gpdmp_experiments::report::data::{
 use gpdmp_experiments::report::{ReportOptions, coverage_volumes, write_report};
 use gpdmp_models::scenes::{TABLE_FAR_TEST, TABLE_TRAINING};
 use gpdmp_sim::artefacts::workspace_dir;
-use gpdmp_sim::ik::HandKinematics;
-use gpdmp_sim::pose::Pose;
-use gpdmp_sim::rehearsal::rehearse;
 use gpdmp_sim::render::render_png;
-use gpdmp_sim::scene::{self, Goal};
+use gpdmp_sim::scene;
 use gpdmp_sim::session::SessionConfig;
-use gpdmp_sim::sim::ArmSim;
-use gpdmp_sim::teacher::{Teacher, TeacherSettings};
+use gpdmp_sim::teacher::TeacherSettings;
 use time::OffsetDateTime;
 
 use crate::args::LearnerFmu;
 use crate::draw;
 use crate::progress::bar;
 
-/// E3's 18 new goals are drawn in this box around the arm (m, world frame), which
-/// holds its reachable workspace above the floor; draws the teacher cannot
-/// demonstrate are discarded (see [`demonstrable_goals`]).
-const COVERAGE_BOX: [(f64, f64); 3] = [(0.25, 0.75), (-0.50, 0.50), (0.12, 0.70)];
-/// E3's initial goals lie this far from the hand's start (m), in spread directions,
-/// so that the six demonstrations' hull is of the paper's size (Fig. 8a: 0.036 m³).
-const INITIAL_DISTANCE: (f64, f64) = (0.35, 0.45);
-/// Smallest angle (degrees) between the directions of two initial goals.
-const INITIAL_SPREAD_DEG: f64 = 30.0;
 const RENDER_SIZE: (u32, u32) = (960, 720);
 /// Where the model's settings came from, for the report: the amplitude treatment and
 /// prior and u_trig were chosen in closed loop on E1 seeds 1-10 and E2/E3 seeds 1-6;
@@ -66,13 +55,6 @@ pub enum Experiment {
     /// second teacher style.
     Conditions,
 }
-
-/// The conditions of the `conditions` part: (label, task scale, second teacher style).
-const CONDITIONS: [(&str, f64, bool); 3] = [
-    ("task x0.3", 0.3, false),
-    ("task x0.5", 0.5, false),
-    ("second teacher style", 1.0, true),
-];
 
 /// Run the paper's three experiments (Sec. 4) in MuJoCo with GpDmp.fmu in the loop,
 /// measure what the paper did not (calibration of u, executed movements, sensitivity)
@@ -138,33 +120,6 @@ pub struct ReportArgs {
     pub no_renders: bool,
 }
 
-/// The model variants compared: the FMU's default (fitted hyperparameters, per-step
-/// amplitudes marginalised: Student-t predictions), the same fit with plug-in
-/// maximum-likelihood amplitudes (the treatment before calibration, `gp.treatment = 1`),
-/// and the fixed initial hyperparameters (docs/design.md §2, `gp.optimize`).
-fn model_variants() -> [ModelVariant; 3] {
-    [
-        ModelVariant {
-            name: "fitted, marginalised amplitudes".into(),
-            parameters: vec![
-                ("gp.optimize".into(), "true".into()),
-                ("gp.treatment".into(), "2".into()),
-            ],
-        },
-        ModelVariant {
-            name: "fitted, plug-in amplitudes".into(),
-            parameters: vec![
-                ("gp.optimize".into(), "true".into()),
-                ("gp.treatment".into(), "1".into()),
-            ],
-        },
-        ModelVariant {
-            name: "fixed hyperparameters".into(),
-            parameters: vec![("gp.optimize".into(), "false".into())],
-        },
-    ]
-}
-
 /// `YYYYmmdd-HHMMSS` in UTC, the name of a report folder.
 fn utc_stamp(time: OffsetDateTime) -> String {
     let t = time.to_offset(time::UtcOffset::UTC);
@@ -176,129 +131,6 @@ fn utc_stamp(time: OffsetDateTime) -> String {
         t.hour(),
         t.minute(),
         t.second()
-    )
-}
-
-fn box_point(rng: &mut ChaCha8Rng, region: &[(f64, f64); 3]) -> Point3 {
-    std::array::from_fn(|axis| rng.random_range(region[axis].0..region[axis].1))
-}
-
-/// Final hand error (m) under which a rehearsed demonstration counts as reaching.
-const REHEARSAL_TOLERANCE_M: f64 = 0.005;
-/// Goals drawn per goal kept, at most, before the box is called unreachable.
-const DRAWS_PER_GOAL: usize = 60;
-/// Rehearsals a goal must pass before it is used.
-const REHEARSALS: usize = 5;
-
-/// Where E3's goals are drawn.
-#[derive(Debug, Clone, Copy)]
-enum GoalRegion {
-    /// Uniformly in a box (world frame).
-    Box([(f64, f64); 3]),
-    /// At a distance in `distance` from the hand's start, in uniformly random
-    /// directions at least `spread_deg` apart.
-    Shell {
-        distance: (f64, f64),
-        spread_deg: f64,
-    },
-}
-
-impl GoalRegion {
-    /// One draw; `None` when no direction far enough from the goals already kept
-    /// turned up in [`DIRECTION_DRAWS`] tries.
-    fn draw(&self, rng: &mut ChaCha8Rng, home: &Point3, kept: &[Target]) -> Option<Point3> {
-        match *self {
-            GoalRegion::Box(region) => Some(box_point(rng, &region)),
-            GoalRegion::Shell {
-                distance,
-                spread_deg,
-            } => {
-                let home = nalgebra::Vector3::from(*home);
-                let spread = spread_deg.to_radians().cos();
-                for _ in 0..DIRECTION_DRAWS {
-                    let v = nalgebra::Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
-                    if !(0.1..=1.0).contains(&v.norm()) {
-                        continue;
-                    }
-                    let direction = v.normalize();
-                    let apart = kept.iter().all(|t| {
-                        (nalgebra::Vector3::from(t.position) - home)
-                            .normalize()
-                            .dot(&direction)
-                            < spread
-                    });
-                    if apart {
-                        let r = rng.random_range(distance.0..distance.1);
-                        return Some((home + direction * r).into());
-                    }
-                }
-                None
-            }
-        }
-    }
-}
-
-/// Random directions tried per draw of a spread goal.
-const DIRECTION_DRAWS: usize = 1000;
-
-/// `count` goals drawn in `region` of the free scene that the teacher can
-/// demonstrate: each is rehearsed through MuJoCo first (as a person would only point
-/// at places they can guide the arm to); unreachable draws are discarded. With a
-/// task scale s ≠ 1 (`session.scene_scale`) each draw is scaled about the hand's start
-/// before it is rehearsed, so the goals are the unscaled task's, scaled.
-fn demonstrable_goals(
-    prefix: &str,
-    count: usize,
-    region: GoalRegion,
-    rng: &mut ChaCha8Rng,
-    session: &SessionConfig,
-) -> Result<Vec<Target>> {
-    let scale = session.scene_scale;
-    let period = session.control_period;
-    let mut sim =
-        ArmSim::load_scaled(&scene::scene_path("free"), scale).context("loading the free scene")?;
-    let start = sim.layout().start_posture(sim.model());
-    let mut kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
-    sim.reset();
-    let hand = sim.hand_pose();
-    let teacher = Teacher::new(
-        scene::obstacles(&sim),
-        session.teacher.scaled(scale, hand.position.z),
-    );
-    let (orientation, home): (_, Point3) = (hand.orientation, hand.position.into());
-    let mut goals = Vec::new();
-    for _ in 0..count * DRAWS_PER_GOAL {
-        if goals.len() == count {
-            return Ok(goals);
-        }
-        let Some(drawn) = region.draw(rng, &home, &goals) else {
-            break;
-        };
-        // Scaling about the start keeps a draw's direction, so the spread test holds.
-        let position: Point3 = std::array::from_fn(|a| home[a] + scale * (drawn[a] - home[a]));
-        let goal = Goal {
-            name: format!("{prefix} {}", goals.len() + 1),
-            pose: Pose::new(nalgebra::Vector3::from(position), orientation),
-        };
-        // Several rehearsals, each with its own random variation: a goal at the edge of
-        // reach that only some variations get to would fail the real demonstration.
-        let reached = (0..REHEARSALS).all(|_| {
-            rehearse(&mut sim, &teacher, &mut kinematics, &goal, period, 0.3, rng)
-                .is_ok_and(|r| r.metrics.final_position_error < REHEARSAL_TOLERANCE_M)
-        });
-        if reached {
-            goals.push(Target {
-                name: goal.name,
-                position,
-            });
-        }
-    }
-    if goals.len() == count {
-        return Ok(goals);
-    }
-    bail!(
-        "only {} of {count} {prefix} goals in {region:?} could be demonstrated",
-        goals.len()
     )
 }
 
@@ -471,17 +303,14 @@ fn coverage_for_seed(
     let initial = demonstrable_goals(
         "initial",
         args.initial,
-        GoalRegion::Shell {
-            distance: INITIAL_DISTANCE,
-            spread_deg: INITIAL_SPREAD_DEG,
-        },
+        GoalRegion::E3_INITIAL,
         &mut rng,
         &context.session,
     )?;
     let goals = demonstrable_goals(
         "goal",
         args.goals,
-        GoalRegion::Box(COVERAGE_BOX),
+        GoalRegion::E3_QUERIES,
         &mut rng,
         &context.session,
     )?;
