@@ -600,6 +600,25 @@ impl Learner {
             .map_err(|e| Failure::error(LearnerError::Movement(e)))
     }
 
+    /// Between movements the reference follows the measured posture `held` (clamped
+    /// into the limits), no joint faster than [`MAX_JOINT_SPEED`]: an arm moved by
+    /// someone else is not pulled back, and the next movement starts where the arm is,
+    /// yet `q_ref` never jumps, whatever `q_meas` did.
+    pub(super) fn follow_measured(&mut self, held: [f64; N_JOINTS], step: f64) {
+        let Some(session) = self.session.as_ref() else {
+            return;
+        };
+        let previous = self.state.outputs.q_ref;
+        if previous == held {
+            return;
+        }
+        let cap = MAX_JOINT_SPEED * step;
+        let q: [f64; N_JOINTS] =
+            std::array::from_fn(|j| previous[j] + (held[j] - previous[j]).clamp(-cap, cap));
+        let pose = session.arm.forward(&q);
+        self.set_reference(q, &pose);
+    }
+
     /// Advances the running movement to the communication point `end` (the end of the
     /// step) and solves its IK, seeded with the previous `q_ref` and no joint faster
     /// than [`MAX_JOINT_SPEED`] over the step, so `q_ref` is continuous. The elapsed
