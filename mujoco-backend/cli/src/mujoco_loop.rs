@@ -3,10 +3,11 @@
 //! posture, as in the paper's experiments where the hand starts from its home.
 
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use nalgebra::Vector3;
 
-use gpdmp_experiments::predictions::{PredictionError, library_predictions};
+use gpdmp_experiments::predictions::{PredictionError, library_predictions, saved_demonstrations};
 use gpdmp_experiments::protocol::{Attempt, ClosedLoop, LoopRequest, Ranking};
 use gpdmp_experiments::report::calibration;
 use gpdmp_experiments::report::data::{
@@ -34,7 +35,16 @@ pub enum MujocoLoopError {
         fmu: f64,
         library: f64,
     },
+    #[error("{} still holds {saved} of the FMU's {expected} demonstrations after {LIBRARY_WAIT:?}", path.display())]
+    LibraryNotSaved {
+        path: PathBuf,
+        saved: usize,
+        expected: usize,
+    },
 }
+
+/// How long the saver thread of the FMU may take to write a demonstration.
+const LIBRARY_WAIT: Duration = Duration::from_secs(60);
 
 /// How far the FMU's `candidate_u` and the u recomputed from its saved library may
 /// differ before the predictions drawn in the report are not trusted (m).
@@ -49,6 +59,35 @@ pub struct MujocoLoop {
 }
 
 impl MujocoLoop {
+    /// The FMU saves its library on a thread of its own, so the file may lag behind the
+    /// step that added a demonstration: wait for it in wall-clock time, outside the
+    /// simulation, so that the run stays the same whatever the saver's timing.
+    fn wait_for_library(&mut self) -> Result<(), MujocoLoopError> {
+        let expected = usize::try_from(
+            self.session
+                .learner()
+                .outputs()
+                .map_err(SessionError::from)?
+                .n_demos,
+        )
+        .unwrap_or(0);
+        let deadline = Instant::now() + LIBRARY_WAIT;
+        loop {
+            let saved = saved_demonstrations(&self.library).unwrap_or(0);
+            if saved >= expected {
+                return Ok(());
+            }
+            if Instant::now() > deadline {
+                return Err(MujocoLoopError::LibraryNotSaved {
+                    path: self.library.clone(),
+                    saved,
+                    expected,
+                });
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
     /// Opens `scene` with the FMU at `fmu`; the FMU saves its library to
     /// `<work_dir>/library-<experiment>-<policy>-seed<seed>-run<run>.json` (removed
     /// first if present), so that every run's library is kept.
@@ -252,6 +291,7 @@ impl ClosedLoop for MujocoLoop {
     /// (the FMI interface exposes u, not the per-step σ that Fig. 4 draws); checked
     /// against the FMU's `candidate_u` for the candidates.
     fn predict(&mut self, targets: &[Target]) -> Result<Vec<Prediction>, MujocoLoopError> {
+        self.wait_for_library()?;
         let predictions = library_predictions(&self.library, targets)?;
         if !self.candidates.is_empty() {
             let ranking = self.ranking()?;

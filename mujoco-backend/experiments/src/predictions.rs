@@ -27,6 +27,20 @@ pub enum PredictionError {
     Library { path: PathBuf, source: LibraryError },
 }
 
+/// How many demonstrations the library file at `path` holds now.
+pub fn saved_demonstrations(path: &Path) -> Result<usize, PredictionError> {
+    let bytes = std::fs::read(path).map_err(|source| PredictionError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    Library::from_bytes(&bytes)
+        .map(|library| library.demonstrations().len())
+        .map_err(|source| PredictionError::Library {
+            path: path.to_owned(),
+            source,
+        })
+}
+
 /// Predictions for `targets` from the library file at `path`.
 pub fn library_predictions(
     path: &Path,
