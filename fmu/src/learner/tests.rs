@@ -415,6 +415,34 @@ fn q_ref_keeps_its_speed_bound_across_the_rising_edge_of_execute() {
 }
 
 #[test]
+fn between_movements_q_ref_follows_the_arm_at_the_capped_speed() {
+    let (mut learner, _) = taught_and_aimed();
+    let mut time = 5.0;
+    // Held at the end of the demonstration (Q_REACH) while the arm was moved back to
+    // Q_HOME by someone else: the reference walks there, never faster than the cap.
+    let target = learner.state.inputs.q_meas;
+    let mut previous = learner.state.outputs.q_ref;
+    assert!((previous[0] - target[0]).abs() > 0.5);
+    for k in 0..100 {
+        step(&mut learner, &mut time);
+        let q = learner.state.outputs.q_ref;
+        for j in 0..N_JOINTS {
+            assert!(
+                (q[j] - previous[j]).abs() <= MAX_JOINT_SPEED * H + 1e-12,
+                "step {k}: joint {j} jumped {} rad",
+                q[j] - previous[j]
+            );
+        }
+        previous = q;
+    }
+    assert_eq!(
+        learner.state.outputs.q_ref, target,
+        "the reference reached the arm"
+    );
+    assert!(!learner.state.outputs.executing);
+}
+
+#[test]
 fn a_crafted_state_is_refused_before_anything_is_allocated() {
     let (mut learner, mut time) = initialised();
     teach(&mut learner, &mut time, &Q_REACH);
