@@ -22,6 +22,17 @@ fn initialised() -> (Learner, f64) {
     (learner, 0.0)
 }
 
+/// Every joint of `q` within one step's speed cap of `previous` (step `k`).
+fn assert_capped(previous: &[f64; N_JOINTS], q: &[f64; N_JOINTS], k: usize) {
+    for j in 0..N_JOINTS {
+        assert!(
+            (q[j] - previous[j]).abs() <= MAX_JOINT_SPEED * H + 1e-12,
+            "step {k}: joint {j} jumped {} rad",
+            q[j] - previous[j]
+        );
+    }
+}
+
 fn step(learner: &mut Learner, time: &mut f64) -> Notes {
     let mut notes = Notes::default();
     learner.do_step(*time, H, &mut notes).unwrap();
@@ -375,13 +386,7 @@ fn q_meas_beyond_the_limits_is_refused_and_q_ref_keeps_its_speed_bound() {
             .unwrap();
         step(&mut learner, &mut time);
         let q = learner.state.outputs.q_ref;
-        for j in 0..N_JOINTS {
-            assert!(
-                (q[j] - previous[j]).abs() <= MAX_JOINT_SPEED * H + 1e-12,
-                "joint {j} jumped {} rad",
-                q[j] - previous[j]
-            );
-        }
+        assert_capped(&previous, &q, k);
         previous = q;
     }
     assert!(learner.set_real(Var::QMeas(0), 1e300).is_err());
@@ -403,13 +408,7 @@ fn q_ref_keeps_its_speed_bound_across_the_rising_edge_of_execute() {
             "the movement started"
         );
         let q = learner.state.outputs.q_ref;
-        for j in 0..N_JOINTS {
-            assert!(
-                (q[j] - previous[j]).abs() <= MAX_JOINT_SPEED * H + 1e-12,
-                "step {k}: joint {j} jumped {} rad",
-                q[j] - previous[j]
-            );
-        }
+        assert_capped(&previous, &q, k);
         previous = q;
     }
 }
@@ -426,13 +425,7 @@ fn between_movements_q_ref_follows_the_arm_at_the_capped_speed() {
     for k in 0..100 {
         step(&mut learner, &mut time);
         let q = learner.state.outputs.q_ref;
-        for j in 0..N_JOINTS {
-            assert!(
-                (q[j] - previous[j]).abs() <= MAX_JOINT_SPEED * H + 1e-12,
-                "step {k}: joint {j} jumped {} rad",
-                q[j] - previous[j]
-            );
-        }
+        assert_capped(&previous, &q, k);
         previous = q;
     }
     assert_eq!(
