@@ -5,6 +5,7 @@
 //! movements (Eq. 6, Sec. 4) with their tracking
 //! IK. The FMI glue in [`super`] calls these from the setters and `fmi2DoStep`.
 
+use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -32,6 +33,9 @@ use crate::interface::{MAX_CANDIDATES, N_JOINTS, TIP_LINK, URDF_RESOURCE};
 /// Joint speed bound of the tracking IK (rad/s): the slowest joint velocity limit of
 /// the shipped arm (`models/arm/lwr.urdf`), so `q_ref` never asks for more.
 pub const MAX_JOINT_SPEED: f64 = 1.9;
+/// Demonstrations of other writers taken into the GPs per step: one O(D²) append, a
+/// few milliseconds at the exact posterior's largest size.
+pub const ADOPTIONS_PER_STEP: usize = 1;
 /// After the DMP's duration, the IK gets this long (s) to settle on the goal pose
 /// (when the joint speed bound made it lag) before the movement ends regardless.
 pub const SETTLE_TIME: f64 = 1.0;
@@ -178,6 +182,7 @@ impl Learner {
             rng: ChaCha8Rng::seed_from_u64(self.settings.parameters.seed as u64),
             refit: None,
             saver,
+            adopting: VecDeque::new(),
         });
         self.state.session_stale = false;
         Ok(())
@@ -458,22 +463,11 @@ impl Learner {
         };
         let path = &self.settings.parameters.library_path;
         let adopted = outcome.adopted.len();
-        for demo in &outcome.adopted {
-            match session.gp.add(demo) {
-                // The saver's library already holds it.
-                Ok(()) => session.handed += 1,
-                Err(e) => notes.warn(format!(
-                    "a demonstration another writer saved to {path} is not taken: {e}"
-                )),
-            }
-        }
         if adopted > 0 {
             notes.event(format!(
                 "{adopted} demonstrations another writer saved to {path} adopted"
             ));
-            self.state.outputs.n_demos = session.gp.n_demos() as i32;
-            self.state.stale = true;
-            self.state.request_stale = true;
+            session.adopting.extend(outcome.adopted);
         }
         match outcome.error {
             None => self.state.outputs.library_saved = outcome.current && !saver.pending(),
@@ -486,6 +480,33 @@ impl Learner {
                 notes.error(line);
             }
         }
+    }
+
+    /// Takes up to [`ADOPTIONS_PER_STEP`] of the demonstrations other writers saved into
+    /// the GPs (an O(D²) append each).
+    pub(super) fn adopt_pending(&mut self, notes: &mut Notes) {
+        let Some(session) = self.session.as_mut() else {
+            return;
+        };
+        if session.adopting.is_empty() {
+            return;
+        }
+        let path = &self.settings.parameters.library_path;
+        for _ in 0..ADOPTIONS_PER_STEP {
+            let Some(demo) = session.adopting.pop_front() else {
+                break;
+            };
+            match session.gp.add(&demo) {
+                // The saver's library already holds it.
+                Ok(()) => session.handed += 1,
+                Err(e) => notes.warn(format!(
+                    "a demonstration another writer saved to {path} is not taken: {e}"
+                )),
+            }
+        }
+        self.state.outputs.n_demos = session.gp.n_demos() as i32;
+        self.state.stale = true;
+        self.state.request_stale = true;
     }
 
     /// Records an event in the `event`/`event_count` outputs; returns its log line.

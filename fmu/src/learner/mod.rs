@@ -34,10 +34,12 @@
 //! this module the FMI glue — the [`Model`] the shared layer exports.
 
 use std::borrow::Cow;
+use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use fmi2_cs::model::{Failure, LogCategory, Model, Notes, ScalarVariable};
+use gpdmp_core::demonstration::Demonstration;
 use gpdmp_core::dmp::DmpRollout;
 use gpdmp_core::gp::TrajectoryGp;
 use gpdmp_core::kinematics::{Arm, IkSettings, IkSolver};
@@ -64,7 +66,7 @@ mod state;
 #[cfg(test)]
 mod tests;
 
-pub use algorithm::{END_TOLERANCE, MAX_JOINT_SPEED, SETTLE_TIME};
+pub use algorithm::{ADOPTIONS_PER_STEP, END_TOLERANCE, MAX_JOINT_SPEED, SETTLE_TIME};
 
 /// What an instance is given and the importer sets (as MuJoCo's `mjModel`): the
 /// variable table, where the shipped resources are, and the parameters. A step only
@@ -101,6 +103,9 @@ struct Session {
     saver: Option<Arc<LibrarySaver>>,
     /// How many of the GPs' demonstrations the saver has been handed.
     handed: usize,
+    /// Demonstrations other writers saved to the library, taken into the GPs
+    /// [`ADOPTIONS_PER_STEP`] per step so that a step stays bounded however many arrive.
+    adopting: VecDeque<Demonstration>,
 }
 
 /// The running movement: its plan and the DMP rollout built from it.
@@ -235,6 +240,7 @@ impl Model for Learner {
         let held = clamp_to(self.state.inputs.q_meas, session.arm.limits());
         self.finish_refit(notes);
         self.finish_save(notes);
+        self.adopt_pending(notes);
         if self.state.stale {
             self.refresh();
         }
@@ -530,6 +536,7 @@ impl Model for Learner {
                 arm: Arc::new(arm),
                 reach_ik: IkSolver::new(IkSettings::default()),
                 handed: gp.n_demos(),
+                adopting: VecDeque::new(),
                 gp,
                 rng,
                 refit: None,

@@ -473,6 +473,53 @@ fn a_crafted_state_is_refused_before_anything_is_allocated() {
 }
 
 #[test]
+fn demonstrations_of_another_writer_are_adopted_a_bounded_number_per_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("library.json");
+    let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
+    let mut learner = Learner::instantiate(Some(&resources)).unwrap();
+    learner
+        .set_string(Var::LibraryPath, path.to_str().unwrap())
+        .unwrap();
+    for (j, q) in Q_HOME.iter().enumerate() {
+        learner.set_real(Var::QMeas(j), *q).unwrap();
+    }
+    learner.exit_initialization(&mut Notes::default()).unwrap();
+    // Another writer saves 20 demonstrations after this instance loaded the library.
+    let mut other = Library::new(100, GpSettings::default()).unwrap();
+    let start = Vector3::new(0.3, 0.0, 0.4);
+    for k in 0..20 {
+        let goal = Vector3::new(0.35 + 0.01 * k as f64, 0.2 - 0.02 * k as f64, 0.2);
+        let positions = (0..100)
+            .map(|i| start + (goal - start) * (i as f64 / 99.0))
+            .collect();
+        other
+            .push(Demonstration::from_resampled(positions, UnitQuaternion::identity()).unwrap())
+            .unwrap();
+    }
+    other.save(&path).unwrap();
+    let mut time = 0.0;
+    teach(&mut learner, &mut time, &Q_REACH);
+    let mut previous = learner.get_integer(Var::NDemos);
+    assert_eq!(previous, 1);
+    for _ in 0..10_000 {
+        step(&mut learner, &mut time);
+        let n = learner.get_integer(Var::NDemos);
+        assert!(
+            n - previous <= ADOPTIONS_PER_STEP as i32,
+            "{} adopted in one step",
+            n - previous
+        );
+        previous = n;
+        if n == 21 {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    panic!("only {previous} of 21 demonstrations in the GPs");
+}
+
+#[test]
 fn a_state_taken_during_a_background_refit_carries_its_result() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("library.json");
