@@ -599,8 +599,11 @@ impl Learner {
         self.state.outputs.request_demo = false;
         self.state.outputs.executing = true;
         self.state.outputs.phase = 0.0;
-        // `q_ref` goes on from where it was held, not from `q_meas`: the first IK step
-        // is capped like every other, so it never jumps, whatever `q_meas` did.
+        // The movement starts from the arm's measured posture, inside the joint limits (a
+        // q_meas further out was refused above): a reference held from earlier may be
+        // stale (the arm was moved by someone else), and starting from it would command
+        // the arm back first. From here on every step is capped.
+        self.state.outputs.q_ref = rest;
         self.movement = Some(Movement {
             plan,
             rollout,
@@ -619,25 +622,6 @@ impl Learner {
         CartesianDmp::fit(&prediction.mean, *settings)
             .and_then(|dmp| dmp.rollout(Vector3::from(plan.start), goal, plan.duration))
             .map_err(|e| Failure::error(LearnerError::Movement(e)))
-    }
-
-    /// Between movements the reference follows the measured posture `held` (clamped
-    /// into the limits), no joint faster than [`MAX_JOINT_SPEED`]: an arm moved by
-    /// someone else is not pulled back, and the next movement starts where the arm is,
-    /// yet `q_ref` never jumps, whatever `q_meas` did.
-    pub(super) fn follow_measured(&mut self, held: [f64; N_JOINTS], step: f64) {
-        let Some(session) = self.session.as_ref() else {
-            return;
-        };
-        let previous = self.state.outputs.q_ref;
-        if previous == held {
-            return;
-        }
-        let cap = MAX_JOINT_SPEED * step;
-        let q: [f64; N_JOINTS] =
-            std::array::from_fn(|j| previous[j] + (held[j] - previous[j]).clamp(-cap, cap));
-        let pose = session.arm.forward(&q);
-        self.set_reference(q, &pose);
     }
 
     /// Advances the running movement to the communication point `end` (the end of the

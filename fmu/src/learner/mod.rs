@@ -271,8 +271,6 @@ impl Model for Learner {
             self.set_reference(held, &hand);
         } else if self.movement.is_some() {
             self.advance_movement(time + step, step, notes);
-        } else {
-            self.follow_measured(held, step);
         }
         Ok(())
     }

@@ -393,46 +393,25 @@ fn q_meas_beyond_the_limits_is_refused_and_q_ref_keeps_its_speed_bound() {
 }
 
 #[test]
-fn q_ref_keeps_its_speed_bound_across_the_rising_edge_of_execute() {
-    let (mut learner, _) = taught_and_aimed();
-    let mut time = 5.0;
-    // Held at the end of the demonstration (Q_REACH), while q_meas reads Q_HOME:
-    // joint 0 is 0.6 rad away.
-    let mut previous = learner.state.outputs.q_ref;
-    assert!((previous[0] - learner.state.inputs.q_meas[0]).abs() > 0.5);
-    learner.set_boolean(Var::Execute, true).unwrap();
-    for k in 0..200 {
-        step(&mut learner, &mut time);
-        assert!(
-            k > 0 || learner.state.outputs.executing,
-            "the movement started"
-        );
-        let q = learner.state.outputs.q_ref;
-        assert_capped(&previous, &q, k);
-        previous = q;
-    }
-}
-
-#[test]
-fn between_movements_q_ref_follows_the_arm_at_the_capped_speed() {
+fn a_movement_starts_from_the_measured_posture_and_every_step_is_capped() {
     let (mut learner, _) = taught_and_aimed();
     let mut time = 5.0;
     // Held at the end of the demonstration (Q_REACH) while the arm was moved back to
-    // Q_HOME by someone else: the reference walks there, never faster than the cap.
-    let target = learner.state.inputs.q_meas;
+    // Q_HOME by someone else: the movement starts where the arm is, not from the stale
+    // reference, so the arm is never commanded back first.
+    let arm = learner.state.inputs.q_meas;
+    assert!((learner.state.outputs.q_ref[0] - arm[0]).abs() > 0.5);
+    learner.set_boolean(Var::Execute, true).unwrap();
+    step(&mut learner, &mut time);
+    assert!(learner.state.outputs.executing, "the movement started");
     let mut previous = learner.state.outputs.q_ref;
-    assert!((previous[0] - target[0]).abs() > 0.5);
-    for k in 0..100 {
+    assert_capped(&arm, &previous, 0);
+    for k in 1..200 {
         step(&mut learner, &mut time);
         let q = learner.state.outputs.q_ref;
         assert_capped(&previous, &q, k);
         previous = q;
     }
-    assert_eq!(
-        learner.state.outputs.q_ref, target,
-        "the reference reached the arm"
-    );
-    assert!(!learner.state.outputs.executing);
 }
 
 #[test]
