@@ -599,11 +599,12 @@ impl Learner {
         self.state.outputs.request_demo = false;
         self.state.outputs.executing = true;
         self.state.outputs.phase = 0.0;
-        // The movement starts from the arm's measured posture, inside the joint limits (a
-        // q_meas further out was refused above): a reference held from earlier may be
-        // stale (the arm was moved by someone else), and starting from it would command
-        // the arm back first. From here on every step is capped.
-        self.state.outputs.q_ref = rest;
+        // The movement starts from the arm's measured posture (at most the tolerance
+        // beyond a limit: further out was refused above), not from a reference held
+        // from earlier, which is stale when someone else moved the arm: starting from
+        // it would command the arm back first. From here on every step is capped, also
+        // the way back inside the limits.
+        self.state.outputs.q_ref = self.state.inputs.q_meas;
         self.movement = Some(Movement {
             plan,
             rollout,

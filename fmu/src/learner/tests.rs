@@ -372,15 +372,13 @@ fn q_meas_beyond_the_limits_is_refused_and_q_ref_keeps_its_speed_bound() {
             limits[1].1 + 0.5 * limits::JOINT_LIMIT_TOLERANCE,
         )
         .unwrap();
+    let arm = learner.state.inputs.q_meas;
     learner.set_boolean(Var::Execute, true).unwrap();
     step(&mut learner, &mut time);
     assert!(learner.state.outputs.executing);
     let mut previous = learner.state.outputs.q_ref;
-    assert!(
-        previous[1] <= limits[1].1,
-        "the start is clamped into the limits"
-    );
-    for k in 0..100 {
+    assert_capped(&arm, &previous, 0);
+    for k in 1..100 {
         learner
             .set_real(Var::QMeas(k % 7), if k % 2 == 0 { 2.0 } else { -2.0 })
             .unwrap();
@@ -388,6 +386,12 @@ fn q_meas_beyond_the_limits_is_refused_and_q_ref_keeps_its_speed_bound() {
         let q = learner.state.outputs.q_ref;
         assert_capped(&previous, &q, k);
         previous = q;
+        if k >= 2 {
+            assert!(
+                q[1] <= limits[1].1 + 1e-12,
+                "step {k}: q_ref is brought inside the limits at the capped speed"
+            );
+        }
     }
     assert!(learner.set_real(Var::QMeas(0), 1e300).is_err());
 }
