@@ -33,6 +33,36 @@ fn assert_capped(previous: &[f64; N_JOINTS], q: &[f64; N_JOINTS], k: usize) {
     }
 }
 
+/// An initialised learner whose library is the file at `path`.
+fn initialised_on(path: &Path) -> Learner {
+    let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
+    let mut learner = Learner::instantiate(Some(&resources)).unwrap();
+    learner
+        .set_string(Var::LibraryPath, path.to_str().unwrap())
+        .unwrap();
+    for (j, q) in Q_HOME.iter().enumerate() {
+        learner.set_real(Var::QMeas(j), *q).unwrap();
+    }
+    learner.exit_initialization(&mut Notes::default()).unwrap();
+    learner
+}
+
+/// `n` straight reaches of 100 samples, their goals `spacing` (x, -y) apart.
+fn straight_reaches(n: usize, spacing: (f64, f64)) -> Library {
+    let mut library = Library::new(100, GpSettings::default()).unwrap();
+    let start = Vector3::new(0.3, 0.0, 0.4);
+    for k in 0..n {
+        let goal = Vector3::new(0.35 + spacing.0 * k as f64, 0.2 - spacing.1 * k as f64, 0.2);
+        let positions = (0..100)
+            .map(|i| start + (goal - start) * (i as f64 / 99.0))
+            .collect();
+        library
+            .push(Demonstration::from_resampled(positions, UnitQuaternion::identity()).unwrap())
+            .unwrap();
+    }
+    library
+}
+
 fn step(learner: &mut Learner, time: &mut f64) -> Notes {
     let mut notes = Notes::default();
     learner.do_step(*time, H, &mut notes).unwrap();
@@ -459,28 +489,9 @@ fn a_crafted_state_is_refused_before_anything_is_allocated() {
 fn demonstrations_of_another_writer_are_adopted_a_bounded_number_per_step() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("library.json");
-    let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
-    let mut learner = Learner::instantiate(Some(&resources)).unwrap();
-    learner
-        .set_string(Var::LibraryPath, path.to_str().unwrap())
-        .unwrap();
-    for (j, q) in Q_HOME.iter().enumerate() {
-        learner.set_real(Var::QMeas(j), *q).unwrap();
-    }
-    learner.exit_initialization(&mut Notes::default()).unwrap();
+    let mut learner = initialised_on(&path);
     // Another writer saves 20 demonstrations after this instance loaded the library.
-    let mut other = Library::new(100, GpSettings::default()).unwrap();
-    let start = Vector3::new(0.3, 0.0, 0.4);
-    for k in 0..20 {
-        let goal = Vector3::new(0.35 + 0.01 * k as f64, 0.2 - 0.02 * k as f64, 0.2);
-        let positions = (0..100)
-            .map(|i| start + (goal - start) * (i as f64 / 99.0))
-            .collect();
-        other
-            .push(Demonstration::from_resampled(positions, UnitQuaternion::identity()).unwrap())
-            .unwrap();
-    }
-    other.save(&path).unwrap();
+    straight_reaches(20, (0.01, 0.02)).save(&path).unwrap();
     let mut time = 0.0;
     teach(&mut learner, &mut time, &Q_REACH);
     let mut previous = learner.get_integer(Var::NDemos);
@@ -506,27 +517,10 @@ fn demonstrations_of_another_writer_are_adopted_a_bounded_number_per_step() {
 fn a_state_taken_during_a_background_refit_carries_its_result() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("library.json");
-    let mut library = Library::new(100, GpSettings::default()).unwrap();
-    let start = Vector3::new(0.3, 0.0, 0.4);
-    for k in 0..INLINE_REFIT_MAX_DEMOS + 5 {
-        let goal = Vector3::new(0.35 + 0.006 * k as f64, 0.2 - 0.008 * k as f64, 0.2);
-        let positions = (0..100)
-            .map(|i| start + (goal - start) * (i as f64 / 99.0))
-            .collect();
-        library
-            .push(Demonstration::from_resampled(positions, UnitQuaternion::identity()).unwrap())
-            .unwrap();
-    }
-    library.save(&path).unwrap();
-    let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/arm");
-    let mut learner = Learner::instantiate(Some(&resources)).unwrap();
-    learner
-        .set_string(Var::LibraryPath, path.to_str().unwrap())
+    straight_reaches(INLINE_REFIT_MAX_DEMOS + 5, (0.006, 0.008))
+        .save(&path)
         .unwrap();
-    for (j, q) in Q_HOME.iter().enumerate() {
-        learner.set_real(Var::QMeas(j), *q).unwrap();
-    }
-    learner.exit_initialization(&mut Notes::default()).unwrap();
+    let mut learner = initialised_on(&path);
     let mut time = 0.0;
     teach(&mut learner, &mut time, &Q_REACH);
     let session = learner.session.as_ref().unwrap();
