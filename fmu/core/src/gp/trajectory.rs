@@ -111,32 +111,23 @@ impl TrajectoryGp {
             return Err(GpError::InvalidKernel(kernel));
         }
         let contexts: Vec<_> = demos.iter().map(Demonstration::context).collect();
-        if !exact {
-            let sparse =
-                SparsePosterior::new(&kernel, &contexts, &target_matrix(&demos, n_samples))?;
-            let mut gp = TrajectoryGp {
-                settings,
-                n_samples,
-                kernel,
-                prior_mean: mean_start(&demos),
-                task_scale: task_scale(&demos),
-                demos: Arc::new(demos),
-                contexts,
-                chol: Mat::zeros(0, 0),
-                whitened_targets: Mat::zeros(0, 0),
-                whitened_ones: Mat::zeros(0, 0),
-                sparse: Some(sparse),
-                amplitudes: Vec::new(),
-                amplitude_mean_sum: 0.0,
-            };
-            gp.update_amplitudes();
-            return Ok(gp);
-        }
-        let chol = linalg::cholesky(kernel_matrix(&kernel, &contexts))?;
-        let mut whitened_targets = target_matrix(&demos, n_samples);
-        linalg::solve_lower_in_place(chol.as_ref(), whitened_targets.as_mut());
-        let mut whitened_ones = Mat::from_fn(demos.len(), 1, |_, _| 1.0);
-        linalg::solve_lower_in_place(chol.as_ref(), whitened_ones.as_mut());
+        let targets = target_matrix(&demos, n_samples);
+        let (chol, whitened_targets, whitened_ones, sparse) = if exact {
+            let chol = linalg::cholesky(kernel_matrix(&kernel, &contexts))?;
+            let mut whitened_targets = targets;
+            linalg::solve_lower_in_place(chol.as_ref(), whitened_targets.as_mut());
+            let mut whitened_ones = Mat::from_fn(demos.len(), 1, |_, _| 1.0);
+            linalg::solve_lower_in_place(chol.as_ref(), whitened_ones.as_mut());
+            (chol, whitened_targets, whitened_ones, None)
+        } else {
+            let sparse = SparsePosterior::new(&kernel, &contexts, &targets)?;
+            (
+                Mat::zeros(0, 0),
+                Mat::zeros(0, 0),
+                Mat::zeros(0, 0),
+                Some(sparse),
+            )
+        };
         let mut gp = TrajectoryGp {
             settings,
             n_samples,
@@ -148,7 +139,7 @@ impl TrajectoryGp {
             chol,
             whitened_targets,
             whitened_ones,
-            sparse: None,
+            sparse,
             amplitudes: Vec::new(),
             amplitude_mean_sum: 0.0,
         };
