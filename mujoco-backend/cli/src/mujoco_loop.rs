@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use nalgebra::Vector3;
 
-use gpdmp_experiments::predictions::{PredictionError, library_predictions, saved_demonstrations};
+use gpdmp_experiments::predictions::{PredictionError, SavedLibrary};
 use gpdmp_experiments::protocol::{Attempt, ClosedLoop, LoopRequest, Ranking};
 use gpdmp_experiments::report::calibration;
 use gpdmp_experiments::report::data::{
@@ -61,8 +61,9 @@ pub struct MujocoLoop {
 impl MujocoLoop {
     /// The FMU saves its library on a thread of its own, so the file may lag behind the
     /// step that added a demonstration: wait for it in wall-clock time, outside the
-    /// simulation, so that the run stays the same whatever the saver's timing.
-    fn wait_for_library(&mut self) -> Result<(), MujocoLoopError> {
+    /// simulation, so that the run stays the same whatever the saver's timing. The file
+    /// holding every demonstration is read once and returned.
+    fn saved_library(&mut self) -> Result<SavedLibrary, MujocoLoopError> {
         let expected = usize::try_from(
             self.session
                 .learner()
@@ -73,9 +74,11 @@ impl MujocoLoop {
         .unwrap_or(0);
         let deadline = Instant::now() + LIBRARY_WAIT;
         loop {
-            let saved = saved_demonstrations(&self.library).unwrap_or(0);
-            if saved >= expected {
-                return Ok(());
+            // A file not written yet (or unreadable) counts as nothing saved.
+            let read = SavedLibrary::read(&self.library).ok();
+            let saved = read.as_ref().map_or(0, SavedLibrary::demonstrations);
+            if let Some(library) = read.filter(|_| saved >= expected) {
+                return Ok(library);
             }
             if Instant::now() > deadline {
                 return Err(MujocoLoopError::LibraryNotSaved {
@@ -291,8 +294,7 @@ impl ClosedLoop for MujocoLoop {
     /// (the FMI interface exposes u, not the per-step σ that Fig. 4 draws); checked
     /// against the FMU's `candidate_u` for the candidates.
     fn predict(&mut self, targets: &[Target]) -> Result<Vec<Prediction>, MujocoLoopError> {
-        self.wait_for_library()?;
-        let predictions = library_predictions(&self.library, targets)?;
+        let predictions = self.saved_library()?.predictions(targets)?;
         if !self.candidates.is_empty() {
             let ranking = self.ranking()?;
             for (candidate, fmu_u) in self.candidates.iter().zip(&ranking.uncertainty) {

@@ -27,49 +27,58 @@ pub enum PredictionError {
     Library { path: PathBuf, source: LibraryError },
 }
 
-/// How many demonstrations the library file at `path` holds now.
-pub fn saved_demonstrations(path: &Path) -> Result<usize, PredictionError> {
-    let bytes = std::fs::read(path).map_err(|source| PredictionError::Read {
-        path: path.to_owned(),
-        source,
-    })?;
-    Library::from_bytes(&bytes)
-        .map(|library| library.demonstrations().len())
-        .map_err(|source| PredictionError::Library {
-            path: path.to_owned(),
-            source,
-        })
+/// A library file the FMU saved, read once.
+pub struct SavedLibrary {
+    path: PathBuf,
+    library: Library,
 }
 
-/// Predictions for `targets` from the library file at `path`.
-pub fn library_predictions(
-    path: &Path,
-    targets: &[Target],
-) -> Result<Vec<Prediction>, PredictionError> {
-    let bytes = std::fs::read(path).map_err(|source| PredictionError::Read {
-        path: path.to_owned(),
-        source,
-    })?;
-    let invalid = |source: LibraryError| PredictionError::Library {
-        path: path.to_owned(),
-        source,
-    };
-    let library = Library::from_bytes(&bytes).map_err(invalid)?;
-    let gp = library.to_gp().map_err(invalid)?;
-    let contexts: Vec<Vector3<f64>> = targets.iter().map(|t| Vector3::from(t.position)).collect();
-    let shape = gp.predictive_shape();
-    let interval_half_widths = [
-        shape.interval_half_width(1.0),
-        shape.interval_half_width(2.0),
-    ];
-    Ok(gp
-        .predict(&contexts)
-        .into_iter()
-        .map(|p| Prediction {
-            uncertainty: trajectory_uncertainty(&p.std),
-            mean: p.mean.iter().map(|v| [v.x, v.y, v.z]).collect(),
-            std: p.std.iter().map(|v| [v.x, v.y, v.z]).collect(),
-            interval_half_widths,
+impl SavedLibrary {
+    pub fn read(path: &Path) -> Result<SavedLibrary, PredictionError> {
+        let bytes = std::fs::read(path).map_err(|source| PredictionError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        let library = Library::from_bytes(&bytes).map_err(|source| PredictionError::Library {
+            path: path.to_owned(),
+            source,
+        })?;
+        Ok(SavedLibrary {
+            path: path.to_owned(),
+            library,
         })
-        .collect())
+    }
+
+    /// How many demonstrations the file held when it was read.
+    pub fn demonstrations(&self) -> usize {
+        self.library.demonstrations().len()
+    }
+
+    /// Predictions for `targets`.
+    pub fn predictions(&self, targets: &[Target]) -> Result<Vec<Prediction>, PredictionError> {
+        let gp = self
+            .library
+            .to_gp()
+            .map_err(|source| PredictionError::Library {
+                path: self.path.clone(),
+                source,
+            })?;
+        let contexts: Vec<Vector3<f64>> =
+            targets.iter().map(|t| Vector3::from(t.position)).collect();
+        let shape = gp.predictive_shape();
+        let interval_half_widths = [
+            shape.interval_half_width(1.0),
+            shape.interval_half_width(2.0),
+        ];
+        Ok(gp
+            .predict(&contexts)
+            .into_iter()
+            .map(|p| Prediction {
+                uncertainty: trajectory_uncertainty(&p.std),
+                mean: p.mean.iter().map(|v| [v.x, v.y, v.z]).collect(),
+                std: p.std.iter().map(|v| [v.x, v.y, v.z]).collect(),
+                interval_half_widths,
+            })
+            .collect())
+    }
 }
