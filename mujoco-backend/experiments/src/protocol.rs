@@ -10,8 +10,8 @@ use rayon::prelude::*;
 use crate::report::calibration::{self, CalibrationError};
 use crate::report::data::{
     AssemblyResult, AssemblyRun, BoxObstacle, CalibrationPair, ContextualResult, CoverageGoal,
-    CoverageResult, Execution, ExperimentPolicy, Point3, Prediction, RequestStep, SensitivityRow,
-    Target,
+    CoverageResult, Execution, ExperimentPolicy, HeldOutRun, Point3, Prediction, RequestStep,
+    SensitivityRow, Target,
 };
 
 /// The learner's ranking of its candidate contexts (docs/design.md §3 outputs).
@@ -72,6 +72,8 @@ pub enum ExperimentError {
         run: usize,
         step: usize,
     },
+    #[error("held-out target {index} is not one of the {count} targets")]
+    HeldOutTarget { index: usize, count: usize },
     #[error("the learner asked for candidate {index}, but there are only {count}")]
     BadRequest { index: usize, count: usize },
     #[error("the learner returned {got} values for {expected} candidates")]
@@ -365,6 +367,94 @@ pub fn assembly_run<L: ClosedLoop>(
 /// Makes a fresh closed loop for a run; called from several threads at once.
 pub type NewLoop<'a, L> = dyn Fn(LoopRequest) -> Result<L, ExperimentError> + Sync + 'a;
 
+/// Fig. 5's run (Sec. 4.1): E1 run `run` of the most-uncertain policy with the targets
+/// `held_out` left out of the candidates, so the policy can never request them; the
+/// u of every target (held out or not) is predicted after each demonstration from the
+/// library as it is then. The run starts from candidate `run` mod the candidates and
+/// stops when every candidate is confident or the budget is spent, as E1's runs do.
+/// No calibration pairs: the situations are those of E1's own runs.
+pub fn run_held_out<L: ClosedLoop>(
+    new_loop: &NewLoop<L>,
+    targets: &[Target],
+    held_out: &[usize],
+    settings: &AssemblySettings,
+    model: &ModelVariant,
+    seed: u64,
+    run: usize,
+) -> Result<HeldOutRun, ExperimentError> {
+    if let Some(&index) = held_out.iter().find(|&&i| i >= targets.len()) {
+        return Err(ExperimentError::HeldOutTarget {
+            index,
+            count: targets.len(),
+        });
+    }
+    // Indices of the candidates among all targets.
+    let offered: Vec<usize> = (0..targets.len())
+        .filter(|i| !held_out.contains(i))
+        .collect();
+    if offered.is_empty() {
+        return Err(ExperimentError::NoTargets("the held-out run's candidates"));
+    }
+    let policy = ExperimentPolicy::MostUncertain;
+    let experiment = format!("{}-fig5", settings.experiment);
+    let mut closed_loop = new_loop(LoopRequest {
+        experiment: &experiment,
+        run,
+        policy,
+        seed,
+        u_trig: settings.u_trig,
+        model,
+    })?;
+    let candidates: Vec<Target> = offered.iter().map(|&i| targets[i].clone()).collect();
+    closed_loop
+        .set_candidates(&candidates)
+        .map_err(step_error("setting the candidates"))?;
+    let first = offered[run % offered.len()];
+    let mut request = first;
+    let mut steps = Vec::new();
+    let mut demonstrations = Vec::new();
+    let all_confident = loop {
+        demonstrations.push(teach(&mut closed_loop, &targets[request])?);
+        let ranking = ranking_of(&mut closed_loop, candidates.len())?;
+        let predictions = closed_loop
+            .predict(targets)
+            .map_err(step_error("predicting"))?;
+        if predictions.len() != targets.len() {
+            return Err(ExperimentError::WrongCount {
+                expected: targets.len(),
+                got: predictions.len(),
+            });
+        }
+        steps.push(RequestStep {
+            requested: request,
+            uncertainty: predictions.iter().map(|p| p.uncertainty).collect(),
+            predictions: Vec::new(),
+        });
+        if ranking.all_confident || steps.len() >= settings.max_requests {
+            break ranking.all_confident;
+        }
+        let next = ranking.next_request.ok_or(ExperimentError::NoRequest {
+            policy,
+            run,
+            step: steps.len(),
+        })?;
+        request = offered[next];
+    };
+    Ok(HeldOutRun {
+        held_out: held_out.to_vec(),
+        seed,
+        run: AssemblyRun {
+            policy,
+            run,
+            first,
+            steps,
+            all_confident,
+            demonstrations,
+            executions: Vec::new(),
+        },
+    })
+}
+
 /// E1 (Sec. 4.1): every policy, `settings.runs` runs each, a fresh loop per run from
 /// `new_loop`; `progress` is called after each run. The runs are independent (own
 /// loop, own seed, own library file) and run in parallel on rayon's pool; the results
@@ -429,6 +519,7 @@ pub fn run_assembly<L: ClosedLoop>(
             u_trig: settings.u_trig,
             max_requests: settings.max_requests,
             runs,
+            held_out: None,
         },
         pairs,
     ))

@@ -5,7 +5,7 @@ mod report_support;
 
 use gpdmp_experiments::protocol::{
     AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
-    run_contextual, run_coverage, run_sensitivity,
+    run_contextual, run_coverage, run_held_out, run_sensitivity,
 };
 use gpdmp_experiments::report::data::{ExperimentPolicy, Target};
 use report_support::{SyntheticLoop, U_TRIG, assembly_targets};
@@ -107,6 +107,88 @@ fn a_budget_stops_a_run_that_is_not_confident() {
     let run = &result.runs[0];
     assert_eq!(run.requests(), 2);
     assert!(!run.all_confident);
+}
+
+/// The synthetic scene's three screws (indices 7-9 of [`assembly_targets`]).
+const SCREWS: [usize; 3] = [7, 8, 9];
+
+#[test]
+fn a_held_out_run_never_requests_the_held_out_targets_and_tracks_their_u() {
+    let targets = assembly_targets();
+    let opened = std::sync::Mutex::new(Vec::new());
+    let recording_loop = |request: LoopRequest| {
+        opened
+            .lock()
+            .unwrap()
+            .push((request.experiment.to_owned(), request.policy, request.seed));
+        new_loop(request)
+    };
+    let settings = settings(1);
+    for run in [0, 3] {
+        let held = run_held_out(
+            &recording_loop,
+            &targets,
+            &SCREWS,
+            &settings,
+            &model(),
+            4,
+            run,
+        )
+        .unwrap();
+        assert_eq!(held.held_out, SCREWS);
+        assert_eq!(held.seed, 4);
+        let steps = &held.run.steps;
+        assert!(held.run.all_confident);
+        // Candidate `run` of the seven non-screws starts the run.
+        assert_eq!(held.run.first, run);
+        assert_eq!(steps[0].requested, run);
+        assert_eq!(held.run.demonstrations.len(), steps.len());
+        for step in steps {
+            assert!(!SCREWS.contains(&step.requested), "a screw was requested");
+            assert_eq!(step.uncertainty.len(), targets.len());
+        }
+        // Without a demonstration of their own the screws start uncertain, and the
+        // run stops once the seven candidates are confident, whatever the screws' u.
+        for &screw in &SCREWS {
+            assert!(steps[0].uncertainty[screw] >= U_TRIG);
+        }
+        let last = &steps.last().unwrap().uncertainty;
+        assert!((0..7).all(|i| last[i] < U_TRIG), "{last:?}");
+        // The u tracked is the learner's prediction for every target.
+        let mut replay = SyntheticLoop::new(ExperimentPolicy::MostUncertain, U_TRIG, 4);
+        for (demo, step) in held.run.demonstrations.iter().zip(steps) {
+            replay.gp.add(demo.clone());
+            for (target, &u) in targets.iter().zip(&step.uncertainty) {
+                assert!((replay.gp.predict(&target.position).uncertainty - u).abs() < 1e-12);
+            }
+        }
+    }
+    let opened = opened.into_inner().unwrap();
+    assert!(
+        opened
+            .iter()
+            .all(|(experiment, policy, seed)| experiment == "E1-fig5"
+                && *policy == ExperimentPolicy::MostUncertain
+                && *seed == 4),
+        "{opened:?}"
+    );
+}
+
+#[test]
+fn a_held_out_run_rejects_unknown_or_all_targets() {
+    let targets = assembly_targets();
+    let settings = settings(1);
+    let unknown = run_held_out(&new_loop, &targets, &[10], &settings, &model(), 1, 0);
+    assert!(matches!(
+        unknown,
+        Err(ExperimentError::HeldOutTarget {
+            index: 10,
+            count: 10
+        })
+    ));
+    let all: Vec<usize> = (0..targets.len()).collect();
+    let none_left = run_held_out(&new_loop, &targets, &all, &settings, &model(), 1, 0);
+    assert!(matches!(none_left, Err(ExperimentError::NoTargets(_))));
 }
 
 #[test]

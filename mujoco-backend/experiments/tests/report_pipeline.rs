@@ -11,7 +11,7 @@ mod report_support;
 
 use gpdmp_experiments::protocol::{
     AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
-    run_contextual, run_coverage, run_sensitivity,
+    run_contextual, run_coverage, run_held_out, run_sensitivity,
 };
 use gpdmp_experiments::report::data::{
     AssemblyRun, BoxObstacle, ExperimentPolicy, Point3, ReportData, Setting, Target,
@@ -58,8 +58,10 @@ fn synthetic_report() -> ReportData {
         runs_with_predictions: 2,
         runs_executed: 1,
     };
-    let (assembly, mut calibration) =
+    let (mut assembly, mut calibration) =
         run_assembly(&new_loop, &targets, &settings, &improved, 11, &|_| {}).unwrap();
+    assembly.held_out =
+        Some(run_held_out(&new_loop, &targets, &SCREWS, &settings, &improved, 11, 0).unwrap());
     let paper_only = AssemblySettings {
         policies: vec![ExperimentPolicy::MostUncertain],
         runs_with_predictions: 0,
@@ -187,10 +189,13 @@ fn synthetic_report() -> ReportData {
     }
 }
 
+/// The three screws of [`assembly_targets`].
+const SCREWS: [usize; 3] = [7, 8, 9];
+
 fn options() -> ReportOptions {
     ReportOptions {
         fig4_run: Some((ExperimentPolicy::MostUncertain, 1)),
-        fig5_targets: vec![7, 8, 9],
+        fig5_targets: SCREWS.to_vec(),
         calibration_bins: 6,
     }
 }
@@ -309,6 +314,56 @@ fn writes_every_figure_data_file_and_the_markdown() {
             .unwrap()
             > 0.0
     );
+}
+
+#[test]
+fn fig5_is_drawn_from_the_held_out_run_when_every_run_demonstrated_a_screw() {
+    let mut data = synthetic_report();
+    let assembly = data.assembly.as_mut().unwrap();
+    let touches_a_screw =
+        |run: &AssemblyRun| run.steps.iter().any(|s| SCREWS.contains(&s.requested));
+    assembly
+        .runs
+        .retain(|r| r.policy != ExperimentPolicy::MostUncertain || touches_a_screw(r));
+    assert!(assembly.runs_of(ExperimentPolicy::MostUncertain).count() > 0);
+    let held = assembly.held_out.clone().unwrap();
+    assert!(!touches_a_screw(&held.run));
+    let temp = tempfile::tempdir().unwrap();
+    let files = write_report(temp.path(), &data, &options()).unwrap();
+    assert!(
+        files
+            .figures
+            .iter()
+            .any(|f| f.as_os_str() == "fig5_screws_uncertainty.png")
+    );
+    assert_png_has_content(&temp.path().join("fig5_screws_uncertainty.png"));
+    let svg = std::fs::read_to_string(temp.path().join("fig5_screws_uncertainty.svg")).unwrap();
+    assert!(svg.contains("held out of the candidates"), "{svg}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(temp.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["fig5_run"]["source"], "HeldOut");
+    let back: ReportData =
+        serde_json::from_str(&std::fs::read_to_string(temp.path().join("data.json")).unwrap())
+            .unwrap();
+    let back = back.assembly.unwrap().held_out.unwrap();
+    assert_eq!(back.held_out, SCREWS);
+    assert_eq!(back.run.steps.len(), held.run.steps.len());
+    let md = std::fs::read_to_string(temp.path().join(&files.markdown)).unwrap();
+    assert!(
+        md.contains("so Fig. 5 is drawn from a dedicated run"),
+        "{md}"
+    );
+    // Every screw's crossing is stated, from the run's own u.
+    for &screw in &SCREWS {
+        let name = &data.assembly.as_ref().unwrap().targets[screw].name;
+        let below = held.run.below_threshold(screw, U_TRIG);
+        let stated = match below.first_below {
+            Some(k) => format!("{name} fell below u_trig after request {k}"),
+            None => format!("{name} never fell below u_trig"),
+        };
+        assert!(md.contains(&stated), "{stated:?} not in the report");
+    }
 }
 
 #[test]

@@ -15,7 +15,7 @@ use gpdmp_cli::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
 use gpdmp_experiments::goal_region::GoalRegion;
 use gpdmp_experiments::protocol::{
     AssemblySettings, CONDITIONS, ExperimentError, LoopRequest, ModelVariant, PairSource,
-    model_variants, run_assembly, run_contextual, run_coverage, run_sensitivity,
+    model_variants, run_assembly, run_contextual, run_coverage, run_held_out, run_sensitivity,
 };
 use gpdmp_experiments::report::data::{
     CalibrationPair, ConditionResult, ContextualResult, CoverageResult, Execution,
@@ -607,7 +607,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     } else {
         Vec::new()
     };
-    let fig5_targets = targets
+    let fig5_targets: Vec<usize> = targets
         .iter()
         .enumerate()
         .filter(|(_, t)| t.name.starts_with("screw_"))
@@ -626,14 +626,25 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     let assembly_part = || {
         wants(Experiment::Assembly)
             .then(|| {
-                run_assembly(
+                let (mut result, pairs) = run_assembly(
                     &new_assembly_loop,
                     &targets,
                     &settings,
                     &fitted,
                     args.seed,
                     &on_run,
-                )
+                )?;
+                // Fig. 5's run: E1 run 0 with the screws never candidates.
+                result.held_out = Some(run_held_out(
+                    &new_assembly_loop,
+                    &targets,
+                    &fig5_targets,
+                    &settings,
+                    &fitted,
+                    args.seed,
+                    0,
+                )?);
+                Ok::<_, ExperimentError>((result, pairs))
             })
             .transpose()
     };

@@ -165,6 +165,19 @@ impl AssemblyRun {
             .count()
     }
 
+    /// When `target`'s u fell below `u_trig` in this run.
+    pub fn below_threshold(&self, target: usize, u_trig: f64) -> BelowThreshold {
+        let u_of = |step: &RequestStep| step.uncertainty.get(target).copied();
+        BelowThreshold {
+            first_below: self
+                .steps
+                .iter()
+                .position(|step| u_of(step).is_some_and(|u| u < u_trig))
+                .map(|k| k + 1),
+            last: self.steps.last().and_then(u_of).unwrap_or(f64::INFINITY),
+        }
+    }
+
     /// u of every target after `request` demonstrations (1-based); a run that had
     /// already finished keeps its final values, since its library no longer changes.
     pub fn uncertainty_after(&self, request: usize) -> Option<&[f64]> {
@@ -185,6 +198,39 @@ pub struct AssemblyResult {
     /// The request budget after which a run stops even if not all confident.
     pub max_requests: usize,
     pub runs: Vec<AssemblyRun>,
+    /// Fig. 5's dedicated run, whose policy never saw the held-out targets.
+    #[serde(default)]
+    pub held_out: Option<HeldOutRun>,
+}
+
+/// An E1 run of the most-uncertain policy with some targets (Fig. 5: the screws) left
+/// out of the candidates, so that they are never requested, while the u of every
+/// target is tracked after each demonstration (Sec. 4.1, Fig. 5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HeldOutRun {
+    /// Indices into [`AssemblyResult::targets`] that were never candidates.
+    pub held_out: Vec<usize>,
+    /// The seed of the run's teacher.
+    pub seed: u64,
+    /// `first` and every step's `requested` and `uncertainty` index all targets;
+    /// `all_confident` is the candidates' (the run's stopping rule).
+    pub run: AssemblyRun,
+}
+
+/// When a target's u fell below u_trig in a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BelowThreshold {
+    /// The first request (1-based) after which u < u_trig; `None`: never.
+    pub first_below: Option<usize>,
+    /// u after the run's last request.
+    pub last: f64,
+}
+
+impl BelowThreshold {
+    /// Below u_trig after the last request.
+    pub fn ends_below(&self, u_trig: f64) -> bool {
+        self.last < u_trig
+    }
 }
 
 impl AssemblyResult {

@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use calibration::CalibrationSummary;
 use data::{CoverageResult, CoverageVolumes, ExperimentPolicy, ReportData};
+use figures::fig5::Fig5Run;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
@@ -61,10 +62,8 @@ pub struct ModelCalibration {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DerivedNumbers {
     pub coverage_volumes: Option<CoverageVolumes>,
-    /// The E1 run Fig. 5 shows: the first in which none of its targets was
-    /// demonstrated (the paper's point), most uncertain first, with `true`; or, when
-    /// every run demonstrated one, Fig. 4's run with `false`.
-    pub fig5_run: Option<(ExperimentPolicy, usize, bool)>,
+    /// The E1 run Fig. 5 shows and its targets (see [`Fig5Run::choose`]).
+    pub fig5_run: Option<Fig5Run>,
     /// Confident, never-demonstrated, one per (seed, run, target), per experiment.
     pub headlines: Vec<honesty::Headline>,
     /// All predictions of never-demonstrated targets pooled, per model.
@@ -127,33 +126,6 @@ pub fn calibration_by_model(
         .collect()
 }
 
-/// See [`DerivedNumbers::fig5_run`].
-fn fig5_run(data: &ReportData, options: &ReportOptions) -> Option<(ExperimentPolicy, usize, bool)> {
-    let assembly = data.assembly.as_ref()?;
-    if options.fig5_targets.is_empty() {
-        return None;
-    }
-    let untouched = |run: &&data::AssemblyRun| {
-        run.steps
-            .iter()
-            .all(|step| !options.fig5_targets.contains(&step.requested))
-    };
-    // The paper's policy first, then any other.
-    let found = assembly
-        .runs_of(ExperimentPolicy::MostUncertain)
-        .find(untouched)
-        .or_else(|| assembly.runs.iter().find(untouched));
-    match found {
-        Some(run) => Some((run.policy, run.run, true)),
-        None => {
-            let (policy, run) = options
-                .fig4_run
-                .unwrap_or((ExperimentPolicy::MostUncertain, 0));
-            Some((policy, run, false))
-        }
-    }
-}
-
 /// Writes the whole report into the existing folder `dir`.
 pub fn write_report(
     dir: &Path,
@@ -164,7 +136,9 @@ pub fn write_report(
     let mut data_files = data::write_data_files(dir, data)?;
     let derived = DerivedNumbers {
         coverage_volumes: data.coverage.as_ref().map(coverage_volumes).transpose()?,
-        fig5_run: fig5_run(data, options),
+        fig5_run: data.assembly.as_ref().and_then(|assembly| {
+            Fig5Run::choose(assembly, &options.fig5_targets, options.fig4_run)
+        }),
         headlines: honesty::headlines(&data.calibration, data.u_trig),
         calibration: calibration_by_model(data, options.calibration_bins)?,
     };
@@ -179,8 +153,7 @@ pub fn write_report(
         data,
         derived.coverage_volumes,
         options.fig4_run,
-        derived.fig5_run.map(|(policy, run, _)| (policy, run)),
-        &options.fig5_targets,
+        derived.fig5_run.as_ref(),
     )?;
     let markdown_path = dir.join("report.md");
     let text = markdown::render(data, &derived, &figures, &data_files);

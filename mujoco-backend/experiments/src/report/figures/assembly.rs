@@ -1,6 +1,6 @@
-//! The assembly experiment's figures (Sec. 4.1): Fig. 4 (predictions with 1-σ ellipses),
-//! Fig. 5 (some targets' uncertainty over the requests) and Fig. 6 (per-object
-//! uncertainty over the runs of one policy).
+//! The assembly experiment's figures (Sec. 4.1): Fig. 4 (predictions with 1-σ ellipses)
+//! and Fig. 6 (per-object uncertainty over the runs of one policy); Fig. 5 is in
+//! [`super::fig5`].
 
 use super::plot::*;
 use super::*;
@@ -85,105 +85,6 @@ impl Figure for PredictionsFigure<'_> {
             };
             panel.draw(area)?;
         }
-        Ok(())
-    }
-}
-
-/// Fig. 5: the uncertainty of some targets (the paper: the three screws) over the
-/// requests of one run, with the threshold.
-pub(super) struct TargetUncertaintyFigure<'a> {
-    pub(super) assembly: &'a AssemblyResult,
-    pub(super) run: &'a AssemblyRun,
-    pub(super) shown: Vec<usize>,
-}
-
-impl Figure for TargetUncertaintyFigure<'_> {
-    fn size(&self) -> (u32, u32) {
-        (800, 520)
-    }
-
-    fn draw<DB: Backend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
-        let steps = &self.run.steps;
-        let u_max = steps
-            .iter()
-            .flat_map(|s| self.shown.iter().map(|&i| s.uncertainty[i]))
-            .fold(self.assembly.u_trig, f64::max);
-        let order: Vec<&str> = steps
-            .iter()
-            .map(|s| self.assembly.targets[s.requested].name.as_str())
-            .collect();
-        let caption = format!(
-            "Fig. 5 — uncertainty of {} objects over the requests ({} policy, run {})",
-            self.shown.len(),
-            self.run.policy.label(),
-            self.run.run
-        );
-        let layout = ChartLayout {
-            caption_size: 18,
-            margin: 15,
-            x_label_area: 50,
-            y_label_area: 60,
-        };
-        let mut chart = chart_on(
-            root,
-            &caption,
-            layout,
-            0.5..steps.len() as f64 + 0.5,
-            0.0..u_max * 1.1,
-        )?;
-        let label_of = |x: &f64| {
-            let k = x.round() as usize;
-            if (x - x.round()).abs() < 1e-6 && (1..=order.len()).contains(&k) {
-                format!("{k}: {}", order[k - 1])
-            } else {
-                String::new()
-            }
-        };
-        let look = MeshLook {
-            x_desc: "request number: object demonstrated",
-            y_desc: "uncertainty u, Eq. 5 (m)",
-            grid: LIGHT_GRID.into(),
-            label_size: 12,
-            desc_size: 14,
-        };
-        mesh(&mut chart, look)
-            .x_labels(steps.len() + 1)
-            .x_label_formatter(&label_of)
-            .draw()
-            .map_err(draw_error)?;
-        for (series_index, &target) in self.shown.iter().enumerate() {
-            let color = SERIES[series_index % SERIES.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    steps
-                        .iter()
-                        .enumerate()
-                        .map(|(k, s)| ((k + 1) as f64, s.uncertainty[target])),
-                    color.stroke_width(3),
-                ))
-                .map_err(draw_error)?
-                .label(&self.assembly.targets[target].name)
-                .legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 18, y)], color.stroke_width(3))
-                });
-            chart
-                .draw_series(steps.iter().enumerate().map(|(k, s)| {
-                    Circle::new(((k + 1) as f64, s.uncertainty[target]), 4, color.filled())
-                }))
-                .map_err(draw_error)?;
-        }
-        let u_trig = self.assembly.u_trig;
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(0.5, u_trig), (steps.len() as f64 + 0.5, u_trig)],
-                8,
-                5,
-                BLACK.stroke_width(2),
-            ))
-            .map_err(draw_error)?
-            .label(format!("u_trig = {:.0} cm", u_trig * 100.0))
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], BLACK.stroke_width(2)));
-        draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 14)?;
         Ok(())
     }
 }

@@ -22,10 +22,11 @@ use crate::stats;
 mod assembly;
 mod calibration_plot;
 mod fig2;
+pub mod fig5;
 mod plot;
 mod workspace;
 
-use assembly::{PolicyUncertaintyFigure, PredictionsFigure, TargetUncertaintyFigure};
+use assembly::{PolicyUncertaintyFigure, PredictionsFigure};
 use calibration_plot::CalibrationFigure;
 use workspace::{ContextualFigure, CoverageFigure};
 
@@ -115,15 +116,13 @@ fn draw_on_white<DB: Backend>(
 
 /// Draws every figure the data allows into `dir`; returns the files written
 /// (relative to `dir`). `fig4_run` picks the assembly run that Fig. 4 shows, and
-/// `fig5_run` the one Fig. 5 shows (`None`: Fig. 4's); `fig5_targets` the targets
-/// of Fig. 5 (the paper: the three screws).
+/// `fig5_run` the run and targets of Fig. 5 (see [`fig5::Fig5Run::choose`]).
 pub fn write_figures(
     dir: &Path,
     data: &super::data::ReportData,
     volumes: Option<CoverageVolumes>,
     fig4_run: Option<(ExperimentPolicy, usize)>,
-    fig5_run: Option<(ExperimentPolicy, usize)>,
-    fig5_targets: &[usize],
+    fig5_run: Option<&fig5::Fig5Run>,
 ) -> Result<Vec<PathBuf>, FigureError> {
     let mut written = Vec::new();
     if let Some(assembly) = &data.assembly {
@@ -135,37 +134,18 @@ pub fn write_figures(
                     .find(|r| r.policy == policy && r.run == run)
             })
             .or_else(|| assembly.runs.first());
-        if let Some(run) = chosen {
-            if run.steps.iter().any(|s| !s.predictions.is_empty()) {
-                written.extend(save(
-                    dir,
-                    "fig4_predictions",
-                    &PredictionsFigure { assembly, run },
-                )?);
-                written.extend(fig2::write(dir, assembly, run)?);
-            }
-            let run = fig5_run
-                .and_then(|(policy, number)| {
-                    assembly
-                        .runs
-                        .iter()
-                        .find(|r| r.policy == policy && r.run == number)
-                })
-                .unwrap_or(run);
-            if !fig5_targets.is_empty() && !run.steps.is_empty() {
-                if let Some(&bad) = fig5_targets.iter().find(|&&t| t >= assembly.targets.len()) {
-                    return Err(FigureError::NoData(format!("Fig. 5 target {bad}")));
-                }
-                written.extend(save(
-                    dir,
-                    "fig5_screws_uncertainty",
-                    &TargetUncertaintyFigure {
-                        assembly,
-                        run,
-                        shown: fig5_targets.to_vec(),
-                    },
-                )?);
-            }
+        if let Some(run) = chosen
+            && run.steps.iter().any(|s| !s.predictions.is_empty())
+        {
+            written.extend(save(
+                dir,
+                "fig4_predictions",
+                &PredictionsFigure { assembly, run },
+            )?);
+            written.extend(fig2::write(dir, assembly, run)?);
+        }
+        if let Some(choice) = fig5_run {
+            written.extend(fig5::write(dir, assembly, choice)?);
         }
         for (policy, letter) in ExperimentPolicy::ALL.into_iter().zip(['a', 'b', 'c', 'd']) {
             if assembly.runs_of(policy).any(|r| !r.steps.is_empty()) {

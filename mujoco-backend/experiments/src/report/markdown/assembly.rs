@@ -1,6 +1,7 @@
 //! The assembly experiment's section (E1, Sec. 4.1: requests until every object is
 //! confident, per policy, beside the paper's) and the sensitivity table.
 
+use super::super::figures::fig5::Fig5Run;
 use super::*;
 
 /// Request counts of one policy's runs and how many ended all confident.
@@ -43,7 +44,7 @@ fn mean_uncertainty_after(
 pub(super) fn assembly_section(
     md: &mut String,
     assembly: &AssemblyResult,
-    fig5_run: Option<(ExperimentPolicy, usize, bool)>,
+    fig5_run: Option<&Fig5Run>,
     figures: &[PathBuf],
 ) {
     let _ = writeln!(md, "## E1 — assembly scenario (Sec. 4.1, Figs. 4-6)\n");
@@ -161,18 +162,9 @@ pub(super) fn assembly_section(
         "fig4_predictions",
         "Fig. 4: predictions with 1-σ ellipses after 1, 2 and the final number of demonstrations (red: u ≥ u_trig, blue: confident)",
     );
-    let fig5 = match fig5_run {
-        Some((policy, run, true)) => format!(
-            "Fig. 5: the screws' uncertainty over the requests, {} run {run}, in which no screw was demonstrated",
-            policy.label()
-        ),
-        Some((policy, run, false)) => format!(
-            "Fig. 5: the screws' uncertainty over the requests, {} run {run} (every run demonstrated a screw)",
-            policy.label()
-        ),
-        None => "Fig. 5: the screws' uncertainty over the requests".to_owned(),
-    };
-    link_figure(md, figures, "fig5_screws_uncertainty", &fig5);
+    if let Some(choice) = fig5_run {
+        fig5::section(md, assembly, choice, figures);
+    }
     for (policy, letter) in ExperimentPolicy::ALL.into_iter().zip(['a', 'b', 'c', 'd']) {
         link_figure(
             md,

@@ -109,6 +109,7 @@ mod tests {
                 run(0, &[high, high, high, high, [0.05, 0.11, 0.02], [0.0; 3]]),
                 run(1, &[high, high, high, high, [0.0; 3]]),
             ],
+            held_out: None,
         };
         let mut md = String::new();
         section(&mut md, &assembly);

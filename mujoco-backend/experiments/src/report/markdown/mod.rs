@@ -18,6 +18,7 @@ mod conditions;
 mod contextual;
 mod coverage;
 mod e1_gap;
+mod fig5;
 
 use assembly::{assembly_section, sensitivity_section};
 use calibration::{calibration_section, executions_section, headline_section};
@@ -73,7 +74,7 @@ pub fn render(
         md.push('\n');
     }
     if let Some(assembly) = &data.assembly {
-        assembly_section(&mut md, assembly, derived.fig5_run, figures);
+        assembly_section(&mut md, assembly, derived.fig5_run.as_ref(), figures);
         e1_gap::section(&mut md, assembly);
         link_figure(
             &mut md,
@@ -207,6 +208,7 @@ mod tests {
                 u_trig: 0.09,
                 max_requests: 12,
                 runs,
+                held_out: None,
             }),
             contextual: None,
             coverage: None,
