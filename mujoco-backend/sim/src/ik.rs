@@ -14,6 +14,9 @@ use crate::sim::{ArmLayout, JointVector, N_JOINTS};
 
 type Jacobian = SMatrix<f64, 6, N_JOINTS>;
 
+/// A joint this close (rad) to a limit counts as at it: the solver clamps to the limit.
+pub const AT_LIMIT: f64 = 1e-3;
+
 /// Settings of the damped-least-squares solver.
 #[derive(Debug, Clone, Copy)]
 pub struct HandIkSettings {
@@ -80,6 +83,10 @@ impl HandKinematics {
         self
     }
 
+    pub fn settings(&self) -> &HandIkSettings {
+        &self.settings
+    }
+
     /// Hand pose for joint positions `q` (MuJoCo's forward kinematics).
     pub fn forward(&mut self, q: &JointVector) -> Pose {
         self.set_joints(q);
@@ -113,6 +120,17 @@ impl HandKinematics {
                 jacr[(r - 3) * nv + dof]
             }
         })
+    }
+
+    /// The joints (1-based) of `q` within [`AT_LIMIT`] of a limit.
+    pub fn joints_at_limit(&self, q: &JointVector) -> Vec<usize> {
+        (0..N_JOINTS)
+            .filter(|&i| {
+                let [lo, hi] = self.layout.joint_range[i];
+                q[i] - lo < AT_LIMIT || hi - q[i] < AT_LIMIT
+            })
+            .map(|i| i + 1)
+            .collect()
     }
 
     /// Joint positions that put the hand at `target`, starting from `seed`

@@ -9,7 +9,9 @@
 //!   B-spline (C² and within a few mm of the polyline), timed by the minimum-jerk profile
 //!   s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ over its arc length (Flash and Hogan 1985), the bell-shaped
 //!   speed of human reaching.
-//! - Orientation: slerp from the start to the goal orientation, finished at the approach point.
+//! - Orientation: slerp from the start to the goal orientation, finished at the approach
+//!   point; when the arm cannot follow any variation of that, the teacher turns the hand
+//!   late, from half way along the route to the goal itself ([`LATE_TURN_START`]).
 //! - Variability: a seeded random sideways bow (zero at both ends) and duration.
 //! - Style: [`TeacherSettings::second_style`] lifts the hand over the route and keeps
 //!   more clearance, for evaluating on paths of another shape.
@@ -27,20 +29,39 @@ use crate::pose::Pose;
 use crate::scene::{Aabb, Goal};
 use crate::sim::JointVector;
 
-/// How often the teacher tries a demonstration the arm cannot follow before giving up.
+/// How often the teacher tries a demonstration the arm cannot follow before giving up
+/// (per orientation schedule).
 pub const DEMONSTRATION_ATTEMPTS: usize = 5;
+
+/// Where along the route to the approach point (as a fraction of its arc length) a
+/// teacher who could not demonstrate with the hand turning all the way begins to turn
+/// it; the late turn then lasts until the goal, through the final approach. Near the
+/// start of a task scaled down about the hand's start, the goal's orientation can need
+/// the elbow beyond its limit while the hand is still close to the base (docs/design.md
+/// §4): a person would turn the wrist once the arm is further out, and keep turning it
+/// on the way in. A late turn that must be done by the approach point is too quick for
+/// the servos (10 cm off the path at half the table scene's size) or still beyond the
+/// elbow. The hand's positions are the same either way; the learner records only those.
+pub const LATE_TURN_START: f64 = 0.5;
 
 #[derive(Debug, Error)]
 pub enum TeacherError {
     #[error("no collision-free path to goal `{goal}` around the scene's obstacles")]
     NoPath { goal: String },
     #[error(
-        "the arm cannot follow the demonstration to `{goal}`: IK error {error_m:.4} m at t = {time:.2} s"
+        "the arm cannot follow the demonstration to `{goal}`: IK error {error_m:.4} m and {orientation_error_rad:.3} rad at t = {time:.2} s{}; {}",
+        limits_text(joints_at_limit),
+        goal_text(*goal_error_m)
     )]
     Unreachable {
         goal: String,
         time: f64,
         error_m: f64,
+        orientation_error_rad: f64,
+        /// Joints (1-based) at a limit in the IK's closest solution.
+        joints_at_limit: Vec<usize>,
+        /// The IK's position error (m) at the goal pose itself, from that solution.
+        goal_error_m: f64,
     },
 }
 
@@ -109,6 +130,32 @@ impl TeacherSettings {
     }
 }
 
+/// The IK's position tolerance (m) at a demonstration's end, the goal.
+pub const GOAL_TOLERANCE: f64 = 1e-3;
+
+fn goal_text(goal_error_m: f64) -> String {
+    if goal_error_m > GOAL_TOLERANCE {
+        format!("the goal pose itself is out of the arm's reach (IK error {goal_error_m:.4} m)")
+    } else {
+        "the goal pose itself is reachable".to_owned()
+    }
+}
+
+fn limits_text(joints: &[usize]) -> String {
+    match joints {
+        [] => String::new(),
+        [joint] => format!(", joint {joint} at its limit"),
+        _ => format!(
+            ", joints {} at their limits",
+            joints
+                .iter()
+                .map(usize::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
 /// A demonstration as joint motion for the servos, and the hand path it is meant to produce.
 #[derive(Debug, Clone)]
 pub struct JointDemonstration {
@@ -125,11 +172,15 @@ pub struct Teacher {
     settings: TeacherSettings,
 }
 
-/// Random variations of one demonstration.
+/// Random variations of one demonstration, and when the hand turns.
 #[derive(Debug, Clone, Copy, Default)]
 struct Variation {
     bow: Vector3<f64>,
     duration_scale: f64,
+    /// 0: the turn lasts from the start to the approach point; otherwise it begins at
+    /// this fraction of the route to the approach point and lasts until the goal
+    /// ([`LATE_TURN_START`]).
+    turn_start: f64,
 }
 
 impl Teacher {
@@ -166,7 +217,10 @@ impl Teacher {
     ///
     /// Like a person guiding the arm, the teacher tries again with a fresh variation when
     /// the arm cannot follow an attempt (a random bow can push the hand against a joint
-    /// limit near the workspace's edge), up to [`DEMONSTRATION_ATTEMPTS`] times.
+    /// limit near the workspace's edge), up to [`DEMONSTRATION_ATTEMPTS`] times; if none
+    /// could be followed and the hand has to turn, as many times more turning it late
+    /// ([`LATE_TURN_START`]). A goal the first schedule reaches is demonstrated exactly
+    /// as without the second.
     pub fn demonstrate(
         &self,
         start: &Pose,
@@ -177,23 +231,33 @@ impl Teacher {
         rng: &mut impl Rng,
     ) -> Result<JointDemonstration, TeacherError> {
         let direction = (goal.pose.position - start.position).normalize();
-        let mut attempt = 1;
-        loop {
-            let random = Vector3::new(gaussian(rng), gaussian(rng), gaussian(rng));
-            // Sideways only: a bow along the direction of motion would just retime the path.
-            let bow = (random - direction * random.dot(&direction)) * self.settings.bow_std;
-            let duration_scale = (1.0 + self.settings.duration_jitter * gaussian(rng)).max(0.5);
-            let variation = Variation {
-                bow,
-                duration_scale,
-            };
-            match self.joint_motion(start, q_start, goal, period, kinematics, variation) {
-                Err(TeacherError::Unreachable { .. }) if attempt < DEMONSTRATION_ATTEMPTS => {
-                    attempt += 1;
+        // Without a turn (none the IK would resolve) the late schedule is the same path.
+        let turns = start.orientation.angle_to(&goal.pose.orientation)
+            > kinematics.settings().orientation_tolerance;
+        let schedules: &[f64] = if turns {
+            &[0.0, LATE_TURN_START]
+        } else {
+            &[0.0]
+        };
+        let mut last = None;
+        for &turn_start in schedules {
+            for _ in 0..DEMONSTRATION_ATTEMPTS {
+                let random = Vector3::new(gaussian(rng), gaussian(rng), gaussian(rng));
+                // Sideways only: a bow along the direction of motion would just retime the path.
+                let bow = (random - direction * random.dot(&direction)) * self.settings.bow_std;
+                let duration_scale = (1.0 + self.settings.duration_jitter * gaussian(rng)).max(0.5);
+                let variation = Variation {
+                    bow,
+                    duration_scale,
+                    turn_start,
+                };
+                match self.joint_motion(start, q_start, goal, period, kinematics, variation) {
+                    Err(error @ TeacherError::Unreachable { .. }) => last = Some(error),
+                    result => return result,
                 }
-                result => return result,
             }
         }
+        Err(last.expect("at least one attempt was made"))
     }
 
     /// The intended (noise-free) path as joint references, e.g. for the robot's return to
@@ -233,12 +297,15 @@ impl Teacher {
             // demonstration (the FMU records what the arm measures, a person's hand wavers
             // as much); its end must be at the goal. 5 mm refused goals at the edge of
             // reach that rehearsals had just reached, from a slightly different seed posture.
-            let tolerance = if k == last { 1e-3 } else { 1e-2 };
+            let tolerance = if k == last { GOAL_TOLERANCE } else { 1e-2 };
             if solution.position_error > tolerance {
                 return Err(TeacherError::Unreachable {
                     goal: goal.name.clone(),
                     time: *time,
                     error_m: solution.position_error,
+                    orientation_error_rad: solution.orientation_error,
+                    joints_at_limit: kinematics.joints_at_limit(&solution.q),
+                    goal_error_m: kinematics.solve(&goal.pose, &solution.q).position_error,
                 });
             }
             seed = solution.q;
@@ -278,7 +345,12 @@ impl Teacher {
             let lift = self.settings.lift
                 * (std::f64::consts::PI * (s / approach_fraction).min(1.0)).sin();
             let position = curve.at_fraction(s) + bow + Vector3::z() * lift;
-            let turn = smootherstep((s / approach_fraction).min(1.0));
+            let turn = if variation.turn_start > 0.0 {
+                let begin = variation.turn_start * approach_fraction;
+                smootherstep(((s - begin) / (1.0 - begin)).clamp(0.0, 1.0))
+            } else {
+                smootherstep((s / approach_fraction).min(1.0))
+            };
             let orientation = slerp(&start.orientation, &goal.pose.orientation, turn);
             path.push(tau * duration, Pose::new(position, orientation));
         }
@@ -623,6 +695,62 @@ mod tests {
     }
 
     #[test]
+    fn a_late_turn_keeps_the_positions_and_turns_from_half_way_to_the_goal() {
+        // A goal pointing sideways: the hand turns 90° on the way.
+        let mut goal = goal_at(0.5, 0.3, 0.2);
+        goal.pose.orientation =
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2);
+        let teacher = Teacher::new(Vec::new(), TeacherSettings::default());
+        let usual = Variation {
+            duration_scale: 1.0,
+            ..Variation::default()
+        };
+        let late = Variation {
+            turn_start: LATE_TURN_START,
+            ..usual
+        };
+        let a = teacher.path(&start(), &goal, 0.01, usual).unwrap();
+        let b = teacher.path(&start(), &goal, 0.01, late).unwrap();
+        assert_eq!(a.len(), b.len());
+        for (p, q) in a.positions().zip(b.positions()) {
+            assert_eq!(p, q);
+        }
+        let turned = |pose: &Pose| pose.orientation.angle_to(&start().orientation);
+        let full = goal.pose.orientation.angle_to(&start().orientation);
+        // Never ahead of the usual turn; not begun a quarter of the way in; not done
+        // where the usual one is (the approach point); both done at the goal.
+        for (p, q) in a.poses.iter().zip(&b.poses) {
+            assert!(turned(q) <= turned(p) + 1e-9);
+        }
+        let quarter = a.len() / 4;
+        assert!(
+            turned(&a.poses[quarter]) > 0.05,
+            "{}",
+            turned(&a.poses[quarter])
+        );
+        assert!(
+            turned(&b.poses[quarter]) < 1e-9,
+            "{}",
+            turned(&b.poses[quarter])
+        );
+        let done = a
+            .poses
+            .iter()
+            .position(|p| turned(p) > full - 1e-9)
+            .expect("the usual turn finishes");
+        assert!(done < a.len() - 1);
+        assert!(
+            turned(&b.poses[done]) < full - 0.1,
+            "{}",
+            turned(&b.poses[done])
+        );
+        for path in [&a, &b] {
+            let end = path.poses.last().unwrap();
+            assert!(end.orientation.angle_to(&goal.pose.orientation) < 1e-9);
+        }
+    }
+
+    #[test]
     fn the_second_style_lifts_the_route_and_ends_on_the_goal() {
         let goal = goal_at(0.5, 0.3, 0.2);
         let first = Teacher::new(Vec::new(), TeacherSettings::default())
@@ -653,6 +781,7 @@ mod tests {
         let variation = Variation {
             bow: Vector3::new(0.0, 0.0, gaussian(&mut rng) * 0.015),
             duration_scale: 1.0,
+            turn_start: 0.0,
         };
         let c = teacher.path(&start(), &goal, 0.01, variation).unwrap();
         let gap = a

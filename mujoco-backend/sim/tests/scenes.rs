@@ -7,7 +7,7 @@ use gpdmp_sim::pose::Pose;
 use gpdmp_sim::rehearsal::{Rehearsal, rehearse};
 use gpdmp_sim::scene::{self, Goal};
 use gpdmp_sim::sim::ArmSim;
-use gpdmp_sim::teacher::{Teacher, TeacherError, TeacherSettings};
+use gpdmp_sim::teacher::{GOAL_TOLERANCE, Teacher, TeacherError, TeacherSettings};
 use nalgebra::Vector3;
 use rand::SeedableRng;
 
@@ -130,4 +130,77 @@ fn a_straight_reach_under_the_table_is_reported_as_contacts_with_the_table() {
     assert!(table.arm_body.starts_with("link_") || table.arm_body == "tool");
     assert!(table.first_time > 0.0 && table.last_time >= table.first_time);
     assert!(table.steps >= 1);
+}
+
+/// The table scene scaled about the hand's start by `s`, with the teacher scaled alike
+/// (as the report's other task sizes are).
+fn scaled_table(s: f64) -> (ArmSim, HandKinematics, Teacher) {
+    let sim = ArmSim::load_scaled(&scene::scene_path("table"), s).expect("scene loads");
+    let start = sim.layout().start_posture(sim.model());
+    let kinematics = HandKinematics::new(sim.model_handle(), sim.layout().clone(), start);
+    let home_z = sim.hand_pose().position.z;
+    let teacher = Teacher::new(
+        scene::obstacles(&sim),
+        TeacherSettings::default().scaled(s, home_z),
+    );
+    (sim, kinematics, teacher)
+}
+
+/// At half the size the pole blocks sit close to the start, where the goal's
+/// orientation turned early on the way needs the elbow beyond its limit: the teacher
+/// turns the hand late instead, and every goal is demonstrated to the goal, the servos
+/// following the turn (a turn crammed before the approach point left them 10 cm off
+/// the path; at full size the largest deviation is under 5 cm).
+#[test]
+fn the_table_at_half_size_is_demonstrated_through_the_servos() {
+    let (mut sim, mut kinematics, teacher) = scaled_table(0.5);
+    for seed in [1, 2, 3] {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        for goal in scene::goals(&sim) {
+            let r = rehearse_at_100_hz(&mut sim, &teacher, &mut kinematics, &goal, &mut rng)
+                .unwrap_or_else(|e| panic!("seed {seed}, {}: {e}", goal.name));
+            assert!(
+                r.metrics.final_position_error < 1e-3,
+                "seed {seed}, {}: {} m",
+                goal.name,
+                r.metrics.final_position_error
+            );
+            assert!(
+                r.metrics.path_deviation.max < 0.04,
+                "seed {seed}, {}: {} m off the intended path",
+                goal.name,
+                r.metrics.path_deviation.max
+            );
+        }
+    }
+}
+
+/// At a third of the size the upper pole blocks' goal poses themselves are out of the
+/// arm's reach (the elbow at its limit), whatever the teacher does: the error says so.
+#[test]
+fn at_a_third_of_the_size_the_upper_pole_blocks_are_beyond_the_elbow() {
+    let (mut sim, mut kinematics, teacher) = scaled_table(0.3);
+    let goals = scene::goals(&sim);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    for name in ["test_pole", "train_pole_2"] {
+        let goal = scene::goal(&goals, name).expect("a pole goal").clone();
+        let error = rehearse_at_100_hz(&mut sim, &teacher, &mut kinematics, &goal, &mut rng)
+            .map(|r| r.metrics.final_position_error)
+            .expect_err(name);
+        let text = error.to_string();
+        let TeacherError::Unreachable {
+            joints_at_limit,
+            goal_error_m,
+            ..
+        } = error
+        else {
+            panic!("{name}: {text}");
+        };
+        assert!(joints_at_limit.contains(&4), "{text}");
+        assert!(goal_error_m > GOAL_TOLERANCE, "{text}");
+        assert!(
+            text.contains("the goal pose itself is out of the arm's reach"),
+            "{text}"
+        );
+    }
 }
