@@ -269,7 +269,7 @@ pub(super) fn sensitivity_section(md: &mut String, data: &ReportData) {
     );
     let _ = writeln!(
         md,
-        "Assembly experiment, requests until all objects are confident.\n\n| model | u_trig (m) | policy | runs | requests, mean (min-max) | runs all confident |\n|---|---|---|---|---|---|"
+        "Assembly experiment, requests until all objects are confident.\n\n| model | u_trig (m) | policy | runs | requests, mean (min-max) | 95% interval of the mean | runs all confident |\n|---|---|---|---|---|---|---|"
     );
     for row in &data.sensitivity {
         let requests: Vec<f64> = row.requests.iter().map(|&r| r as f64).collect();
@@ -285,11 +285,12 @@ pub(super) fn sensitivity_section(md: &mut String, data: &ReportData) {
         };
         let _ = writeln!(
             md,
-            "| {} | {:.3} | {} | {} | {summary} | {}/{} |",
+            "| {} | {:.3} | {} | {} | {summary} | {} | {}/{} |",
             row.model,
             row.u_trig,
             row.policy.label(),
             row.requests.len(),
+            mean_interval(&requests, 1),
             row.runs_all_confident,
             row.requests.len()
         );

@@ -255,6 +255,23 @@ mod tests {
     }
 
     #[test]
+    fn the_sensitivity_table_gives_each_mean_its_interval() {
+        let mut data = report(Vec::new());
+        data.sensitivity = vec![crate::report::data::SensitivityRow {
+            model: "fitted".into(),
+            u_trig: 0.09,
+            policy: ExperimentPolicy::MostUncertain,
+            requests: vec![5, 6, 6, 7],
+            runs_all_confident: 4,
+        }];
+        let md = render(&data, &no_derived(), &[], &[]);
+        assert!(
+            md.contains("| fitted | 0.090 | most uncertain | 4 | 6.0 (5-7) | [4.7, 7.3] | 4/4 |"),
+            "{md}"
+        );
+    }
+
+    #[test]
     fn requests_to_confident_objects_are_reported() {
         let mut bad = run(ExperimentPolicy::MostUncertain, 0, 3);
         let next = bad.steps[2].requested;
