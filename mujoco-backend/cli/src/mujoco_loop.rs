@@ -56,6 +56,10 @@ pub struct MujocoLoop {
     library: PathBuf,
     candidates: Vec<Target>,
     start_orientation: nalgebra::UnitQuaternion<f64>,
+    /// The noise-free recording of every target asked for so far, trimmed: it depends on
+    /// the scene, the teacher and the FMU's trimming, not on the run, and costs a
+    /// simulated demonstration.
+    recordings: Vec<(Target, Vec<Point3>)>,
 }
 
 impl MujocoLoop {
@@ -129,6 +133,7 @@ impl MujocoLoop {
             library,
             candidates: Vec::new(),
             start_orientation,
+            recordings: Vec::new(),
         })
     }
 
@@ -321,5 +326,18 @@ impl ClosedLoop for MujocoLoop {
         let goal = self.goal(target);
         let path = positions(&self.session.intended_path(&goal)?);
         Ok(calibration::moving_part(&path, self.trim_speed()?))
+    }
+
+    /// [`Session::noise_free_recording`] trimmed with the FMU's own `demo.trim_speed`,
+    /// computed once per target and loop.
+    fn noise_free_recording(&mut self, target: &Target) -> Result<Vec<Point3>, MujocoLoopError> {
+        if let Some((_, recording)) = self.recordings.iter().find(|(t, _)| t == target) {
+            return Ok(recording.clone());
+        }
+        let goal = self.goal(target);
+        let path = positions(&self.session.noise_free_recording(&goal)?);
+        let recording = calibration::moving_part(&path, self.trim_speed()?);
+        self.recordings.push((target.clone(), recording.clone()));
+        Ok(recording)
     }
 }

@@ -11,7 +11,7 @@ use crate::report::calibration::{self, CalibrationError};
 use crate::report::data::{
     AssemblyResult, AssemblyRun, BoxObstacle, CalibrationPair, ContextualResult, CoverageGoal,
     CoverageResult, Execution, ExperimentPolicy, Point3, Prediction, RequestStep, SensitivityRow,
-    Target,
+    Target, TruthErrors,
 };
 
 /// The learner's ranking of its candidate contexts (docs/design.md §3 outputs).
@@ -55,6 +55,11 @@ pub trait ClosedLoop {
     /// the learner's time base: trimmed of idle head and tail as the learner trims a
     /// recording, sampled at the control period.
     fn intended(&mut self, target: &Target) -> Result<Vec<Point3>, Self::Error>;
+    /// What the learner would record of the teacher's noise-free demonstration of
+    /// `target` from the start posture (the robot's tracking of the intended path
+    /// included), trimmed as the learner trims a recording, sampled at the control
+    /// period: the quantity its predictions estimate.
+    fn noise_free_recording(&mut self, target: &Target) -> Result<Vec<Point3>, Self::Error>;
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -190,9 +195,52 @@ pub struct PairSource<'a> {
     pub run: usize,
 }
 
-/// True error of each prediction whose target was not demonstrated yet, beside its u:
-/// raw and time-aligned (see [`calibration`]), and how many of its (step, axis) errors
-/// fall within the predictive 1σ and 2σ intervals.
+/// The two ground truths of a target (see [`CalibrationPair`]).
+#[derive(Debug, Clone)]
+pub struct Truths {
+    pub recorded: Vec<Point3>,
+    pub intended: Vec<Point3>,
+}
+
+fn truths_of<L: ClosedLoop>(
+    closed_loop: &mut L,
+    target: &Target,
+) -> Result<Truths, ExperimentError> {
+    Ok(Truths {
+        recorded: closed_loop
+            .noise_free_recording(target)
+            .map_err(step_error(format!(
+                "the noise-free recording of {}",
+                target.name
+            )))?,
+        intended: closed_loop
+            .intended(target)
+            .map_err(step_error(format!("the intended path to {}", target.name)))?,
+    })
+}
+
+/// A prediction's errors against one truth: raw, time-aligned and interval hits.
+fn against(prediction: &Prediction, truth: &[Point3]) -> Result<TruthErrors, ExperimentError> {
+    let n = prediction.mean.len();
+    let resampled = calibration::resample(truth, n)?;
+    let [within_1sigma, within_2sigma] = calibration::interval_hits(
+        &prediction.mean,
+        &prediction.std,
+        &resampled,
+        prediction.interval_half_widths,
+    )?;
+    Ok(TruthErrors {
+        error: calibration::trajectory_error(&prediction.mean, &resampled)?,
+        aligned_error: calibration::aligned_error(&prediction.mean, truth, n)?,
+        within_1sigma,
+        within_2sigma,
+    })
+}
+
+/// True error of each prediction whose target was not demonstrated yet, beside its u,
+/// against both truths: raw and time-aligned (see [`calibration`]), and how many of its
+/// (step, axis) errors fall within the predictive 1σ and 2σ intervals; and the gap
+/// between the two truths. `truths` caches them per target index across calls.
 #[allow(clippy::too_many_arguments)]
 fn calibration_pairs<L: ClosedLoop>(
     closed_loop: &mut L,
@@ -202,28 +250,24 @@ fn calibration_pairs<L: ClosedLoop>(
     demonstrated: &[bool],
     n_demos: usize,
     u_trig: f64,
-    intended_cache: &mut Vec<Option<Vec<Point3>>>,
+    truths: &mut Vec<Option<Truths>>,
 ) -> Result<Vec<CalibrationPair>, ExperimentError> {
     let mut pairs = Vec::new();
-    intended_cache.resize(targets.len(), None);
+    truths.resize(targets.len(), None);
     for (index, (target, prediction)) in targets.iter().zip(predictions).enumerate() {
         if demonstrated[index] {
             continue;
         }
-        if intended_cache[index].is_none() {
-            let path = closed_loop
-                .intended(target)
-                .map_err(step_error(format!("the intended path to {}", target.name)))?;
-            intended_cache[index] = Some(path);
-        }
-        let intended = intended_cache[index].as_deref().unwrap_or_default();
+        let truth = match &mut truths[index] {
+            Some(truth) => truth,
+            empty => empty.insert(truths_of(closed_loop, target)?),
+        };
         let n = prediction.mean.len();
-        let truth = calibration::resample(intended, n)?;
-        let [within_1sigma, within_2sigma] = calibration::interval_hits(
-            &prediction.mean,
-            &prediction.std,
-            &truth,
-            prediction.interval_half_widths,
+        let recorded = against(prediction, &truth.recorded)?;
+        let intended = against(prediction, &truth.intended)?;
+        let (gap_mean, gap_max) = calibration::step_distances(
+            &calibration::resample(&truth.recorded, n)?,
+            &calibration::resample(&truth.intended, n)?,
         )?;
         pairs.push(CalibrationPair {
             experiment: source.experiment.to_owned(),
@@ -233,12 +277,18 @@ fn calibration_pairs<L: ClosedLoop>(
             target: target.name.clone(),
             demonstrations: n_demos,
             uncertainty: prediction.uncertainty,
-            true_error: calibration::trajectory_error(&prediction.mean, &truth)?,
-            aligned_error: calibration::aligned_error(&prediction.mean, intended, n)?,
             confident: prediction.uncertainty < u_trig,
-            within_1sigma,
-            within_2sigma,
+            recorded_error: recorded.error,
+            recorded_aligned_error: recorded.aligned_error,
+            recorded_within_1sigma: recorded.within_1sigma,
+            recorded_within_2sigma: recorded.within_2sigma,
+            intended_error: intended.error,
+            intended_aligned_error: intended.aligned_error,
+            intended_within_1sigma: intended.within_1sigma,
+            intended_within_2sigma: intended.within_2sigma,
             components: 3 * n,
+            recording_gap_mean: gap_mean,
+            recording_gap_max: gap_max,
         });
     }
     Ok(pairs)
@@ -286,7 +336,7 @@ pub fn assembly_run<L: ClosedLoop>(
     let mut demonstrations = Vec::new();
     let mut demonstrated = vec![false; targets.len()];
     let mut pairs = Vec::new();
-    let mut intended_cache = Vec::new();
+    let mut truths = Vec::new();
     let mut draw = ChaCha8Rng::seed_from_u64(source.seed);
     let all_confident = loop {
         demonstrations.push(teach(closed_loop, &targets[request])?);
@@ -309,7 +359,7 @@ pub fn assembly_run<L: ClosedLoop>(
             &demonstrated,
             demonstrations.len(),
             settings.u_trig,
-            &mut intended_cache,
+            &mut truths,
         )?);
         let finished = ranking.all_confident || steps.len() + 1 >= settings.max_requests;
         // Fig. 4 shows the predictions after one, two and the final number of demonstrations.

@@ -7,8 +7,9 @@ use gpdmp_experiments::protocol::{
     AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
     run_contextual, run_coverage, run_sensitivity,
 };
-use gpdmp_experiments::report::data::{ExperimentPolicy, Target};
-use report_support::{SyntheticLoop, U_TRIG, assembly_targets};
+use gpdmp_experiments::report::calibration;
+use gpdmp_experiments::report::data::{ExperimentPolicy, Target, Truth};
+use report_support::{SyntheticLoop, U_TRIG, assembly_targets, intended, recorded};
 
 fn settings(runs: usize) -> AssemblySettings {
     AssemblySettings {
@@ -90,11 +91,9 @@ fn assembly_runs_follow_the_learners_requests_until_all_confident() {
         })
         .sum();
     assert_eq!(pairs.len(), expected);
-    assert!(
-        pairs
-            .iter()
-            .all(|p| p.true_error.is_finite() && p.uncertainty > 0.0)
-    );
+    assert!(pairs.iter().all(|p| p.recorded_error.is_finite()
+        && p.intended_error.is_finite()
+        && p.uncertainty > 0.0));
 }
 
 #[test]
@@ -170,6 +169,79 @@ fn contextual_flags_the_far_block_and_executes_the_confident_ones() {
     assert_eq!(result.executions.len(), 1);
     assert_eq!(result.executions[0].target, "near");
     assert_eq!(pairs.len(), 2);
+}
+
+#[test]
+fn calibration_pairs_compare_each_prediction_with_both_truths() {
+    let mut closed_loop = SyntheticLoop::new(ExperimentPolicy::MostUncertain, U_TRIG, 3);
+    let training = [
+        target("t1", [0.55, -0.2, 0.12]),
+        target("t2", [0.7, 0.0, 0.12]),
+        target("t3", [0.55, 0.2, 0.12]),
+    ];
+    let tests = [
+        target("near", [0.6, 0.0, 0.12]),
+        target("between", [0.6, 0.1, 0.15]),
+    ];
+    let source = PairSource {
+        experiment: "E2",
+        model: "m",
+        seed: 0,
+        run: 0,
+    };
+    let (result, pairs) = run_contextual(
+        &mut closed_loop,
+        &training,
+        &tests,
+        None,
+        Vec::new(),
+        U_TRIG,
+        source,
+    )
+    .unwrap();
+    assert_eq!(pairs.len(), tests.len());
+    for ((pair, test), prediction) in pairs.iter().zip(&tests).zip(&result.predictions) {
+        assert_eq!(pair.target, test.name);
+        let expected = |truth: &[[f64; 3]]| {
+            let hits = calibration::interval_hits(
+                &prediction.mean,
+                &prediction.std,
+                truth,
+                prediction.interval_half_widths,
+            )
+            .unwrap();
+            (
+                calibration::trajectory_error(&prediction.mean, truth).unwrap(),
+                hits,
+            )
+        };
+        for (truth, path) in [
+            (Truth::Recorded, recorded(test.position)),
+            (Truth::Intended, intended(test.position)),
+        ] {
+            let errors = pair.against(truth);
+            let (error, hits) = expected(&path);
+            assert!((errors.error - error).abs() < 1e-12, "{truth:?}");
+            assert_eq!(
+                [errors.within_1sigma, errors.within_2sigma],
+                hits,
+                "{truth:?}"
+            );
+        }
+        // The synthetic robot's lag separates the truths, so each field above is told
+        // apart from the other truth's.
+        let (gap_mean, gap_max) =
+            calibration::step_distances(&recorded(test.position), &intended(test.position))
+                .unwrap();
+        assert!(gap_mean > 1e-3, "{gap_mean}");
+        assert!((pair.recording_gap_mean - gap_mean).abs() < 1e-12);
+        assert!((pair.recording_gap_max - gap_max).abs() < 1e-12);
+        assert_ne!(
+            pair.against(Truth::Recorded),
+            pair.against(Truth::Intended),
+            "{pair:?}"
+        );
+    }
 }
 
 #[test]

@@ -24,6 +24,7 @@ use crate::learner::{GpDmpInstance, LearnerOutputs};
 use crate::metrics::MovementMetrics;
 use crate::path::HandPath;
 use crate::pose::Pose;
+use crate::rehearsal::rehearse_intended;
 use crate::scene::{self, Goal};
 use crate::sim::{ArmContact, ArmSim, JointVector, SimError};
 use crate::teacher::{JointDemonstration, Teacher, TeacherError, TeacherSettings, minimum_jerk};
@@ -205,6 +206,35 @@ impl Session {
         Ok(self
             .teacher
             .intended_path(&start, goal, self.config.control_period)?)
+    }
+
+    /// What the learner records of the teacher's noise-free demonstration of `goal`: its
+    /// intended motion played through the servos from the start posture and held for the
+    /// settle time, as [`Session::teach`] plays a demonstration. Recordings, not the
+    /// intended path, are what the learner is trained on and predicts: how the arm follows
+    /// the teacher is in every one of them. Played on a copy of the arm with kinematics of
+    /// its own, so the session (arm, learner, the teacher's random stream) is untouched.
+    pub fn noise_free_recording(&self, goal: &Goal) -> Result<HandPath, SessionError> {
+        let mut sim = self.sim.clone();
+        let mut kinematics = HandKinematics::new(
+            sim.model_handle(),
+            sim.layout().clone(),
+            self.start_posture(),
+        );
+        let mut recording = rehearse_intended(
+            &mut sim,
+            &self.teacher,
+            &mut kinematics,
+            goal,
+            self.config.control_period,
+            self.config.settle_time,
+        )?
+        .measured;
+        // The learner records the hand at each step while `teach` is high, before that
+        // step's period is simulated: the pose after the last period is not recorded.
+        recording.times.pop();
+        recording.poses.pop();
+        Ok(recording)
     }
 
     fn start_posture(&self) -> JointVector {

@@ -30,6 +30,12 @@ use crate::sim::JointVector;
 /// How often the teacher tries a demonstration the arm cannot follow before giving up.
 pub const DEMONSTRATION_ATTEMPTS: usize = 5;
 
+/// How far (m) the hand may be off the teacher's plan on the way: a centimetre is still a
+/// fine demonstration (the FMU records what the arm measures, a person's hand wavers as
+/// much); its end must be at the goal. 5 mm refused goals at the edge of reach that
+/// rehearsals had just reached, from a slightly different seed posture.
+const WAVER: f64 = 1e-2;
+
 #[derive(Debug, Error)]
 pub enum TeacherError {
     #[error("no collision-free path to goal `{goal}` around the scene's obstacles")]
@@ -187,7 +193,7 @@ impl Teacher {
                 bow,
                 duration_scale,
             };
-            match self.joint_motion(start, q_start, goal, period, kinematics, variation) {
+            match self.joint_motion(start, q_start, goal, period, kinematics, variation, WAVER) {
                 Err(TeacherError::Unreachable { .. }) if attempt < DEMONSTRATION_ATTEMPTS => {
                     attempt += 1;
                 }
@@ -210,10 +216,39 @@ impl Teacher {
             duration_scale: 1.0,
             ..Variation::default()
         };
-        self.joint_motion(start, q_start, goal, period, kinematics, variation)
+        self.joint_motion(start, q_start, goal, period, kinematics, variation, WAVER)
     }
 
-    /// The path for `variation`, solved into joint references seeded at `q_start`.
+    /// [`Teacher::intended_motion`] as the arm can follow it: where the arm cannot reach
+    /// the intended pose on the way within a demonstration's tolerance, the closest
+    /// posture the IK finds stands in (a person guiding the arm along the path gets it
+    /// as close as it goes); the end must still be at the goal.
+    pub fn intended_motion_as_followed(
+        &self,
+        start: &Pose,
+        q_start: &JointVector,
+        goal: &Goal,
+        period: f64,
+        kinematics: &mut HandKinematics,
+    ) -> Result<JointDemonstration, TeacherError> {
+        let variation = Variation {
+            duration_scale: 1.0,
+            ..Variation::default()
+        };
+        self.joint_motion(
+            start,
+            q_start,
+            goal,
+            period,
+            kinematics,
+            variation,
+            f64::INFINITY,
+        )
+    }
+
+    /// The path for `variation`, solved into joint references seeded at `q_start`; a pose
+    /// on the way may be up to `on_the_way` (m) off, the last 1 mm.
+    #[allow(clippy::too_many_arguments)]
     fn joint_motion(
         &self,
         start: &Pose,
@@ -222,6 +257,7 @@ impl Teacher {
         period: f64,
         kinematics: &mut HandKinematics,
         variation: Variation,
+        on_the_way: f64,
     ) -> Result<JointDemonstration, TeacherError> {
         let hand = self.path(start, goal, period, variation)?;
         let mut joints = Vec::with_capacity(hand.len());
@@ -229,11 +265,7 @@ impl Teacher {
         let last = hand.len() - 1;
         for (k, (time, pose)) in hand.times.iter().zip(&hand.poses).enumerate() {
             let solution = kinematics.solve(pose, &seed);
-            // A hand up to a centimetre off the plan on the way is still a fine
-            // demonstration (the FMU records what the arm measures, a person's hand wavers
-            // as much); its end must be at the goal. 5 mm refused goals at the edge of
-            // reach that rehearsals had just reached, from a slightly different seed posture.
-            let tolerance = if k == last { 1e-3 } else { 1e-2 };
+            let tolerance = if k == last { 1e-3 } else { on_the_way };
             if solution.position_error > tolerance {
                 return Err(TeacherError::Unreachable {
                     goal: goal.name.clone(),

@@ -235,3 +235,52 @@ fn unknown_or_mistyped_parameters_are_refused_by_name() {
         .expect("must fail");
     assert!(err.to_string().contains("u_trig"), "{err}");
 }
+
+/// The report's ground truth: what the FMU would record of the teacher's noise-free
+/// demonstration. It lags the intended path by the servos' tracking error, ends at the
+/// goal, is the same every time and leaves the session as it was.
+#[test]
+fn the_noise_free_recording_lags_the_intended_path_and_leaves_the_session_alone() {
+    let mut with = session("table", SessionConfig::default());
+    let mut without = session("table", SessionConfig::default());
+    let goal = scene::goal(with.goals(), "test_table_1").unwrap().clone();
+    let taught = scene::goal(with.goals(), "train_table_1").unwrap().clone();
+
+    let recording = with.noise_free_recording(&goal).unwrap();
+    let again = with.noise_free_recording(&goal).unwrap();
+    assert_eq!(
+        recording.positions().collect::<Vec<_>>(),
+        again.positions().collect::<Vec<_>>()
+    );
+    let intended = with.intended_path(&goal).unwrap();
+    // Sampled at the same instants from the same start: the gap is the servos' lag.
+    let gaps: Vec<f64> = recording
+        .positions()
+        .zip(intended.positions())
+        .map(|(r, i)| (r - i).norm())
+        .collect();
+    let largest = gaps.iter().copied().fold(0.0, f64::max);
+    assert!(largest > 1e-3 && largest < 0.05, "largest gap {largest} m");
+    assert!(gaps[0] < 1e-9, "both start at the start pose");
+    let end = recording.poses.last().unwrap().position;
+    assert!((end - goal.pose.position).norm() < 1e-3, "ended at {end:?}");
+    // Held for the settle time after the teacher's last sample, as teaching holds.
+    let settle = (SessionConfig::default().settle_time / with.config().control_period).round();
+    assert_eq!(recording.len(), intended.len() + settle as usize);
+
+    // The same demonstration and learner afterwards, with or without the recording.
+    let a = with.teach(&taught).unwrap();
+    let b = without.teach(&taught).unwrap();
+    assert_eq!(
+        a.measured.positions().collect::<Vec<_>>(),
+        b.measured.positions().collect::<Vec<_>>()
+    );
+    assert_eq!(with.time(), without.time());
+    with.return_to_start().unwrap();
+    without.return_to_start().unwrap();
+    let (ua, ub) = (
+        with.evaluate(&goal).unwrap(),
+        without.evaluate(&goal).unwrap(),
+    );
+    assert_eq!((ua.uncertainty, ua.n_demos), (ub.uncertainty, ub.n_demos));
+}

@@ -1,5 +1,7 @@
 //! Is the uncertainty honest? Compares the learner's u (Eq. 5) of each generalised
-//! trajectory with its true error against the teacher's noise-free intended path.
+//! trajectory with its true error against a ground truth ([`Truth`]): the recording of
+//! the teacher's noise-free demonstration (what the learner predicts) or the teacher's
+//! noise-free intended path.
 //!
 //! The true error is measured the way Eq. 5 measures uncertainty: per time step the
 //! sum of the absolute errors of the three axes, averaged over the N steps. For a
@@ -14,7 +16,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::data::{CalibrationPair, Point3};
+use super::data::{CalibrationPair, Point3, Truth};
 use crate::stats::quantile;
 
 /// E[error] / u for errors drawn from the predicted Gaussians: √(2/π).
@@ -58,6 +60,17 @@ pub fn trajectory_error(
         .map(|(p, q)| (0..3).map(|axis| (p[axis] - q[axis]).abs()).sum::<f64>())
         .sum();
     Ok(total / predicted.len() as f64)
+}
+
+/// Two paths sampled at the same normalised times: the mean and the largest summed
+/// axis distance |Δx| + |Δy| + |Δz| of a step (m), the mean being [`trajectory_error`].
+pub fn step_distances(a: &[Point3], b: &[Point3]) -> Result<(f64, f64), CalibrationError> {
+    let largest = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| (0..3).map(|axis| (p[axis] - q[axis]).abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    Ok((trajectory_error(a, b)?, largest))
 }
 
 /// Resamples a path to `n` points uniformly in normalised time (linear
@@ -224,13 +237,15 @@ pub struct CalibrationSummary {
     pub bins: Vec<CalibrationBin>,
 }
 
-/// Summarises `pairs` against `u_trig`, with `n_bins` equal-width bins of u over
-/// [0, max u]; empty bins are left out of the table.
+/// Summarises `pairs`' raw errors against `truth` and `u_trig`, with `n_bins`
+/// equal-width bins of u over [0, max u]; empty bins are left out of the table.
 pub fn summarise(
     pairs: &[CalibrationPair],
+    truth: Truth,
     u_trig: f64,
     n_bins: usize,
 ) -> Result<CalibrationSummary, CalibrationError> {
+    let error = |p: &CalibrationPair| p.against(truth).error;
     if pairs.is_empty() {
         return Err(CalibrationError::Empty);
     }
@@ -243,17 +258,17 @@ pub fn summarise(
     for (index, pair) in pairs.iter().enumerate() {
         let good = |v: f64| v.is_finite() && v >= 0.0;
         // u = 0 would make the ratio undefined; the GP's prior variance keeps u > 0.
-        if !(good(pair.uncertainty) && pair.uncertainty > 0.0 && good(pair.true_error)) {
+        if !(good(pair.uncertainty) && pair.uncertainty > 0.0 && good(error(pair))) {
             return Err(CalibrationError::BadPair {
                 index,
                 uncertainty: pair.uncertainty,
-                error: pair.true_error,
+                error: error(pair),
             });
         }
     }
     let confident: Vec<&CalibrationPair> = pairs.iter().filter(|p| p.confident).collect();
-    let confident_beyond_threshold = confident.iter().filter(|p| p.true_error > u_trig).count();
-    let mut ratios: Vec<f64> = pairs.iter().map(|p| p.true_error / p.uncertainty).collect();
+    let confident_beyond_threshold = confident.iter().filter(|p| error(p) > u_trig).count();
+    let mut ratios: Vec<f64> = pairs.iter().map(|p| error(p) / p.uncertainty).collect();
     ratios.sort_by(f64::total_cmp);
 
     let u_max = pairs.iter().map(|p| p.uncertainty).fold(0.0, f64::max);
@@ -272,17 +287,17 @@ pub fn summarise(
                 return None;
             }
             let count = members.len();
-            let mean = |f: fn(&CalibrationPair) -> f64| {
+            let mean = |f: &dyn Fn(&CalibrationPair) -> f64| {
                 members.iter().map(|p| f(p)).sum::<f64>() / count as f64
             };
             Some(CalibrationBin {
                 u_low: low,
                 u_high: high,
                 count,
-                mean_uncertainty: mean(|p| p.uncertainty),
-                mean_error: mean(|p| p.true_error),
-                max_error: members.iter().map(|p| p.true_error).fold(0.0, f64::max),
-                fraction_beyond_threshold: members.iter().filter(|p| p.true_error > u_trig).count()
+                mean_uncertainty: mean(&|p| p.uncertainty),
+                mean_error: mean(&error),
+                max_error: members.iter().map(|p| error(p)).fold(0.0, f64::max),
+                fraction_beyond_threshold: members.iter().filter(|p| error(p) > u_trig).count()
                     as f64
                     / count as f64,
             })
@@ -310,7 +325,8 @@ mod tests {
             experiment: "test".into(),
             model: "paper".into(),
             uncertainty: u,
-            true_error: error,
+            recorded_error: error,
+            intended_error: 2.0 * error,
             confident: u < u_trig,
             ..CalibrationPair::default()
         }
@@ -326,7 +342,7 @@ mod tests {
             pair(0.07, 0.05, u_trig),
             pair(0.20, 0.30, u_trig), // not confident: does not count
         ];
-        let summary = summarise(&pairs, u_trig, 4).unwrap();
+        let summary = summarise(&pairs, Truth::Recorded, u_trig, 4).unwrap();
         assert_eq!(summary.count, 5);
         assert_eq!(summary.confident, 4);
         assert_eq!(summary.confident_beyond_threshold, 2);
@@ -339,7 +355,7 @@ mod tests {
         let pairs: Vec<_> = (1..=5)
             .map(|k| pair(0.1, 0.1 * f64::from(k), 0.09))
             .collect();
-        let summary = summarise(&pairs, 0.09, 1).unwrap();
+        let summary = summarise(&pairs, Truth::Recorded, 0.09, 1).unwrap();
         assert!((summary.ratio_median - 3.0).abs() < 1e-12);
         assert!((summary.ratio_p90 - 4.6).abs() < 1e-12);
         assert_eq!(summary.confident_beyond_fraction, None);
@@ -354,7 +370,7 @@ mod tests {
             pair(0.09, 0.05, u_trig),
             pair(0.10, 0.20, u_trig),
         ];
-        let summary = summarise(&pairs, u_trig, 2).unwrap();
+        let summary = summarise(&pairs, Truth::Recorded, u_trig, 2).unwrap();
         assert_eq!(summary.bins.len(), 2);
         let (low, high) = (&summary.bins[0], &summary.bins[1]);
         assert_eq!((low.count, high.count), (2, 2));
@@ -366,18 +382,24 @@ mod tests {
 
     #[test]
     fn bad_input_is_rejected() {
-        assert_eq!(summarise(&[], 0.09, 3), Err(CalibrationError::Empty));
+        assert_eq!(
+            summarise(&[], Truth::Recorded, 0.09, 3),
+            Err(CalibrationError::Empty)
+        );
         let pairs = [pair(0.05, f64::NAN, 0.09)];
         assert!(matches!(
-            summarise(&pairs, 0.09, 3),
+            summarise(&pairs, Truth::Recorded, 0.09, 3),
             Err(CalibrationError::BadPair { index: 0, .. })
         ));
         let pairs = [pair(0.05, 0.01, 0.09)];
         assert_eq!(
-            summarise(&pairs, 0.0, 3),
+            summarise(&pairs, Truth::Recorded, 0.0, 3),
             Err(CalibrationError::BadThreshold(0.0))
         );
-        assert_eq!(summarise(&pairs, 0.09, 0), Err(CalibrationError::NoBins));
+        assert_eq!(
+            summarise(&pairs, Truth::Recorded, 0.09, 0),
+            Err(CalibrationError::NoBins)
+        );
     }
 
     #[test]

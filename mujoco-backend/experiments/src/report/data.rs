@@ -246,9 +246,11 @@ pub struct CoverageVolumes {
     pub added_m3: f64,
 }
 
-/// A generalised trajectory's uncertainty beside its true error against the
-/// teacher's noise-free intended path (see [`super::calibration::trajectory_error`]),
-/// for a target that was not demonstrated yet.
+/// A generalised trajectory's uncertainty beside its true errors, for a target that was
+/// not demonstrated yet, against two ground truths (see [`Truth`]): errors as
+/// [`super::calibration::trajectory_error`] (raw: equal normalised time, both paths
+/// trimmed of idle head and tail) and [`super::calibration::aligned_error`]
+/// (time-aligned: equal fractions of arc length), and per-step interval hits.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct CalibrationPair {
     pub experiment: String,
@@ -262,17 +264,88 @@ pub struct CalibrationPair {
     /// Demonstrations in the library when the prediction was made.
     pub demonstrations: usize,
     pub uncertainty: f64,
-    /// Raw: at equal normalised time, both paths trimmed of idle head and tail.
-    pub true_error: f64,
-    /// Time-aligned: at equal fractions of arc length.
-    pub aligned_error: f64,
     pub confident: bool,
-    /// (step, axis) errors within the predictive 1σ-probability interval.
-    pub within_1sigma: usize,
-    /// (step, axis) errors within the predictive 2σ-probability interval.
-    pub within_2sigma: usize,
-    /// (step, axis) errors in all: 3·N.
+    /// Against the noise-free demonstration's recording: raw error (m).
+    pub recorded_error: f64,
+    /// Against the noise-free demonstration's recording: time-aligned error (m).
+    pub recorded_aligned_error: f64,
+    /// (step, axis) errors against the recording within the predictive 1σ-probability
+    /// interval.
+    pub recorded_within_1sigma: usize,
+    /// (step, axis) errors against the recording within the predictive 2σ-probability
+    /// interval.
+    pub recorded_within_2sigma: usize,
+    /// Against the teacher's intended path: raw error (m).
+    pub intended_error: f64,
+    /// Against the teacher's intended path: time-aligned error (m).
+    pub intended_aligned_error: f64,
+    /// (step, axis) errors against the intended path within the 1σ-probability interval.
+    pub intended_within_1sigma: usize,
+    /// (step, axis) errors against the intended path within the 2σ-probability interval.
+    pub intended_within_2sigma: usize,
+    /// (step, axis) errors in all, per truth: 3·N.
     pub components: usize,
+    /// The teaching interface's own gap, the noise-free recording against the intended
+    /// path at the prediction's N normalised times: mean summed axis distance per step (m).
+    pub recording_gap_mean: f64,
+    /// The same gap's largest summed axis distance of a step (m).
+    pub recording_gap_max: f64,
+}
+
+/// The ground truth a prediction is compared with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Truth {
+    /// What the learner would record of the teacher's noise-free demonstration: the
+    /// intended motion played through the robot's servos. The learner is trained on
+    /// recordings and predicts them, so this is the matched comparison.
+    Recorded,
+    /// The teacher's noise-free intended path: the recording without the robot's
+    /// tracking lag, which no recording shows the learner.
+    Intended,
+}
+
+impl Truth {
+    /// Both, the headline's first.
+    pub const BOTH: [Truth; 2] = [Truth::Recorded, Truth::Intended];
+
+    /// How the report names it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Truth::Recorded => "noise-free recording",
+            Truth::Intended => "intended path",
+        }
+    }
+}
+
+/// A prediction's errors against one truth.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TruthErrors {
+    /// Raw error (m).
+    pub error: f64,
+    /// Time-aligned error (m).
+    pub aligned_error: f64,
+    pub within_1sigma: usize,
+    pub within_2sigma: usize,
+}
+
+impl CalibrationPair {
+    /// The errors against `truth`.
+    pub fn against(&self, truth: Truth) -> TruthErrors {
+        match truth {
+            Truth::Recorded => TruthErrors {
+                error: self.recorded_error,
+                aligned_error: self.recorded_aligned_error,
+                within_1sigma: self.recorded_within_1sigma,
+                within_2sigma: self.recorded_within_2sigma,
+            },
+            Truth::Intended => TruthErrors {
+                error: self.intended_error,
+                aligned_error: self.intended_aligned_error,
+                within_1sigma: self.intended_within_1sigma,
+                within_2sigma: self.intended_within_2sigma,
+            },
+        }
+    }
 }
 
 /// Request counts of the assembly experiment for one setting.

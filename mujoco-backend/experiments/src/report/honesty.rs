@@ -9,13 +9,16 @@
 //!   that hold a Gaussian's 1σ and 2σ probability (68.3 %, 95.4 %) under the
 //!   predictive distribution actually used (Student-t for the marginalised amplitudes,
 //!   `gpdmp_core::gp::PredictiveShape`);
+//! - against both truths ([`Truth`]): the noise-free demonstration's recording, which
+//!   the learner predicts and the targets are read against, and the intended path,
+//!   with the gap between the two beside them;
 //! - each experiment on its own, and 95 % intervals from a percentile bootstrap over
 //!   seeds (runs of one seed share a teacher and are not independent of each other's
 //!   errors; seeds are).
 
 use serde::{Deserialize, Serialize};
 
-use super::data::CalibrationPair;
+use super::data::{CalibrationPair, Truth};
 use crate::stats::{Interval, bootstrap, quantile};
 
 /// The headline calibration of one experiment and model.
@@ -29,6 +32,32 @@ pub struct Headline {
     pub trajectories: usize,
     /// Distinct seeds, the bootstrap's units.
     pub seeds: usize,
+    /// Against the noise-free demonstration's recording, the quantity the learner
+    /// predicts: the one the targets are read against.
+    pub recorded: TruthHeadline,
+    /// Against the teacher's intended path.
+    pub intended: TruthHeadline,
+    /// The gap between the two truths over these trajectories (the teaching interface's
+    /// own error: how the arm follows the teacher): the mean of their mean summed axis
+    /// distance per step (m).
+    pub recording_gap_mean: f64,
+    /// The same gap's largest summed axis distance of any step (m).
+    pub recording_gap_max: f64,
+}
+
+impl Headline {
+    /// The numbers against `truth`.
+    pub fn against(&self, truth: Truth) -> &TruthHeadline {
+        match truth {
+            Truth::Recorded => &self.recorded,
+            Truth::Intended => &self.intended,
+        }
+    }
+}
+
+/// The headline numbers against one truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TruthHeadline {
     /// Raw true error / u (time base of the learner).
     pub ratio_median: Interval,
     pub ratio_p90: Interval,
@@ -107,26 +136,36 @@ fn headline(
         .iter()
         .map(|s| kept.iter().copied().filter(|p| p.seed == *s).collect())
         .collect();
-    let largest = kept
-        .iter()
-        .max_by(|a, b| a.true_error.total_cmp(&b.true_error))
-        .expect("kept is not empty");
-    let ratios = |p: &&CalibrationPair| p.true_error / p.uncertainty;
-    let aligned = |p: &&CalibrationPair| p.aligned_error / p.uncertainty;
+    let against = |truth: Truth| {
+        let errors = |p: &CalibrationPair| p.against(truth);
+        let largest = kept
+            .iter()
+            .max_by(|a, b| errors(a).error.total_cmp(&errors(b).error))
+            .expect("kept is not empty");
+        let ratios = |p: &&CalibrationPair| errors(p).error / p.uncertainty;
+        let aligned = |p: &&CalibrationPair| errors(p).aligned_error / p.uncertainty;
+        TruthHeadline {
+            ratio_median: bootstrap(&clusters, |s| quantile_of(s, ratios, 0.5)),
+            ratio_p90: bootstrap(&clusters, |s| quantile_of(s, ratios, 0.9)),
+            aligned_ratio_median: bootstrap(&clusters, |s| quantile_of(s, aligned, 0.5)),
+            coverage_1sigma: bootstrap(&clusters, |s| coverage(s, |p| errors(p).within_1sigma)),
+            coverage_2sigma: bootstrap(&clusters, |s| coverage(s, |p| errors(p).within_2sigma)),
+            beyond_threshold: kept.iter().filter(|p| errors(p).error > u_trig).count(),
+            largest_error: errors(largest).error,
+            largest_error_u: largest.uncertainty,
+        }
+    };
     Some(Headline {
         experiment: experiment.to_owned(),
         model: model.to_owned(),
         confident_predictions,
         trajectories: kept.len(),
         seeds: seeds.len(),
-        ratio_median: bootstrap(&clusters, |s| quantile_of(s, ratios, 0.5)),
-        ratio_p90: bootstrap(&clusters, |s| quantile_of(s, ratios, 0.9)),
-        aligned_ratio_median: bootstrap(&clusters, |s| quantile_of(s, aligned, 0.5)),
-        coverage_1sigma: bootstrap(&clusters, |s| coverage(s, |p| p.within_1sigma)),
-        coverage_2sigma: bootstrap(&clusters, |s| coverage(s, |p| p.within_2sigma)),
-        beyond_threshold: kept.iter().filter(|p| p.true_error > u_trig).count(),
-        largest_error: largest.true_error,
-        largest_error_u: largest.uncertainty,
+        recorded: against(Truth::Recorded),
+        intended: against(Truth::Intended),
+        recording_gap_mean: kept.iter().map(|p| p.recording_gap_mean).sum::<f64>()
+            / kept.len() as f64,
+        recording_gap_max: kept.iter().map(|p| p.recording_gap_max).fold(0.0, f64::max),
     })
 }
 
@@ -141,7 +180,7 @@ fn quantile_of(
 }
 
 /// Share of all (step, axis) errors of `pairs` within the interval that `hits` counts.
-fn coverage(pairs: &[&CalibrationPair], hits: fn(&CalibrationPair) -> usize) -> f64 {
+fn coverage(pairs: &[&CalibrationPair], hits: impl Fn(&CalibrationPair) -> usize) -> f64 {
     let hits: usize = pairs.iter().map(|p| hits(p)).sum();
     let total: usize = pairs.iter().map(|p| p.components).sum();
     if total == 0 {
@@ -174,12 +213,18 @@ mod tests {
             target: target.into(),
             demonstrations: demos,
             uncertainty: u,
-            true_error: error,
-            aligned_error: error / 2.0,
+            recorded_error: error,
+            recorded_aligned_error: error / 2.0,
+            recorded_within_1sigma: 68,
+            recorded_within_2sigma: 95,
+            intended_error: error + 0.01,
+            intended_aligned_error: error / 2.0 + 0.01,
+            intended_within_1sigma: 50,
+            intended_within_2sigma: 80,
             confident: u < 0.09,
-            within_1sigma: 68,
-            within_2sigma: 95,
             components: 100,
+            recording_gap_mean: 0.01,
+            recording_gap_max: 0.002 * demos as f64,
             ..CalibrationPair::default()
         }
     }
@@ -202,22 +247,32 @@ mod tests {
             (4, 2, 2)
         );
         // Ratios 0.75 and 1.0: median 0.875.
-        assert!((h.ratio_median.estimate - 0.875).abs() < 1e-12);
-        assert!((h.aligned_ratio_median.estimate - 0.4375).abs() < 1e-12);
-        assert!((h.coverage_1sigma.estimate - 0.68).abs() < 1e-12);
-        assert_eq!(h.beyond_threshold, 0);
-        assert_eq!(h.largest_error, 0.05);
+        let r = &h.recorded;
+        assert!((r.ratio_median.estimate - 0.875).abs() < 1e-12);
+        assert!((r.aligned_ratio_median.estimate - 0.4375).abs() < 1e-12);
+        assert!((r.coverage_1sigma.estimate - 0.68).abs() < 1e-12);
+        assert_eq!(r.beyond_threshold, 0);
+        assert_eq!(r.largest_error, 0.05);
+        // Against the intended path: errors 0.04 and 0.06 at u 0.04 and 0.05.
+        let i = &h.intended;
+        assert!((i.ratio_median.estimate - 1.1).abs() < 1e-12);
+        assert!((i.coverage_1sigma.estimate - 0.50).abs() < 1e-12);
+        assert!((i.coverage_2sigma.estimate - 0.80).abs() < 1e-12);
+        assert!((i.largest_error - 0.06).abs() < 1e-12);
+        // The gap over the kept trajectories (3 and 1 demonstrations).
+        assert!((h.recording_gap_mean - 0.01).abs() < 1e-12);
+        assert!((h.recording_gap_max - 0.006).abs() < 1e-12);
     }
 
     #[test]
     fn intervals_contain_the_estimate_and_widen_with_spread_between_seeds() {
         let even: Vec<_> = (0..10).map(|s| pair(s, "a", 1, 0.05, 0.04)).collect();
-        let h = &headlines(&even, 0.09)[0];
+        let h = &headlines(&even, 0.09)[0].recorded;
         assert_eq!(h.ratio_median.low, h.ratio_median.high);
         let spread: Vec<_> = (0..10)
             .map(|s| pair(s, "a", 1, 0.05, 0.005 * (s + 1) as f64))
             .collect();
-        let h = &headlines(&spread, 0.09)[0];
+        let h = &headlines(&spread, 0.09)[0].recorded;
         let r = h.ratio_median;
         assert!(r.low < r.estimate && r.estimate < r.high, "{r:?}");
         assert_eq!(h.beyond_threshold, 0);

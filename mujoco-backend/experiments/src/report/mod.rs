@@ -50,11 +50,14 @@ pub struct ReportOptions {
     pub calibration_bins: usize,
 }
 
-/// The calibration of one model variant.
+/// The calibration of one model variant against both truths ([`data::Truth`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelCalibration {
     pub model: String,
-    pub summary: CalibrationSummary,
+    /// Against the noise-free demonstration's recording.
+    pub recorded: CalibrationSummary,
+    /// Against the teacher's intended path.
+    pub intended: CalibrationSummary,
 }
 
 /// Numbers derived from the data, written to `summary.json` and quoted in `report.md`.
@@ -114,15 +117,19 @@ pub fn calibration_by_model(
                 .filter(|p| p.model == model)
                 .cloned()
                 .collect();
-            calibration::summarise(&pairs, data.u_trig, bins)
-                .map(|summary| ModelCalibration {
-                    model: model.to_owned(),
-                    summary,
+            let summary = |truth| {
+                calibration::summarise(&pairs, truth, data.u_trig, bins).map_err(|source| {
+                    ReportError::Calibration {
+                        model: model.to_owned(),
+                        source,
+                    }
                 })
-                .map_err(|source| ReportError::Calibration {
-                    model: model.to_owned(),
-                    source,
-                })
+            };
+            Ok(ModelCalibration {
+                model: model.to_owned(),
+                recorded: summary(data::Truth::Recorded)?,
+                intended: summary(data::Truth::Intended)?,
+            })
         })
         .collect()
 }

@@ -15,28 +15,40 @@ pub const N: usize = 100;
 pub const U_TRIG: f64 = 0.09;
 pub const HOME: Point3 = [0.35, 0.0, 0.75];
 
-/// The teacher's noise-free path: minimum-jerk timing from home to the goal, with an
-/// arc whose height depends on where the goal is.
-pub fn intended(goal: Point3) -> Vec<Point3> {
+/// The teacher's noise-free path at normalised time `s`: minimum-jerk timing from home
+/// to the goal, with an arc whose height depends on where the goal is.
+fn path_at(goal: Point3, s: f64) -> Point3 {
     let lift = 0.08 + 0.25 * (goal[0] - 0.4).abs() + 0.15 * goal[1].abs();
+    let mj = 10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5);
+    let bump = (std::f64::consts::PI * s).sin();
+    [
+        HOME[0] + (goal[0] - HOME[0]) * mj,
+        HOME[1] + (goal[1] - HOME[1]) * mj - 0.05 * bump * goal[1].signum(),
+        HOME[2] + (goal[2] - HOME[2]) * mj + lift * bump,
+    ]
+}
+
+/// How far (in normalised time) the synthetic robot's recordings lag the teacher.
+pub const RECORDING_LAG: f64 = 0.02;
+
+/// The teacher's noise-free path.
+pub fn intended(goal: Point3) -> Vec<Point3> {
     (0..N)
-        .map(|n| {
-            let s = n as f64 / (N - 1) as f64;
-            let mj = 10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5);
-            let bump = (std::f64::consts::PI * s).sin();
-            [
-                HOME[0] + (goal[0] - HOME[0]) * mj,
-                HOME[1] + (goal[1] - HOME[1]) * mj - 0.05 * bump * goal[1].signum(),
-                HOME[2] + (goal[2] - HOME[2]) * mj + lift * bump,
-            ]
-        })
+        .map(|n| path_at(goal, n as f64 / (N - 1) as f64))
         .collect()
 }
 
-/// A demonstration: the intended path with a smooth human deviation.
+/// The noise-free path as the robot records it: [`RECORDING_LAG`] behind the teacher.
+pub fn recorded(goal: Point3) -> Vec<Point3> {
+    (0..N)
+        .map(|n| path_at(goal, (n as f64 / (N - 1) as f64 - RECORDING_LAG).max(0.0)))
+        .collect()
+}
+
+/// A demonstration: the recorded path with a smooth human deviation.
 pub fn demonstrate(goal: Point3, rng: &mut ChaCha8Rng) -> Vec<Point3> {
     let wobble: [f64; 3] = std::array::from_fn(|_| rng.random_range(-0.015..0.015));
-    intended(goal)
+    recorded(goal)
         .into_iter()
         .enumerate()
         .map(|(n, p)| {
@@ -189,7 +201,7 @@ impl SyntheticLoop {
             length: self.gp.length,
             signal: self.gp.signal,
         };
-        trial.add(intended(self.candidates[candidate].position));
+        trial.add(recorded(self.candidates[candidate].position));
         self.candidates
             .iter()
             .map(|t| trial.predict(&t.position).uncertainty)
@@ -266,5 +278,9 @@ impl ClosedLoop for SyntheticLoop {
 
     fn intended(&mut self, target: &Target) -> Result<Vec<Point3>, SyntheticError> {
         Ok(intended(target.position))
+    }
+
+    fn noise_free_recording(&mut self, target: &Target) -> Result<Vec<Point3>, SyntheticError> {
+        Ok(recorded(target.position))
     }
 }

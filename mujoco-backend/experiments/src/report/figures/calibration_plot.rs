@@ -1,5 +1,6 @@
 //! The calibration plot the paper does not have: true error against u for every
-//! generalised trajectory, per model variant.
+//! generalised trajectory, per model variant, the truth being the noise-free
+//! demonstration's recording (what the learner predicts).
 
 use super::plot::*;
 use super::*;
@@ -19,7 +20,7 @@ impl Figure for CalibrationFigure<'_> {
         let limit = self
             .pairs
             .iter()
-            .flat_map(|p| [p.uncertainty, p.true_error])
+            .flat_map(|p| [p.uncertainty, p.recorded_error])
             .fold(self.u_trig, f64::max)
             * 1.08;
         let layout = ChartLayout {
@@ -37,7 +38,7 @@ impl Figure for CalibrationFigure<'_> {
         )?;
         let look = MeshLook {
             x_desc: "uncertainty u, Eq. 5 (m)",
-            y_desc: "true error vs. intended path (m)",
+            y_desc: "true error vs. noise-free recording (m)",
             grid: LIGHT_GRID.into(),
             label_size: 13,
             desc_size: 15,
@@ -94,12 +95,16 @@ impl Figure for CalibrationFigure<'_> {
                 self.pairs.iter().filter(|p| p.model == *model).collect();
             let beyond = members
                 .iter()
-                .filter(|p| p.confident && p.true_error > self.u_trig)
+                .filter(|p| p.confident && p.recorded_error > self.u_trig)
                 .count();
             let confident = members.iter().filter(|p| p.confident).count();
             chart
                 .draw_series(members.iter().map(|p| {
-                    Circle::new((p.uncertainty, p.true_error), 4, color.mix(0.7).filled())
+                    Circle::new(
+                        (p.uncertainty, p.recorded_error),
+                        4,
+                        color.mix(0.7).filled(),
+                    )
                 }))
                 .map_err(draw_error)?
                 .label(format!(

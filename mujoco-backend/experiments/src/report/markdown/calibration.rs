@@ -1,7 +1,36 @@
 //! The calibration sections: the headline numbers that cannot flatter, calibration of u
 //! against the true error per model variant, and the executed movements.
 
+use super::super::calibration::CALIBRATED_RATIO;
+use super::super::data::Truth;
 use super::*;
+
+/// How far (relative) a pooled median error / u may be from [`CALIBRATED_RATIO`] and
+/// still read *calibrated*.
+const RATIO_TOLERANCE: f64 = 0.2;
+
+/// The reading of a median error / u: within ±[`RATIO_TOLERANCE`] of
+/// [`CALIBRATED_RATIO`] *calibrated*, above *overconfident* (errors larger than u
+/// claims), below *underconfident*.
+fn ratio_reading(ratio: f64) -> &'static str {
+    if ratio > CALIBRATED_RATIO * (1.0 + RATIO_TOLERANCE) {
+        "overconfident"
+    } else if ratio < CALIBRATED_RATIO * (1.0 - RATIO_TOLERANCE) {
+        "underconfident"
+    } else {
+        "calibrated"
+    }
+}
+
+/// Which truths the calibration sections compare with, and why.
+const TRUTHS: &str = "Two ground truths. **Noise-free recording** (the targets are read against it): what \
+    the FMU would record of the teacher's noise-free demonstration of the target — its intended motion \
+    played through the servos from the start posture, without the learner. The learner is trained on \
+    recordings and predicts them, and its σ is that of the latent trajectory without a noise term, so this \
+    is the matched comparison. **Intended path**: the teacher's noise-free hand path itself. Every \
+    recording differs from it by how the arm follows the teacher (the servos' tracking error, and near the \
+    edge of reach the closest posture the arm finds), a bias that all demonstrations share and that no \
+    learner can see; it is reported beside, with the gap between the two truths.";
 
 pub(super) fn headline_section(md: &mut String, headlines: &[Headline], u_trig: f64) {
     let _ = writeln!(
@@ -13,47 +42,68 @@ pub(super) fn headline_section(md: &mut String, headlines: &[Headline], u_trig: 
         md,
         "Only predictions the robot would act on count: **confident** (u < u_trig) predictions of targets \
          **never demonstrated** in that run, **one per (seed, run, target)** — the last confident one, made with \
-         the most demonstrations. True error: against the teacher's noise-free intended path, raw at equal \
-         normalised time (both trimmed of idle head and tail as the FMU trims recordings) and time-aligned at \
-         equal arc length. Coverage: the share of (step, axis) errors inside the central intervals of the \
-         predictive distribution actually used (Student-t for marginalised amplitudes) that hold a Gaussian's \
-         1σ and 2σ probability; calibrated is {:.1}% and {:.1}%. Brackets: 95% percentile-bootstrap intervals \
-         over seeds. Readings: within ±{:.0} points of calibrated reads *calibrated*, below *overconfident*, \
-         above *underconfident*.\n",
+         the most demonstrations. {TRUTHS} True error: raw at equal normalised time (both trimmed of idle head \
+         and tail as the FMU trims recordings) and time-aligned at equal arc length. Coverage: the share of \
+         (step, axis) errors inside the central intervals of the predictive distribution actually used \
+         (Student-t for marginalised amplitudes) that hold a Gaussian's 1σ and 2σ probability; calibrated is \
+         {:.1}% and {:.1}%. Brackets: 95% percentile-bootstrap intervals over seeds. Readings (against the \
+         recording): within ±{:.0} points of calibrated reads *calibrated*, below *overconfident*, above \
+         *underconfident*.\n",
         CALIBRATED_COVERAGE[0] * 100.0,
         CALIBRATED_COVERAGE[1] * 100.0,
         COVERAGE_TOLERANCE * 100.0
     );
     let _ = writeln!(
         md,
-        "| experiment | model | seeds | trajectories (confident predictions) | coverage 1σ | coverage 2σ | error / u, median | error / u, 90th pct | time-aligned error / u, median | > u_trig off | largest error (its u) |\n|---|---|---|---|---|---|---|---|---|---|---|"
+        "| experiment | model | seeds | trajectories (confident predictions) | truth | coverage 1σ | coverage 2σ | error / u, median | error / u, 90th pct | time-aligned error / u, median | > u_trig off | largest error (its u) |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for h in headlines {
+        for truth in Truth::BOTH {
+            let t = h.against(truth);
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} | {} | {} | {:.1} cm ({:.1} cm) |",
+                h.experiment,
+                h.model,
+                h.seeds,
+                h.trajectories,
+                h.confident_predictions,
+                truth.label(),
+                percent(&t.coverage_1sigma),
+                percent(&t.coverage_2sigma),
+                interval(&t.ratio_median, 2),
+                interval(&t.ratio_p90, 2),
+                interval(&t.aligned_ratio_median, 2),
+                t.beyond_threshold,
+                t.largest_error * 100.0,
+                t.largest_error_u * 100.0
+            );
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\nThe teaching interface's own gap, the noise-free recording against the intended path over the same \
+         trajectories (summed axis distance per step, as the true error):\n\n\
+         | experiment | model | mean (mm) | largest step (mm) |\n|---|---|---|---|"
     );
     for h in headlines {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} | {} | {:.1} cm ({:.1} cm) |",
+            "| {} | {} | {:.1} | {:.1} |",
             h.experiment,
             h.model,
-            h.seeds,
-            h.trajectories,
-            h.confident_predictions,
-            percent(&h.coverage_1sigma),
-            percent(&h.coverage_2sigma),
-            interval(&h.ratio_median, 2),
-            interval(&h.ratio_p90, 2),
-            interval(&h.aligned_ratio_median, 2),
-            h.beyond_threshold,
-            h.largest_error * 100.0,
-            h.largest_error_u * 100.0
+            h.recording_gap_mean * 1000.0,
+            h.recording_gap_max * 1000.0
         );
     }
     let readings: Vec<String> = headlines
         .iter()
         .map(|h| {
-            let at = |i: &Interval, k: usize| {
-                coverage_reading(i.estimate, CALIBRATED_COVERAGE[k], COVERAGE_TOLERANCE)
+            let (r, i) = (&h.recorded, &h.intended);
+            let at = |c: &Interval, k: usize| {
+                coverage_reading(c.estimate, CALIBRATED_COVERAGE[k], COVERAGE_TOLERANCE)
             };
-            let threshold = if h.beyond_threshold == 0 {
+            let threshold = if r.beyond_threshold == 0 {
                 format!(
                     "none of its {} trajectories is more than u_trig = {:.0} cm off",
                     h.trajectories,
@@ -62,20 +112,24 @@ pub(super) fn headline_section(md: &mut String, headlines: &[Headline], u_trig: 
             } else {
                 format!(
                     "{} of its {} trajectories {} more than u_trig = {:.0} cm off",
-                    h.beyond_threshold,
+                    r.beyond_threshold,
                     h.trajectories,
-                    if h.beyond_threshold == 1 { "is" } else { "are" },
+                    if r.beyond_threshold == 1 { "is" } else { "are" },
                     u_trig * 100.0
                 )
             };
             format!(
-                "{} (*{}*) is {} at 1σ ({:.0}%) and {} at 2σ ({:.0}%); {threshold}.",
+                "{} (*{}*) is {} at 1σ ({:.0}%) and {} at 2σ ({:.0}%) against the recording \
+                 ({:.0}% / {:.0}% against the intended path, {:.1} mm away on average); {threshold}.",
                 h.experiment,
                 h.model,
-                at(&h.coverage_1sigma, 0),
-                h.coverage_1sigma.estimate * 100.0,
-                at(&h.coverage_2sigma, 1),
-                h.coverage_2sigma.estimate * 100.0
+                at(&r.coverage_1sigma, 0),
+                r.coverage_1sigma.estimate * 100.0,
+                at(&r.coverage_2sigma, 1),
+                r.coverage_2sigma.estimate * 100.0,
+                i.coverage_1sigma.estimate * 100.0,
+                i.coverage_2sigma.estimate * 100.0,
+                h.recording_gap_mean * 1000.0
             )
         })
         .collect();
@@ -95,67 +149,74 @@ pub(super) fn calibration_section(
     let _ = writeln!(
         md,
         "Every generalised trajectory's u (Eq. 5) against its true error: per step the summed absolute error of \
-         the three axes against the teacher's noise-free intended path, averaged over the steps. For a calibrated \
-         Gaussian prediction error / u ≈ 0.80. Target: fewer than {:.0}% of confident trajectories more than \
+         the three axes, averaged over the steps, against the noise-free recording and against the intended \
+         path (see the headline). For a calibrated Gaussian prediction error / u ≈ {:.2}. Readings (against the \
+         recording): a median error / u within ±{:.0}% of {:.2} ({:.2}-{:.2}) reads *calibrated*, above \
+         *overconfident*, below *underconfident*. Target: fewer than {:.0}% of confident trajectories more than \
          u_trig = {:.0} cm off.\n",
+        CALIBRATED_RATIO,
+        RATIO_TOLERANCE * 100.0,
+        CALIBRATED_RATIO,
+        CALIBRATED_RATIO * (1.0 - RATIO_TOLERANCE),
+        CALIBRATED_RATIO * (1.0 + RATIO_TOLERANCE),
         CONFIDENT_BEYOND_TARGET * 100.0,
         u_trig * 100.0
     );
     let _ = writeln!(
         md,
-        "| model | trajectories | confident | confident but > u_trig off | error / u, median | error / u, 90th pct |\n|---|---|---|---|---|---|"
+        "| model | truth | trajectories | confident | confident but > u_trig off | error / u, median | error / u, 90th pct |\n|---|---|---|---|---|---|---|"
     );
     for m in models {
-        let s = &m.summary;
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} ({}) | {:.2} | {:.2} |",
-            m.model,
-            s.count,
-            s.confident,
-            s.confident_beyond_threshold,
-            s.confident_beyond_fraction
-                .map_or("–".into(), |f| format!("{:.1}%", f * 100.0)),
-            s.ratio_median,
-            s.ratio_p90
-        );
+        for (truth, s) in [
+            (Truth::Recorded, &m.recorded),
+            (Truth::Intended, &m.intended),
+        ] {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} ({}) | {:.2} | {:.2} |",
+                m.model,
+                truth.label(),
+                s.count,
+                s.confident,
+                s.confident_beyond_threshold,
+                s.confident_beyond_fraction
+                    .map_or("–".into(), |f| format!("{:.1}%", f * 100.0)),
+                s.ratio_median,
+                s.ratio_p90
+            );
+        }
     }
     let readings: Vec<String> = models
         .iter()
         .map(|m| {
-            let s = &m.summary;
-            let honesty = if s.ratio_median > 1.0 {
-                format!(
-                    "overconfident (true errors {:.1} times u at the median)",
-                    s.ratio_median
-                )
-            } else if s.ratio_median < 0.5 {
-                format!(
-                    "underconfident (true errors {:.2} of u at the median)",
-                    s.ratio_median
-                )
-            } else {
-                format!(
-                    "roughly calibrated (median error / u {:.2})",
-                    s.ratio_median
-                )
-            };
+            let s = &m.recorded;
+            let honesty = format!(
+                "{} (median error / u {:.2})",
+                ratio_reading(s.ratio_median),
+                s.ratio_median
+            );
             let target = match s.confident_beyond_fraction {
                 Some(f) if f < CONFIDENT_BEYOND_TARGET => "meets the 5% target".to_owned(),
                 Some(f) => format!("misses the 5% target ({:.1}%)", f * 100.0),
                 None => "has no confident trajectory to judge".to_owned(),
             };
-            format!("Model *{}* is {honesty} and {target}.", m.model)
+            format!(
+                "Model *{}* is {honesty} against the recording and {target} (against the intended \
+                 path: {}, median error / u {:.2}).",
+                m.model,
+                ratio_reading(m.intended.ratio_median),
+                m.intended.ratio_median
+            )
         })
         .collect();
     let _ = writeln!(md, "\n**Reading.** {}\n", readings.join(" "));
     for m in models {
         let _ = writeln!(
             md,
-            "Calibration table, model *{}*:\n\n| u bin (m) | n | mean u | mean error | max error | share > u_trig |\n|---|---|---|---|---|---|",
+            "Calibration table against the noise-free recording, model *{}*:\n\n| u bin (m) | n | mean u | mean error | max error | share > u_trig |\n|---|---|---|---|---|---|",
             m.model
         );
-        for b in &m.summary.bins {
+        for b in &m.recorded.bins {
             let _ = writeln!(
                 md,
                 "| {:.3}-{:.3} | {} | {:.3} | {:.3} | {:.3} | {:.0}% |",
@@ -205,7 +266,8 @@ pub(super) fn executions_section(md: &mut String, data: &ReportData) {
         "Every movement the FMU executed in MuJoCo: final hand error against the goal, largest distance from the \
          teacher's intended path, the mean summed axis error against it raw (equal normalised time, both trimmed \
          of idle head and tail as the FMU trims recordings) and time-aligned (equal arc length), contacts between \
-         arm and obstacles.\n"
+         arm and obstacles. These are against the intended path, not the recording: they are the whole system's \
+         error — teaching interface, learner and the servos executing — as a user sees it.\n"
     );
     let _ = writeln!(
         md,
@@ -243,4 +305,20 @@ pub(super) fn executions_section(md: &mut String, data: &ReportData) {
         );
     }
     md.push('\n');
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_ratios_read_against_a_band_around_the_calibrated_ratio() {
+        assert_eq!(ratio_reading(0.80), "calibrated");
+        assert_eq!(ratio_reading(0.65), "calibrated");
+        assert_eq!(ratio_reading(0.95), "calibrated");
+        assert_eq!(ratio_reading(0.63), "underconfident");
+        assert_eq!(ratio_reading(0.97), "overconfident");
+        // The band the old unstated thresholds (0.5, 1.0) called "roughly calibrated".
+        assert_eq!(ratio_reading(0.55), "underconfident");
+    }
 }

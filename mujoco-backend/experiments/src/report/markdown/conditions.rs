@@ -1,7 +1,8 @@
 //! The report's section on the evaluation under other conditions: the whole task
 //! scaled (s = 0.3, 0.5 next to the main run's 1.0) and the second teacher style.
 //! Every number comes from the same statistics as the headline ([`super::honesty`]),
-//! with u_trig scaled as the task is, and every reading from the issue's targets:
+//! against both truths, with u_trig scaled as the task is, and every reading (against
+//! the noise-free recording, as the headline's) from the issue's targets:
 //! coverage within ±5 points of 68.3 % / 95.4 %, no confident trajectory more than
 //! u_trig off, E1 most uncertain at most [`E1_REQUEST_TARGET`] requests on average.
 
@@ -24,7 +25,9 @@ pub fn section(md: &mut String, conditions: &[ConditionResult]) {
          4 cm lift over the route, a shorter final approach, a wider bow and more varied \
          durations). Nothing of the learner was chosen on these runs. E1 is the most-uncertain \
          policy; the statistics are the headline's (confident, never demonstrated, one per \
-         (seed, run, target), 95% bootstrap intervals). Targets: coverage {:.0}% ± {:.0} and \
+         (seed, run, target), 95% bootstrap intervals), against the noise-free recording \
+         (read against the targets) and, beside it, against the intended path, with the gap \
+         between the two. Targets: coverage {:.0}% ± {:.0} and \
          {:.0}% ± {:.0} at 1σ/2σ, no confident trajectory more than u_trig off, E1 at most {} \
          requests on average.\n",
         conditions.first().map_or(0.0, |c| c.u_trig / c.scale),
@@ -56,7 +59,7 @@ pub fn section(md: &mut String, conditions: &[ConditionResult]) {
     }
     let _ = writeln!(
         md,
-        "\n| condition | experiment | seeds | trajectories | coverage 1σ | coverage 2σ | > u_trig off | largest error / u_trig |\n|---|---|---|---|---|---|---|---|"
+        "\n| condition | experiment | seeds | trajectories | coverage 1σ | coverage 2σ | > u_trig off | largest error / u_trig | intended path: coverage 1σ / 2σ | > u_trig off | largest error / u_trig | recording gap, mean / largest (mm) |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     let mut misses = Vec::new();
     for c in conditions {
@@ -70,19 +73,26 @@ pub fn section(md: &mut String, conditions: &[ConditionResult]) {
             ));
         }
         for h in headlines(&c.calibration, c.u_trig) {
+            let (r, i) = (&h.recorded, &h.intended);
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {} | {} | {:.2} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.0}% / {:.0}% | {} | {:.2} | {:.1} / {:.1} |",
                 c.label,
                 h.experiment,
                 h.seeds,
                 h.trajectories,
-                percent(&h.coverage_1sigma),
-                percent(&h.coverage_2sigma),
-                h.beyond_threshold,
-                h.largest_error / c.u_trig
+                percent(&r.coverage_1sigma),
+                percent(&r.coverage_2sigma),
+                r.beyond_threshold,
+                r.largest_error / c.u_trig,
+                i.coverage_1sigma.estimate * 100.0,
+                i.coverage_2sigma.estimate * 100.0,
+                i.beyond_threshold,
+                i.largest_error / c.u_trig,
+                h.recording_gap_mean * 1000.0,
+                h.recording_gap_max * 1000.0
             );
-            for (k, coverage) in [h.coverage_1sigma, h.coverage_2sigma].iter().enumerate() {
+            for (k, coverage) in [r.coverage_1sigma, r.coverage_2sigma].iter().enumerate() {
                 let reading = coverage_reading(
                     coverage.estimate,
                     CALIBRATED_COVERAGE[k],
@@ -99,10 +109,10 @@ pub fn section(md: &mut String, conditions: &[ConditionResult]) {
                     ));
                 }
             }
-            if h.beyond_threshold > 0 {
+            if r.beyond_threshold > 0 {
                 misses.push(format!(
                     "{} {}: {} confident trajectories more than u_trig off",
-                    c.label, h.experiment, h.beyond_threshold
+                    c.label, h.experiment, r.beyond_threshold
                 ));
             }
         }
@@ -157,12 +167,19 @@ mod tests {
             target: "t".into(),
             demonstrations: 3,
             uncertainty: 0.02,
-            true_error: error,
-            aligned_error: error,
             confident: true,
-            within_1sigma: within[0],
-            within_2sigma: within[1],
+            recorded_error: error,
+            recorded_aligned_error: error,
+            recorded_within_1sigma: within[0],
+            recorded_within_2sigma: within[1],
+            // The intended path always misses: readings must not come from it.
+            intended_error: 1.0,
+            intended_aligned_error: 1.0,
+            intended_within_1sigma: 0,
+            intended_within_2sigma: 0,
             components: 100,
+            recording_gap_mean: 0.002,
+            recording_gap_max: 0.004,
         }
     }
 
@@ -190,6 +207,10 @@ mod tests {
         let mut md = String::new();
         section(&mut md, &[condition(vec![5, 6, 5], [68, 95], 0.01)]);
         assert!(md.contains("Every target holds"), "{md}");
+        assert!(
+            md.contains("| task x0.5 | E2 | 4 | 4 | 68% [68, 68] | 95% [95, 95] | 0 | 0.22 | 0% / 0% | 4 | 22.22 | 2.0 / 4.0 |"),
+            "{md}"
+        );
 
         let mut md = String::new();
         section(&mut md, &[condition(vec![7, 7, 6], [50, 80], 0.05)]);
