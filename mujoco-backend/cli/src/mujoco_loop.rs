@@ -3,6 +3,7 @@
 //! posture, as in the paper's experiments where the hand starts from its home.
 
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
 use nalgebra::Vector3;
@@ -18,6 +19,7 @@ use gpdmp_sim::path::HandPath;
 use gpdmp_sim::pose::Pose;
 use gpdmp_sim::scene::{self, Goal};
 use gpdmp_sim::session::{ExecutionRecord, Session, SessionConfig, SessionError};
+use gpdmp_sim::teacher::TeacherSettings;
 
 #[derive(Debug, thiserror::Error)]
 pub enum MujocoLoopError {
@@ -56,10 +58,34 @@ pub struct MujocoLoop {
     library: PathBuf,
     candidates: Vec<Target>,
     start_orientation: nalgebra::UnitQuaternion<f64>,
-    /// The noise-free recording of every target asked for so far, trimmed: it depends on
-    /// the scene, the teacher and the FMU's trimming, not on the run, and costs a
-    /// simulated demonstration.
-    recordings: Vec<(Target, Vec<Point3>)>,
+    scene: PathBuf,
+}
+
+/// What a noise-free recording depends on: the scene, how the session teaches, the FMU's
+/// trimming and the target, not the run (seed, policy, model).
+#[derive(Debug, Clone, PartialEq)]
+struct RecordingKey {
+    scene: PathBuf,
+    scene_scale: f64,
+    teacher: TeacherSettings,
+    teacher_avoids_obstacles: bool,
+    control_period: f64,
+    settle_time: f64,
+    trim_speed: f64,
+    target: Target,
+}
+
+/// The trimmed noise-free recordings simulated so far, shared by every loop of the
+/// process: each costs a simulated demonstration, and the report's runs ask for the same
+/// targets again and again.
+static RECORDINGS: Mutex<Vec<(RecordingKey, Vec<Point3>)>> = Mutex::new(Vec::new());
+
+fn cached_recording(key: &RecordingKey) -> Option<Vec<Point3>> {
+    let recordings = RECORDINGS.lock().unwrap_or_else(PoisonError::into_inner);
+    recordings
+        .iter()
+        .find(|(k, _)| k == key)
+        .map(|(_, recording)| recording.clone())
 }
 
 impl MujocoLoop {
@@ -133,7 +159,7 @@ impl MujocoLoop {
             library,
             candidates: Vec::new(),
             start_orientation,
-            recordings: Vec::new(),
+            scene: scene.to_owned(),
         })
     }
 
@@ -329,15 +355,31 @@ impl ClosedLoop for MujocoLoop {
     }
 
     /// [`Session::noise_free_recording`] trimmed with the FMU's own `demo.trim_speed`,
-    /// computed once per target and loop.
+    /// simulated once per scene, session settings and target in the process.
     fn noise_free_recording(&mut self, target: &Target) -> Result<Vec<Point3>, MujocoLoopError> {
-        if let Some((_, recording)) = self.recordings.iter().find(|(t, _)| t == target) {
-            return Ok(recording.clone());
+        let config = self.session.config();
+        let key = RecordingKey {
+            scene: self.scene.clone(),
+            scene_scale: config.scene_scale,
+            teacher: config.teacher,
+            teacher_avoids_obstacles: config.teacher_avoids_obstacles,
+            control_period: config.control_period,
+            settle_time: config.settle_time,
+            trim_speed: self.trim_speed()?,
+            target: target.clone(),
+        };
+        if let Some(recording) = cached_recording(&key) {
+            return Ok(recording);
         }
+        // Simulated outside the lock: another thread may simulate the same target at the
+        // same time and get the same recording; the first one kept serves later requests.
         let goal = self.goal(target);
         let path = positions(&self.session.noise_free_recording(&goal)?);
-        let recording = calibration::moving_part(&path, self.trim_speed()?);
-        self.recordings.push((target.clone(), recording.clone()));
+        let recording = calibration::moving_part(&path, key.trim_speed);
+        let mut recordings = RECORDINGS.lock().unwrap_or_else(PoisonError::into_inner);
+        if !recordings.iter().any(|(k, _)| *k == key) {
+            recordings.push((key, recording.clone()));
+        }
         Ok(recording)
     }
 }

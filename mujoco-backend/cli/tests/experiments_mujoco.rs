@@ -187,3 +187,57 @@ fn coverage_either_executes_or_requests_every_goal() {
     assert!(result.executions[0].final_error_m < 0.02);
     assert_eq!(pairs.len(), 2);
 }
+
+/// A loop's noise-free recording is its session's, trimmed as the FMU trims, whichever
+/// loop asks first (loops share one simulation per target and settings); a teacher of
+/// another pace gets its own for the same target.
+#[test]
+fn noise_free_recordings_are_the_sessions_and_shared_only_between_equal_settings() {
+    use gpdmp_experiments::protocol::ClosedLoop;
+    use gpdmp_experiments::report::calibration::moving_part;
+    use gpdmp_sim::teacher::TeacherSettings;
+
+    let work = tempfile::tempdir().unwrap();
+    let model = model();
+    let faster = SessionConfig {
+        teacher: TeacherSettings {
+            duration: 3.0,
+            ..TeacherSettings::default()
+        },
+        ..SessionConfig::default()
+    };
+    let mut fast = MujocoLoop::new(
+        &scene_path("table"),
+        &fmu(),
+        work.path(),
+        &request(&model, 3),
+        &faster,
+    )
+    .unwrap();
+    let mut first = open("table", work.path(), &request(&model, 1)).unwrap();
+    let mut second = open("table", work.path(), &request(&model, 2)).unwrap();
+    let target = scene_targets(first.session())
+        .into_iter()
+        .find(|t| t.name == "test_table_1")
+        .unwrap();
+    let direct = |closed_loop: &mut MujocoLoop, target: &Target| {
+        let session = closed_loop.session_mut();
+        let goal = gpdmp_sim::scene::goal(session.goals(), &target.name)
+            .unwrap()
+            .clone();
+        let path: Vec<[f64; 3]> = session
+            .noise_free_recording(&goal)
+            .unwrap()
+            .positions()
+            .map(|p| [p.x, p.y, p.z])
+            .collect();
+        let trim_speed = session.learner().fmu().get_real("demo.trim_speed").unwrap();
+        moving_part(&path, trim_speed)
+    };
+    let recording = first.noise_free_recording(&target).unwrap();
+    assert_eq!(recording, direct(&mut first, &target));
+    assert_eq!(second.noise_free_recording(&target).unwrap(), recording);
+    let fast_recording = fast.noise_free_recording(&target).unwrap();
+    assert_ne!(fast_recording.len(), recording.len());
+    assert_eq!(fast_recording, direct(&mut fast, &target));
+}

@@ -51,7 +51,7 @@ pub enum TeacherError {
 }
 
 /// How the teacher moves.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TeacherSettings {
     /// Distance (m) kept between the hand and obstacles' bounding boxes.
     pub clearance: f64,
