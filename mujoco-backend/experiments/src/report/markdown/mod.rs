@@ -18,6 +18,7 @@ mod conditions;
 mod contextual;
 mod coverage;
 mod e1_gap;
+mod fig5;
 
 use assembly::{assembly_section, sensitivity_section};
 use calibration::{calibration_section, executions_section, headline_section};
@@ -73,7 +74,7 @@ pub fn render(
         md.push('\n');
     }
     if let Some(assembly) = &data.assembly {
-        assembly_section(&mut md, assembly, derived.fig5_run, figures);
+        assembly_section(&mut md, assembly, derived.fig5_run.as_ref(), figures);
         e1_gap::section(&mut md, assembly);
         link_figure(
             &mut md,
@@ -207,6 +208,7 @@ mod tests {
                 u_trig: 0.09,
                 max_requests: 12,
                 runs,
+                held_out: None,
             }),
             contextual: None,
             coverage: None,
@@ -250,6 +252,23 @@ mod tests {
         assert!(md.contains("more by 4.0 than most uncertain"), "{md}");
         assert!(
             md.contains("consistent with the paper's slower decrease"),
+            "{md}"
+        );
+    }
+
+    #[test]
+    fn the_sensitivity_table_gives_each_mean_its_interval() {
+        let mut data = report(Vec::new());
+        data.sensitivity = vec![crate::report::data::SensitivityRow {
+            model: "fitted".into(),
+            u_trig: 0.09,
+            policy: ExperimentPolicy::MostUncertain,
+            requests: vec![5, 6, 6, 7],
+            runs_all_confident: 4,
+        }];
+        let md = render(&data, &no_derived(), &[], &[]);
+        assert!(
+            md.contains("| fitted | 0.090 | most uncertain | 4 | 6.0 (5-7) | [4.7, 7.3] | 4/4 |"),
             "{md}"
         );
     }
