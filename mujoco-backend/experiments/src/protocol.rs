@@ -199,9 +199,9 @@ pub struct PairSource<'a> {
 
 /// The two ground truths of a target (see [`CalibrationPair`]).
 #[derive(Debug, Clone)]
-pub struct Truths {
-    pub recorded: Vec<Point3>,
-    pub intended: Vec<Point3>,
+struct Truths {
+    recorded: Vec<Point3>,
+    intended: Vec<Point3>,
 }
 
 fn truths_of<L: ClosedLoop>(
