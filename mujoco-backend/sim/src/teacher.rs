@@ -44,6 +44,12 @@ pub const DEMONSTRATION_ATTEMPTS: usize = 5;
 /// elbow. The hand's positions are the same either way; the learner records only those.
 pub const LATE_TURN_START: f64 = 0.5;
 
+/// How far (m) the hand may be off the teacher's plan on the way: a centimetre is still a
+/// fine demonstration (the FMU records what the arm measures, a person's hand wavers as
+/// much); its end must be at the goal. 5 mm refused goals at the edge of reach that
+/// rehearsals had just reached, from a slightly different seed posture.
+const WAVER: f64 = 1e-2;
+
 #[derive(Debug, Error)]
 pub enum TeacherError {
     #[error("no collision-free path to goal `{goal}` around the scene's obstacles")]
@@ -66,7 +72,7 @@ pub enum TeacherError {
 }
 
 /// How the teacher moves.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TeacherSettings {
     /// Distance (m) kept between the hand and obstacles' bounding boxes.
     pub clearance: f64,
@@ -231,10 +237,7 @@ impl Teacher {
         rng: &mut impl Rng,
     ) -> Result<JointDemonstration, TeacherError> {
         let direction = (goal.pose.position - start.position).normalize();
-        // Without a turn (none the IK would resolve) the late schedule is the same path.
-        let turns = start.orientation.angle_to(&goal.pose.orientation)
-            > kinematics.settings().orientation_tolerance;
-        let schedules: &[f64] = if turns {
+        let schedules: &[f64] = if turns(start, goal, kinematics) {
             &[0.0, LATE_TURN_START]
         } else {
             &[0.0]
@@ -251,7 +254,8 @@ impl Teacher {
                     duration_scale,
                     turn_start,
                 };
-                match self.joint_motion(start, q_start, goal, period, kinematics, variation) {
+                match self.joint_motion(start, q_start, goal, period, kinematics, variation, WAVER)
+                {
                     Err(error @ TeacherError::Unreachable { .. }) => last = Some(error),
                     result => return result,
                 }
@@ -274,10 +278,54 @@ impl Teacher {
             duration_scale: 1.0,
             ..Variation::default()
         };
-        self.joint_motion(start, q_start, goal, period, kinematics, variation)
+        self.joint_motion(start, q_start, goal, period, kinematics, variation, WAVER)
     }
 
-    /// The path for `variation`, solved into joint references seeded at `q_start`.
+    /// [`Teacher::intended_motion`] as the arm can follow it: where the arm cannot reach
+    /// the intended pose on the way within a demonstration's tolerance, the teacher
+    /// turns the hand late as [`Teacher::demonstrate`] does, and if the arm cannot
+    /// follow that either, the closest posture the IK finds on the usual path stands in
+    /// (a person guiding the arm along the path gets it as close as it goes); the end
+    /// must still be at the goal.
+    pub fn intended_motion_as_followed(
+        &self,
+        start: &Pose,
+        q_start: &JointVector,
+        goal: &Goal,
+        period: f64,
+        kinematics: &mut HandKinematics,
+    ) -> Result<JointDemonstration, TeacherError> {
+        let usual = Variation {
+            duration_scale: 1.0,
+            ..Variation::default()
+        };
+        let turns = turns(start, goal, kinematics);
+        let mut solve = |variation, on_the_way| {
+            self.joint_motion(
+                start, q_start, goal, period, kinematics, variation, on_the_way,
+            )
+        };
+        if turns {
+            match solve(usual, WAVER) {
+                Err(TeacherError::Unreachable { .. }) => {
+                    let late = Variation {
+                        turn_start: LATE_TURN_START,
+                        ..usual
+                    };
+                    if let followed @ Ok(_) = solve(late, WAVER) {
+                        return followed;
+                    }
+                }
+                // Within the tolerance everywhere, the motion is the one below.
+                result => return result,
+            }
+        }
+        solve(usual, f64::INFINITY)
+    }
+
+    /// The path for `variation`, solved into joint references seeded at `q_start`; a pose
+    /// on the way may be up to `on_the_way` (m) off, the last 1 mm.
+    #[allow(clippy::too_many_arguments)]
     fn joint_motion(
         &self,
         start: &Pose,
@@ -286,6 +334,7 @@ impl Teacher {
         period: f64,
         kinematics: &mut HandKinematics,
         variation: Variation,
+        on_the_way: f64,
     ) -> Result<JointDemonstration, TeacherError> {
         let hand = self.path(start, goal, period, variation)?;
         let mut joints = Vec::with_capacity(hand.len());
@@ -293,11 +342,11 @@ impl Teacher {
         let last = hand.len() - 1;
         for (k, (time, pose)) in hand.times.iter().zip(&hand.poses).enumerate() {
             let solution = kinematics.solve(pose, &seed);
-            // A hand up to a centimetre off the plan on the way is still a fine
-            // demonstration (the FMU records what the arm measures, a person's hand wavers
-            // as much); its end must be at the goal. 5 mm refused goals at the edge of
-            // reach that rehearsals had just reached, from a slightly different seed posture.
-            let tolerance = if k == last { GOAL_TOLERANCE } else { 1e-2 };
+            let tolerance = if k == last {
+                GOAL_TOLERANCE
+            } else {
+                on_the_way
+            };
             if solution.position_error > tolerance {
                 return Err(TeacherError::Unreachable {
                     goal: goal.name.clone(),
@@ -539,6 +588,12 @@ impl SmoothCurve {
             .min_by(|a, b| (a.0 - v).norm().total_cmp(&(b.0 - v).norm()))
             .map_or(1.0, |&(_, f)| f.max(1e-3))
     }
+}
+
+/// Whether the hand turns from `start` to `goal` by more than the IK resolves: only
+/// then is a late turn another path.
+fn turns(start: &Pose, goal: &Goal, kinematics: &HandKinematics) -> bool {
+    start.orientation.angle_to(&goal.pose.orientation) > kinematics.settings().orientation_tolerance
 }
 
 /// Minimum-jerk position profile on [0, 1] (Flash and Hogan 1985).

@@ -4,7 +4,7 @@
 
 use gpdmp_sim::ik::HandKinematics;
 use gpdmp_sim::pose::Pose;
-use gpdmp_sim::rehearsal::{Rehearsal, rehearse};
+use gpdmp_sim::rehearsal::{Rehearsal, rehearse, rehearse_intended};
 use gpdmp_sim::scene::{self, Goal};
 use gpdmp_sim::sim::ArmSim;
 use gpdmp_sim::teacher::{GOAL_TOLERANCE, Teacher, TeacherError, TeacherSettings};
@@ -172,6 +172,26 @@ fn the_table_at_half_size_is_demonstrated_through_the_servos() {
                 r.metrics.path_deviation.max
             );
         }
+    }
+}
+
+/// The ground truth at half size is the noise-free demonstration as the teacher makes it:
+/// with the late turn where the usual one cannot be followed, so the servos keep the
+/// hand on the intended path (the usual turn, followed as far as the arm goes, left
+/// train_pole_1's recording 7.6 cm off it).
+#[test]
+fn the_noise_free_recordings_at_half_size_follow_the_intended_path() {
+    let (mut sim, mut kinematics, teacher) = scaled_table(0.5);
+    for goal in scene::goals(&sim) {
+        let r = rehearse_intended(&mut sim, &teacher, &mut kinematics, &goal, 0.01, 0.3)
+            .unwrap_or_else(|e| panic!("{}: {e}", goal.name));
+        assert!(
+            r.metrics.final_position_error < 1e-3 && r.metrics.path_deviation.max < 0.04,
+            "{}: {} m at the end, {} m off the intended path",
+            goal.name,
+            r.metrics.final_position_error,
+            r.metrics.path_deviation.max
+        );
     }
 }
 
