@@ -240,20 +240,34 @@ pub(super) fn calibration_section(
 }
 
 pub(super) fn executions_section(md: &mut String, data: &ReportData) {
-    let mut groups: Vec<(&str, Vec<&Execution>)> = Vec::new();
+    // Clusters for the intervals: E1's executions by run (the same library); E2's and
+    // E3's come from the report's own seed, one cluster per movement.
+    let mut groups: Vec<(&str, Vec<Vec<&Execution>>)> = Vec::new();
     if let Some(a) = &data.assembly {
         groups.push((
             "E1 assembly",
-            a.runs.iter().flat_map(|r| &r.executions).collect(),
+            a.runs
+                .iter()
+                .map(|r| r.executions.iter().collect())
+                .collect(),
         ));
     }
     if let Some(c) = &data.contextual {
-        groups.push(("E2 contextual", c.executions.iter().collect()));
+        groups.push((
+            "E2 contextual",
+            c.executions.iter().map(|e| vec![e]).collect(),
+        ));
     }
     if let Some(c) = &data.coverage {
-        groups.push(("E3 coverage", c.executions.iter().collect()));
+        groups.push((
+            "E3 coverage",
+            c.executions.iter().map(|e| vec![e]).collect(),
+        ));
     }
-    groups.retain(|(_, e)| !e.is_empty());
+    for (_, clusters) in &mut groups {
+        clusters.retain(|c| !c.is_empty());
+    }
+    groups.retain(|(_, clusters)| !clusters.is_empty());
     if groups.is_empty() {
         return;
     }
@@ -267,41 +281,43 @@ pub(super) fn executions_section(md: &mut String, data: &ReportData) {
          teacher's intended path, the mean summed axis error against it raw (equal normalised time, both trimmed \
          of idle head and tail as the FMU trims recordings) and time-aligned (equal arc length), contacts between \
          arm and obstacles. These are against the intended path, not the recording: they are the whole system's \
-         error — teaching interface, learner and the servos executing — as a user sees it.\n"
+         error — teaching interface, learner and the servos executing — as a user sees it. Brackets: 95% \
+         percentile-bootstrap intervals of the medians, resampling E1's runs and E2's and E3's movements (the \
+         report's own seed).\n"
     );
     let _ = writeln!(
         md,
         "| experiment | executions | final error, median (mm) | final error, max (mm) | path deviation, median (mm) | error raw, median (mm) | error time-aligned, median (mm) | with contacts | max contact force (N) |\n|---|---|---|---|---|---|---|---|---|"
     );
-    for (name, executions) in &groups {
-        let errors: Vec<f64> = executions
-            .iter()
-            .map(|e| e.final_error_m * 1000.0)
-            .collect();
-        let deviations: Vec<f64> = executions
-            .iter()
-            .map(|e| e.path_deviation_m * 1000.0)
-            .collect();
-        let raw: Vec<f64> = executions.iter().map(|e| e.time_error_m * 1000.0).collect();
-        let aligned: Vec<f64> = executions
-            .iter()
-            .map(|e| e.aligned_error_m * 1000.0)
-            .collect();
+    for (name, clusters) in &groups {
+        let metric = |of: fn(&Execution) -> f64| -> Vec<Vec<f64>> {
+            clusters
+                .iter()
+                .map(|c| c.iter().map(|e| of(e) * 1000.0).collect())
+                .collect()
+        };
+        let median_of = |of: fn(&Execution) -> f64, digits: usize| {
+            interval(&stats::bootstrap(&metric(of), median), digits)
+        };
+        let executions: Vec<&Execution> = clusters.iter().flatten().copied().collect();
         let touching = executions.iter().filter(|e| !e.contacts.is_empty()).count();
         let force = executions
             .iter()
             .flat_map(|e| &e.contacts)
             .map(|c| c.normal_force_n)
             .fold(0.0, f64::max);
+        let largest_final = executions
+            .iter()
+            .map(|e| e.final_error_m * 1000.0)
+            .fold(0.0, f64::max);
         let _ = writeln!(
             md,
-            "| {name} | {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {touching} | {force:.1} |",
+            "| {name} | {} | {} | {largest_final:.2} | {} | {} | {} | {touching} | {force:.1} |",
             executions.len(),
-            median(&errors),
-            errors.iter().copied().fold(0.0, f64::max),
-            median(&deviations),
-            median(&raw),
-            median(&aligned)
+            median_of(|e| e.final_error_m, 2),
+            median_of(|e| e.path_deviation_m, 1),
+            median_of(|e| e.time_error_m, 1),
+            median_of(|e| e.aligned_error_m, 1)
         );
     }
     md.push('\n');

@@ -257,6 +257,33 @@ mod tests {
     }
 
     #[test]
+    fn executed_movements_give_each_median_its_interval_over_runs() {
+        let execution = |millimetres: f64| crate::report::data::Execution {
+            target: "a".into(),
+            goal: [0.5, 0.0, 0.2],
+            executed: Vec::new(),
+            intended: Vec::new(),
+            final_error_m: millimetres / 1000.0,
+            path_deviation_m: 2.0 * millimetres / 1000.0,
+            time_error_m: millimetres / 1000.0,
+            aligned_error_m: millimetres / 1000.0,
+            contacts: Vec::new(),
+        };
+        let mut runs: Vec<_> = (0..2)
+            .map(|i| run(ExperimentPolicy::MostUncertain, i, 3))
+            .collect();
+        runs[0].executions = vec![execution(1.0), execution(2.0)];
+        runs[1].executions = vec![execution(5.0)];
+        let md = render(&report(runs), &no_derived(), &[], &[]);
+        // Median 2 mm over the three; resampling the two runs gives medians of
+        // {1, 2} (1.5), {5} (5) or all three (2).
+        assert!(
+            md.contains("| E1 assembly | 3 | 2.00 [1.50, 5.00] | 5.00 | 4.0 [3.0, 10.0] |"),
+            "{md}"
+        );
+    }
+
+    #[test]
     fn the_sensitivity_table_gives_each_mean_its_interval() {
         let mut data = report(Vec::new());
         data.sensitivity = vec![crate::report::data::SensitivityRow {
