@@ -258,7 +258,7 @@ mod tests {
 
     #[test]
     fn executed_movements_give_each_median_its_interval_over_runs() {
-        let execution = |millimetres: f64| crate::report::data::Execution {
+        let execution = |millimetres: f64| Execution {
             target: "a".into(),
             goal: [0.5, 0.0, 0.2],
             executed: Vec::new(),
