@@ -2,24 +2,26 @@
 //! with the FMU in the loop, and writes a new report folder.
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use indicatif::ProgressBar;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 
 use gpdmp_cli::demonstrable::demonstrable_goals;
 use gpdmp_cli::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
+use gpdmp_cli::schedule;
 use gpdmp_experiments::goal_region::GoalRegion;
 use gpdmp_experiments::protocol::{
     AssemblySettings, CONDITIONS, ExperimentError, LoopRequest, ModelVariant, PairSource,
     model_variants, run_assembly, run_contextual, run_coverage, run_sensitivity,
 };
 use gpdmp_experiments::report::data::{
-    CalibrationPair, ConditionResult, ContextualResult, CoverageResult, Execution,
-    ExperimentPolicy, Point3, Render, ReportData, SeedOutcome, Setting, Target,
+    AssemblyResult, AssemblyRun, CalibrationPair, ConditionResult, ContextualResult,
+    CoverageResult, Execution, ExperimentPolicy, Point3, Render, ReportData, SeedOutcome,
+    SensitivityRow, Setting, Target,
 };
 use gpdmp_experiments::report::{ReportOptions, coverage_volumes, write_report};
 use gpdmp_models::scenes::{TABLE_FAR_TEST, TABLE_TRAINING};
@@ -32,7 +34,7 @@ use time::OffsetDateTime;
 
 use crate::args::LearnerFmu;
 use crate::draw;
-use crate::progress::bar;
+use crate::progress::{Running, bar};
 
 const RENDER_SIZE: (u32, u32) = (960, 720);
 /// Where the model's settings came from, for the report: the amplitude treatment and
@@ -238,25 +240,6 @@ impl Runner<'_> {
     }
 }
 
-/// `experiment` at every seed, in parallel, advancing `progress` per seed; the results
-/// in the order of `seeds`.
-fn at_every_seed<T: Send>(
-    seeds: &[u64],
-    progress: &ProgressBar,
-    message: &'static str,
-    experiment: impl Fn(u64) -> Result<T> + Sync,
-) -> Result<Vec<T>> {
-    progress.set_message(message);
-    seeds
-        .par_iter()
-        .map(|&seed| {
-            let result = experiment(seed);
-            progress.inc(1);
-            result
-        })
-        .collect()
-}
-
 /// E2 at one seed: the five training blocks taught, every test block attempted.
 fn contextual_for_seed(
     context: &Runner,
@@ -367,24 +350,16 @@ fn coverage_outcome(seed: u64, coverage: &CoverageResult) -> Result<SeedOutcome>
     })
 }
 
-/// E1 (most uncertain, `--runs` runs), E2 and E3 (`--seeds` seeds each) with the task
-/// scaled by `scale` about the hand's start and u_trig with it, by the first or the
-/// second teacher style (docs/design.md §4).
-fn run_condition(
-    main: &Runner,
-    label: &str,
-    scale: f64,
-    second_style: bool,
-    model: &ModelVariant,
-    progress: &ProgressBar,
-) -> Result<ConditionResult> {
+/// The runs of `CONDITIONS[c]`: the task scaled by `scale` about the hand's start and
+/// u_trig with it, taught by the first or the second teacher style (docs/design.md §4).
+fn condition_runner<'a>(main: &Runner<'a>, scale: f64, second_style: bool) -> Runner<'a> {
     let args = main.args;
     let style = if second_style {
         TeacherSettings::second_style()
     } else {
         TeacherSettings::default()
     };
-    let context = Runner {
+    Runner {
         args,
         fmu: main.fmu.clone(),
         work: main.work.clone(),
@@ -398,7 +373,16 @@ fn run_condition(
         },
         u_trig: args.u_trig * scale,
         suffix: format!("-x{scale}{}", if second_style { "-style2" } else { "" }),
-    };
+    }
+}
+
+/// E1 of a condition: the most-uncertain policy, `--runs` runs, on its scene's goals.
+fn condition_assembly(
+    context: &Runner,
+    model: &ModelVariant,
+    on_run: &(dyn Fn(&AssemblyRun) + Sync),
+) -> Result<(AssemblyResult, Vec<CalibrationPair>)> {
+    let args = context.args;
     let probe = context.open_with(
         "assembly",
         &context.experiment("probe"),
@@ -409,8 +393,7 @@ fn run_condition(
     let targets = scene_targets(probe.session());
     drop(probe);
     let new_loop = |request: LoopRequest| context.open("assembly", &request);
-    let on_run = |_: &gpdmp_experiments::report::data::AssemblyRun| progress.inc(1);
-    let (assembly, mut calibration) = run_assembly(
+    Ok(run_assembly(
         &new_loop,
         &targets,
         &AssemblySettings {
@@ -424,51 +407,251 @@ fn run_condition(
         },
         model,
         args.seed,
-        &on_run,
-    )?;
-    let seeds: Vec<u64> = (0..args.seeds as u64).map(|k| args.seed + k).collect();
-    // The scaled table scene can ask for a route the arm cannot follow: that is a
-    // finding about the task at that size, reported, not a failed report.
-    let mut not_run = Vec::new();
-    let contextual = seeds
-        .par_iter()
-        .map(|&seed| {
-            let result = contextual_for_seed(&context, seed, model);
-            progress.inc(1);
-            result.map(|(_, pairs)| pairs)
-        })
-        .collect::<Vec<_>>();
-    let contextual: Vec<Vec<CalibrationPair>> = seeds
-        .iter()
-        .zip(contextual)
-        .filter_map(|(seed, result)| match result {
-            Ok(pairs) => Some(pairs),
-            Err(e) => {
-                not_run.push(format!("E2 at seed {seed}: {e}"));
-                None
+        on_run,
+    )?)
+}
+
+/// Whose runs a job does: the main ones or those of `CONDITIONS[c]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Runs {
+    Main,
+    Condition(usize),
+}
+
+impl Runs {
+    /// Index into [`Results`]' per-runs slots: the main runs first, then the conditions.
+    fn slot(self) -> usize {
+        match self {
+            Runs::Main => 0,
+            Runs::Condition(c) => 1 + c,
+        }
+    }
+}
+
+/// One independent unit of the report's work. The report is a flat list of these, run
+/// at once on rayon's pool (`schedule::run_in_order`); each writes its own slot of
+/// [`Results`], which are assembled afterwards in a fixed order, so the output is the
+/// same whatever the thread count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Job {
+    /// E1 with every policy, then the render of its executed run.
+    Assembly,
+    /// The sensitivity table's E1 runs.
+    Sensitivity,
+    /// E1 (most uncertain) of `CONDITIONS[c]`.
+    ConditionAssembly(usize),
+    /// E2 at the k-th seed; the main runs' first seed then renders the table scene.
+    Contextual(Runs, usize),
+    /// E3 at the k-th seed; the main runs' first seed then renders the free workspace.
+    Coverage(Runs, usize),
+}
+
+impl Job {
+    /// Place in the schedule: longest first, so that the many short ones (E2 seeds) fill
+    /// the cores while the last long ones end (CPU per job: docs/design.md §5, "The
+    /// report's speed").
+    fn rank(self) -> u8 {
+        match self {
+            Job::Assembly => 0,
+            Job::Sensitivity => 1,
+            Job::Coverage(..) => 2,
+            Job::ConditionAssembly(_) => 3,
+            Job::Contextual(..) => 4,
+        }
+    }
+}
+
+type Pairs = Vec<CalibrationPair>;
+/// One seed of E2: its result (a condition's may fail) and the render of its scene.
+type ContextualDone = (Result<(ContextualResult, Pairs)>, Option<Render>);
+/// One seed of E3 and the render of its scene.
+type CoverageDone = (CoverageResult, Pairs, Option<Render>);
+/// A slot per seed.
+type PerSeed<T> = Vec<OnceLock<T>>;
+
+/// Every job's result, each in the slot its job sets once.
+struct Results {
+    assembly: OnceLock<(AssemblyResult, Pairs, Option<Render>)>,
+    sensitivity: OnceLock<(Vec<SensitivityRow>, Pairs)>,
+    condition_assembly: Vec<OnceLock<(AssemblyResult, Pairs)>>,
+    /// Per runs ([`Runs::slot`]) and seed. A condition's E2 may fail: a finding about
+    /// the task at that size, kept for the report (the main runs' failure fails it).
+    contextual: Vec<PerSeed<ContextualDone>>,
+    coverage: Vec<PerSeed<CoverageDone>>,
+}
+
+/// `n` empty slots.
+fn slots<T>(n: usize) -> Vec<OnceLock<T>> {
+    (0..n).map(|_| OnceLock::new()).collect()
+}
+
+/// Takes a job's result out of its slot.
+fn take<T>(slot: OnceLock<T>) -> Result<T> {
+    slot.into_inner().context("a job of the report did not run")
+}
+
+/// Sets a job's slot.
+fn set<T>(slot: &OnceLock<T>, value: T) -> Result<()> {
+    slot.set(value)
+        .map_err(|_| anyhow::anyhow!("a job of the report ran twice"))
+}
+
+/// What the jobs of one report share.
+struct Plan<'a> {
+    args: &'a ReportArgs,
+    main: Runner<'a>,
+    /// One per entry of [`CONDITIONS`].
+    conditions: Vec<Runner<'a>>,
+    fitted: ModelVariant,
+    variants: Vec<ModelVariant>,
+    /// The assembly scene's goals (E1 and sensitivity).
+    targets: Vec<Target>,
+    settings: AssemblySettings,
+    seeds: Vec<u64>,
+    dir: PathBuf,
+    progress: ProgressBar,
+    running: Running,
+}
+
+impl Plan<'_> {
+    fn runner(&self, runs: Runs) -> &Runner<'_> {
+        match runs {
+            Runs::Main => &self.main,
+            Runs::Condition(c) => &self.conditions[c],
+        }
+    }
+
+    /// What the progress bar shows while `job` runs.
+    fn label(&self, job: Job) -> String {
+        let of = |runs| match runs {
+            Runs::Main => String::new(),
+            Runs::Condition(c) => format!(" ({})", CONDITIONS[c].0),
+        };
+        match job {
+            Job::Assembly => "E1, every policy".into(),
+            Job::Sensitivity => "E1, sensitivity".into(),
+            Job::ConditionAssembly(c) => format!("E1{}", of(Runs::Condition(c))),
+            Job::Contextual(runs, k) => format!("E2 seed {}{}", self.seeds[k], of(runs)),
+            Job::Coverage(runs, k) => format!("E3 seed {}{}", self.seeds[k], of(runs)),
+        }
+    }
+
+    fn on_run(&self) -> impl Fn(&AssemblyRun) + Sync + '_ {
+        |_| self.progress.inc(1)
+    }
+
+    /// Runs `job` and stores its result in `results`.
+    fn run_job(&self, job: Job, results: &Results) -> Result<()> {
+        let _shown = self.running.start(self.label(job));
+        let args = self.args;
+        let renders = !args.no_renders;
+        let new_assembly_loop = |request: LoopRequest| self.main.open("assembly", &request);
+        match job {
+            Job::Assembly => {
+                let (assembly, pairs) = run_assembly(
+                    &new_assembly_loop,
+                    &self.targets,
+                    &self.settings,
+                    &self.fitted,
+                    args.seed,
+                    &self.on_run(),
+                )?;
+                let executed = assembly.runs.iter().find(|r| !r.executions.is_empty());
+                let render = match executed.filter(|_| renders) {
+                    Some(run) => Some(self.render(RenderRequest {
+                        scene: "assembly",
+                        seed: args.seed,
+                        policy: run.policy,
+                        demonstrations: &run.demonstrations,
+                        executions: &run.executions,
+                        file: "render_assembly.png",
+                        caption: format!(
+                            "Assembly scene: the demonstrations of {} run {} (red) and the executed primitives (blue)",
+                            run.policy.label(),
+                            run.run
+                        ),
+                    })?),
+                    None => None,
+                };
+                set(&results.assembly, (assembly, pairs, render))
             }
-        })
-        .collect();
-    let coverage = seeds
-        .par_iter()
-        .map(|&seed| {
-            let result = coverage_for_seed(&context, seed, model);
-            progress.inc(1);
-            result.map(|(_, pairs)| pairs)
-        })
-        .collect::<Result<Vec<_>>>()?;
-    calibration.extend(contextual.into_iter().flatten());
-    calibration.extend(coverage.into_iter().flatten());
-    Ok(ConditionResult {
-        label: label.into(),
-        scale,
-        teacher_style: if second_style { "second" } else { "first" }.into(),
-        u_trig: context.u_trig,
-        e1_requests: assembly.runs.iter().map(|r| r.requests()).collect(),
-        e1_all_confident: assembly.runs.iter().filter(|r| r.all_confident).count(),
-        calibration,
-        not_run,
-    })
+            Job::Sensitivity => set(
+                &results.sensitivity,
+                run_sensitivity(
+                    &new_assembly_loop,
+                    &self.targets,
+                    &AssemblySettings {
+                        experiment: "sensitivity".into(),
+                        runs: args.sensitivity_runs,
+                        ..self.settings.clone()
+                    },
+                    &self.variants,
+                    &args.sensitivity_u_trig,
+                    args.seed,
+                    args.u_trig,
+                    &self.on_run(),
+                )?,
+            ),
+            Job::ConditionAssembly(c) => set(
+                &results.condition_assembly[c],
+                condition_assembly(&self.conditions[c], &self.fitted, &self.on_run())?,
+            ),
+            Job::Contextual(runs, k) => {
+                let seed = self.seeds[k];
+                let result = contextual_for_seed(self.runner(runs), seed, &self.fitted);
+                self.progress.inc(1);
+                let render = match (&result, runs) {
+                    (Err(_), Runs::Main) => return result.map(|_| ()),
+                    (Ok((contextual, _)), Runs::Main) if k == 0 && renders => {
+                        Some(self.render(RenderRequest {
+                            scene: "table",
+                            seed,
+                            policy: ExperimentPolicy::MostUncertain,
+                            demonstrations: &contextual.demonstrations,
+                            executions: &contextual.executions,
+                            file: "render_table.png",
+                            caption: "Table scene: demonstrations (red) and executed generalisations (blue)"
+                                .into(),
+                        })?)
+                    }
+                    _ => None,
+                };
+                set(&results.contextual[runs.slot()][k], (result, render))
+            }
+            Job::Coverage(runs, k) => {
+                let seed = self.seeds[k];
+                let (coverage, pairs) = coverage_for_seed(self.runner(runs), seed, &self.fitted)?;
+                self.progress.inc(1);
+                let render = if runs == Runs::Main && k == 0 && renders {
+                    let taught: Vec<Vec<Point3>> = coverage
+                        .initial
+                        .iter()
+                        .cloned()
+                        .chain(coverage.added().map(|g| g.path.clone()))
+                        .collect();
+                    Some(self.render(RenderRequest {
+                        scene: "free",
+                        seed,
+                        policy: ExperimentPolicy::MostUncertain,
+                        demonstrations: &taught,
+                        executions: &coverage.executions,
+                        file: "render_free.png",
+                        caption: "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
+                    })?)
+                } else {
+                    None
+                };
+                set(&results.coverage[runs.slot()][k], (coverage, pairs, render))
+            }
+        }
+    }
+
+    /// Renders `request` into the report folder (with the main runs' model).
+    fn render(&self, request: RenderRequest) -> Result<Render> {
+        let render = self.main.render(request, &self.fitted, &self.dir);
+        self.progress.inc(1);
+        render
+    }
 }
 
 /// Runs everything `args` asks for and writes the report; returns its folder.
@@ -514,24 +697,50 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         suffix: String::new(),
     };
     let wants = |e: Experiment| args.only.contains(&e);
-    let variants = model_variants();
+    let variants = model_variants().to_vec();
     let fitted = variants[0].clone();
-    let runs_total = if wants(Experiment::Assembly) {
-        ExperimentPolicy::ALL.len() * args.runs
-    } else {
+    let seeds: Vec<u64> = (0..args.seeds as u64).map(|k| args.seed + k).collect();
+
+    // The flat list of jobs in the report's order, then stable-sorted longest first.
+    let mut jobs = Vec::new();
+    if wants(Experiment::Assembly) {
+        jobs.push(Job::Assembly);
+    }
+    if wants(Experiment::Sensitivity) {
+        jobs.push(Job::Sensitivity);
+    }
+    let every_seed = |runs: Runs, jobs: &mut Vec<Job>, what: fn(Runs, usize) -> Job| {
+        jobs.extend((0..seeds.len()).map(|k| what(runs, k)));
+    };
+    if wants(Experiment::Contextual) {
+        every_seed(Runs::Main, &mut jobs, Job::Contextual);
+    }
+    if wants(Experiment::Coverage) {
+        every_seed(Runs::Main, &mut jobs, Job::Coverage);
+    }
+    if wants(Experiment::Conditions) {
+        for c in 0..CONDITIONS.len() {
+            jobs.push(Job::ConditionAssembly(c));
+            every_seed(Runs::Condition(c), &mut jobs, Job::Contextual);
+            every_seed(Runs::Condition(c), &mut jobs, Job::Coverage);
+        }
+    }
+    let e1_runs = |job: &Job| match job {
+        Job::Assembly => ExperimentPolicy::ALL.len() * args.runs,
+        Job::Sensitivity => variants.len() * args.sensitivity_u_trig.len() * args.sensitivity_runs,
+        Job::ConditionAssembly(_) => args.runs,
+        Job::Contextual(..) | Job::Coverage(..) => 1,
+    };
+    // The bar counts E1 runs, E2 and E3 seeds and renders.
+    let renders_total = if args.no_renders {
         0
-    } + if wants(Experiment::Sensitivity) {
-        variants.len() * args.sensitivity_u_trig.len() * args.sensitivity_runs
     } else {
-        0
-    } + args.seeds
-        * (usize::from(wants(Experiment::Contextual)) + usize::from(wants(Experiment::Coverage)))
-        + if wants(Experiment::Conditions) {
-            CONDITIONS.len() * (args.runs + 2 * args.seeds)
-        } else {
-            0
-        };
-    let progress = bar(runs_total as u64, "report");
+        usize::from(wants(Experiment::Assembly) && args.executed_runs > 0 && args.runs > 0)
+            + usize::from(wants(Experiment::Contextual))
+            + usize::from(wants(Experiment::Coverage))
+    };
+    let steps = jobs.iter().map(e1_runs).sum::<usize>() + renders_total;
+    let progress = bar(steps as u64, "report");
     let mut data = ReportData {
         command: std::env::args().collect::<Vec<_>>().join(" "),
         seed: args.seed,
@@ -580,20 +789,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         renders: Vec::new(),
         conditions: Vec::new(),
     };
-    let new_assembly_loop = |request: LoopRequest| context.open("assembly", &request);
-    let on_run = |run: &gpdmp_experiments::report::data::AssemblyRun| {
-        progress.set_message(format!(
-            "E1 {} run {}: {} requests",
-            run.policy.label(),
-            run.run,
-            run.requests()
-        ));
-        progress.inc(1);
-    };
 
-    // Every part is independent of the others: they all run at once on the pool, so
-    // no part's last runs leave a core idle (the results are assembled below in a
-    // fixed order, the same whatever the thread count).
     let targets = if wants(Experiment::Assembly) || wants(Experiment::Sensitivity) {
         // The scene's goals are the candidates; a probe session reads them.
         let probe = context.open_with(
@@ -613,182 +809,120 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         .filter(|(_, t)| t.name.starts_with("screw_"))
         .map(|(i, _)| i)
         .collect();
-    let settings = AssemblySettings {
-        experiment: "E1".into(),
-        u_trig: args.u_trig,
-        policies: ExperimentPolicy::ALL.to_vec(),
-        runs: args.runs,
-        max_requests: args.max_requests,
-        runs_with_predictions: 1,
-        runs_executed: args.executed_runs,
-    };
-    let seeds: Vec<u64> = (0..args.seeds as u64).map(|k| args.seed + k).collect();
-    let assembly_part = || {
-        wants(Experiment::Assembly)
-            .then(|| {
-                run_assembly(
-                    &new_assembly_loop,
-                    &targets,
-                    &settings,
-                    &fitted,
-                    args.seed,
-                    &on_run,
-                )
-            })
-            .transpose()
-    };
-    let sensitivity_part = || {
-        wants(Experiment::Sensitivity)
-            .then(|| {
-                run_sensitivity(
-                    &new_assembly_loop,
-                    &targets,
-                    &AssemblySettings {
-                        experiment: "sensitivity".into(),
-                        runs: args.sensitivity_runs,
-                        ..settings.clone()
-                    },
-                    &variants,
-                    &args.sensitivity_u_trig,
-                    args.seed,
-                    args.u_trig,
-                    &on_run,
-                )
-            })
-            .transpose()
-    };
-    let contextual_part = || -> Result<Vec<_>> {
-        if !wants(Experiment::Contextual) {
-            return Ok(Vec::new());
-        }
-        at_every_seed(&seeds, &progress, "E2 contextual (table scene)", |seed| {
-            contextual_for_seed(&context, seed, &fitted)
-        })
-    };
-    let coverage_part = || -> Result<Vec<_>> {
-        if !wants(Experiment::Coverage) {
-            return Ok(Vec::new());
-        }
-        at_every_seed(&seeds, &progress, "E3 coverage (free workspace)", |seed| {
-            coverage_for_seed(&context, seed, &fitted)
-        })
-    };
-    let conditions_part = || -> Result<Vec<_>> {
-        if !wants(Experiment::Conditions) {
-            return Ok(Vec::new());
-        }
-        CONDITIONS
-            .par_iter()
-            .map(|&(label, scale, second_style)| {
-                run_condition(&context, label, scale, second_style, &fitted, &progress)
-            })
-            .collect()
-    };
-    progress.set_message("E1, sensitivity, E2, E3 and the other conditions");
-    let ((assembly, sensitivity), ((contextual, coverage), conditions)) = rayon::join(
-        || rayon::join(assembly_part, sensitivity_part),
-        || {
-            rayon::join(
-                || rayon::join(contextual_part, coverage_part),
-                conditions_part,
-            )
+    let plan = Plan {
+        args,
+        conditions: CONDITIONS
+            .iter()
+            .map(|&(_, scale, second_style)| condition_runner(&context, scale, second_style))
+            .collect(),
+        main: context,
+        fitted,
+        variants,
+        targets,
+        settings: AssemblySettings {
+            experiment: "E1".into(),
+            u_trig: args.u_trig,
+            policies: ExperimentPolicy::ALL.to_vec(),
+            runs: args.runs,
+            max_requests: args.max_requests,
+            runs_with_predictions: 1,
+            runs_executed: args.executed_runs,
         },
-    );
+        seeds,
+        dir,
+        running: Running::new(&progress),
+        progress,
+    };
+    let results = Results {
+        assembly: OnceLock::new(),
+        sensitivity: OnceLock::new(),
+        condition_assembly: slots(CONDITIONS.len()),
+        contextual: (0..=CONDITIONS.len()).map(|_| slots(args.seeds)).collect(),
+        coverage: (0..=CONDITIONS.len()).map(|_| slots(args.seeds)).collect(),
+    };
+    jobs.sort_by_key(|job| job.rank());
+    schedule::run_in_order(&jobs, |&job| plan.run_job(job, &results))?;
 
-    if let Some((assembly, pairs)) = assembly? {
+    let Results {
+        assembly,
+        sensitivity,
+        condition_assembly,
+        mut contextual,
+        mut coverage,
+    } = results;
+    if wants(Experiment::Assembly) {
+        let (assembly, pairs, render) = take(assembly)?;
         data.calibration.extend(pairs);
-        if !args.no_renders
-            && let Some(run) = assembly.runs.iter().find(|r| !r.executions.is_empty())
-        {
-            data.renders.push(context.render(
-                RenderRequest {
-                    scene: "assembly",
-                    seed: args.seed,
-                    policy: run.policy,
-                    demonstrations: &run.demonstrations,
-                    executions: &run.executions,
-                    file: "render_assembly.png",
-                    caption: format!(
-                        "Assembly scene: the demonstrations of {} run {} (red) and the executed primitives (blue)",
-                        run.policy.label(),
-                        run.run
-                    ),
-                },
-                &fitted,
-                &dir,
-            )?);
-        }
+        data.renders.extend(render);
         data.assembly = Some(assembly);
     }
-    if let Some((rows, pairs)) = sensitivity? {
+    if wants(Experiment::Sensitivity) {
+        let (rows, pairs) = take(sensitivity)?;
         data.sensitivity = rows;
         // The default variant's pairs are already in from E1 when it ran.
         data.calibration.extend(
             pairs
                 .into_iter()
-                .filter(|p| p.model != fitted.name || !wants(Experiment::Assembly)),
+                .filter(|p| p.model != plan.fitted.name || !wants(Experiment::Assembly)),
         );
     }
-    for (k, (&seed, (contextual, pairs))) in seeds.iter().zip(contextual?).enumerate() {
-        data.calibration.extend(pairs);
-        data.seed_outcomes
-            .push(contextual_outcome(seed, &contextual));
-        // The figures and the render show the first seed's run.
-        if k > 0 {
-            continue;
+    let main_contextual = std::mem::take(&mut contextual[Runs::Main.slot()]);
+    if wants(Experiment::Contextual) {
+        for (k, (&seed, slot)) in plan.seeds.iter().zip(main_contextual).enumerate() {
+            let (result, render) = take(slot)?;
+            let (contextual, pairs) = result?;
+            data.calibration.extend(pairs);
+            data.seed_outcomes
+                .push(contextual_outcome(seed, &contextual));
+            // The figures and the render show the first seed's run.
+            if k == 0 {
+                data.renders.extend(render);
+                data.contextual = Some(contextual);
+            }
         }
-        if !args.no_renders {
-            data.renders.push(
-                context.render(
-                    RenderRequest {
-                        scene: "table",
-                        seed,
-                        policy: ExperimentPolicy::MostUncertain,
-                        demonstrations: &contextual.demonstrations,
-                        executions: &contextual.executions,
-                        file: "render_table.png",
-                        caption:
-                            "Table scene: demonstrations (red) and executed generalisations (blue)"
-                                .into(),
-                    },
-                    &fitted,
-                    &dir,
-                )?,
-            );
-        }
-        data.contextual = Some(contextual);
     }
-    for (k, (&seed, (coverage, pairs))) in seeds.iter().zip(coverage?).enumerate() {
-        data.calibration.extend(pairs);
-        data.seed_outcomes.push(coverage_outcome(seed, &coverage)?);
-        if k > 0 {
-            continue;
+    let main_coverage = std::mem::take(&mut coverage[Runs::Main.slot()]);
+    if wants(Experiment::Coverage) {
+        for (k, (&seed, slot)) in plan.seeds.iter().zip(main_coverage).enumerate() {
+            let (coverage, pairs, render) = take(slot)?;
+            data.calibration.extend(pairs);
+            data.seed_outcomes.push(coverage_outcome(seed, &coverage)?);
+            if k == 0 {
+                data.renders.extend(render);
+                data.coverage = Some(coverage);
+            }
         }
-        if !args.no_renders {
-            let taught: Vec<Vec<Point3>> = coverage
-                .initial
-                .iter()
-                .cloned()
-                .chain(coverage.added().map(|g| g.path.clone()))
-                .collect();
-            data.renders.push(context.render(
-                RenderRequest {
-                    scene: "free",
-                    seed,
-                    policy: ExperimentPolicy::MostUncertain,
-                    demonstrations: &taught,
-                    executions: &coverage.executions,
-                    file: "render_free.png",
-                    caption: "Free workspace: initial and requested demonstrations (red), confident executions (blue)".into(),
-                },
-                &fitted,
-                &dir,
-            )?);
-        }
-        data.coverage = Some(coverage);
     }
-    data.conditions = conditions?;
-    progress.finish_with_message("experiments done, writing the report");
+    if wants(Experiment::Conditions) {
+        for (c, e1) in condition_assembly.into_iter().enumerate() {
+            let (label, scale, second_style) = CONDITIONS[c];
+            let runs = Runs::Condition(c);
+            let (assembly, mut calibration) = take(e1)?;
+            let mut not_run = Vec::new();
+            let e2 = std::mem::take(&mut contextual[runs.slot()]);
+            for (&seed, slot) in plan.seeds.iter().zip(e2) {
+                match take(slot)?.0 {
+                    Ok((_, pairs)) => calibration.extend(pairs),
+                    Err(e) => not_run.push(format!("E2 at seed {seed}: {e}")),
+                }
+            }
+            for slot in std::mem::take(&mut coverage[runs.slot()]) {
+                calibration.extend(take(slot)?.1);
+            }
+            data.conditions.push(ConditionResult {
+                label: label.into(),
+                scale,
+                teacher_style: if second_style { "second" } else { "first" }.into(),
+                u_trig: plan.conditions[c].u_trig,
+                e1_requests: assembly.runs.iter().map(|r| r.requests()).collect(),
+                e1_all_confident: assembly.runs.iter().filter(|r| r.all_confident).count(),
+                calibration,
+                not_run,
+            });
+        }
+    }
+    plan.progress
+        .finish_with_message("experiments done, writing the report");
 
     data.elapsed_s = began.elapsed().as_secs_f64();
     let options = ReportOptions {
@@ -796,9 +930,9 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         fig5_targets,
         calibration_bins: 8,
     };
-    write_report(&dir, &data, &options).context("writing the report")?;
-    println!("report written to {}", dir.display());
-    Ok(dir)
+    write_report(&plan.dir, &data, &options).context("writing the report")?;
+    println!("report written to {}", plan.dir.display());
+    Ok(plan.dir)
 }
 
 #[cfg(test)]
