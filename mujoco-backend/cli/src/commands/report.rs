@@ -16,12 +16,12 @@ use gpdmp_cli::schedule;
 use gpdmp_experiments::goal_region::GoalRegion;
 use gpdmp_experiments::protocol::{
     AssemblySettings, CONDITIONS, ExperimentError, LoopRequest, ModelVariant, PairSource,
-    model_variants, run_assembly, run_contextual, run_coverage, run_sensitivity,
+    model_variants, run_assembly, run_contextual, run_coverage, run_held_out, run_sensitivity,
 };
 use gpdmp_experiments::report::data::{
     AssemblyResult, AssemblyRun, CalibrationPair, ConditionResult, ContextualResult,
-    CoverageResult, Execution, ExperimentPolicy, Point3, Render, ReportData, SeedOutcome,
-    SensitivityRow, Setting, Target,
+    CoverageResult, Execution, ExperimentPolicy, HeldOutRun, Point3, Render, ReportData,
+    SeedOutcome, SensitivityRow, Setting, Target,
 };
 use gpdmp_experiments::report::{ReportOptions, coverage_volumes, write_report};
 use gpdmp_models::scenes::{TABLE_FAR_TEST, TABLE_TRAINING};
@@ -436,6 +436,8 @@ impl Runs {
 enum Job {
     /// E1 with every policy, then the render of its executed run.
     Assembly,
+    /// Fig. 5's run: E1 run 0 (most uncertain) with the screws never candidates.
+    HeldOut,
     /// The sensitivity table's E1 runs.
     Sensitivity,
     /// E1 (most uncertain) of `CONDITIONS[c]`.
@@ -456,7 +458,8 @@ impl Job {
             Job::Sensitivity => 1,
             Job::Coverage(..) => 2,
             Job::ConditionAssembly(_) => 3,
-            Job::Contextual(..) => 4,
+            Job::HeldOut => 4,
+            Job::Contextual(..) => 5,
         }
     }
 }
@@ -472,6 +475,7 @@ type PerSeed<T> = Vec<OnceLock<T>>;
 /// Every job's result, each in the slot its job sets once.
 struct Results {
     assembly: OnceLock<(AssemblyResult, Pairs, Option<Render>)>,
+    held_out: OnceLock<HeldOutRun>,
     sensitivity: OnceLock<(Vec<SensitivityRow>, Pairs)>,
     condition_assembly: Vec<OnceLock<(AssemblyResult, Pairs)>>,
     /// Per runs ([`Runs::slot`]) and seed. A condition's E2 may fail: a finding about
@@ -506,6 +510,8 @@ struct Plan<'a> {
     variants: Vec<ModelVariant>,
     /// The assembly scene's goals (E1 and sensitivity).
     targets: Vec<Target>,
+    /// Indices into `targets` of the screws, never candidates in Fig. 5's run.
+    fig5_targets: Vec<usize>,
     settings: AssemblySettings,
     seeds: Vec<u64>,
     dir: PathBuf,
@@ -529,6 +535,7 @@ impl Plan<'_> {
         };
         match job {
             Job::Assembly => "E1, every policy".into(),
+            Job::HeldOut => "E1, Fig. 5's run".into(),
             Job::Sensitivity => "E1, sensitivity".into(),
             Job::ConditionAssembly(c) => format!("E1{}", of(Runs::Condition(c))),
             Job::Contextual(runs, k) => format!("E2 seed {}{}", self.seeds[k], of(runs)),
@@ -574,6 +581,19 @@ impl Plan<'_> {
                     None => None,
                 };
                 set(&results.assembly, (assembly, pairs, render))
+            }
+            Job::HeldOut => {
+                let run = run_held_out(
+                    &new_assembly_loop,
+                    &self.targets,
+                    &self.fig5_targets,
+                    &self.settings,
+                    &self.fitted,
+                    args.seed,
+                    0,
+                )?;
+                self.progress.inc(1);
+                set(&results.held_out, run)
             }
             Job::Sensitivity => set(
                 &results.sensitivity,
@@ -704,7 +724,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     // The flat list of jobs in the report's order, then stable-sorted longest first.
     let mut jobs = Vec::new();
     if wants(Experiment::Assembly) {
-        jobs.push(Job::Assembly);
+        jobs.extend([Job::Assembly, Job::HeldOut]);
     }
     if wants(Experiment::Sensitivity) {
         jobs.push(Job::Sensitivity);
@@ -729,9 +749,9 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         Job::Assembly => ExperimentPolicy::ALL.len() * args.runs,
         Job::Sensitivity => variants.len() * args.sensitivity_u_trig.len() * args.sensitivity_runs,
         Job::ConditionAssembly(_) => args.runs,
-        Job::Contextual(..) | Job::Coverage(..) => 1,
+        Job::HeldOut | Job::Contextual(..) | Job::Coverage(..) => 1,
     };
-    // The bar counts E1 runs, E2 and E3 seeds and renders.
+    // The bar counts E1 runs (Fig. 5's among them), E2 and E3 seeds and renders.
     let renders_total = if args.no_renders {
         0
     } else {
@@ -803,7 +823,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     } else {
         Vec::new()
     };
-    let fig5_targets = targets
+    let fig5_targets: Vec<usize> = targets
         .iter()
         .enumerate()
         .filter(|(_, t)| t.name.starts_with("screw_"))
@@ -819,6 +839,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         fitted,
         variants,
         targets,
+        fig5_targets: fig5_targets.clone(),
         settings: AssemblySettings {
             experiment: "E1".into(),
             u_trig: args.u_trig,
@@ -835,6 +856,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     };
     let results = Results {
         assembly: OnceLock::new(),
+        held_out: OnceLock::new(),
         sensitivity: OnceLock::new(),
         condition_assembly: slots(CONDITIONS.len()),
         contextual: (0..=CONDITIONS.len()).map(|_| slots(args.seeds)).collect(),
@@ -845,13 +867,15 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
 
     let Results {
         assembly,
+        held_out,
         sensitivity,
         condition_assembly,
         mut contextual,
         mut coverage,
     } = results;
     if wants(Experiment::Assembly) {
-        let (assembly, pairs, render) = take(assembly)?;
+        let (mut assembly, pairs, render) = take(assembly)?;
+        assembly.held_out = Some(take(held_out)?);
         data.calibration.extend(pairs);
         data.renders.extend(render);
         data.assembly = Some(assembly);
