@@ -313,6 +313,23 @@ fn ranking_of<L: ClosedLoop>(
     Ok(ranking)
 }
 
+/// The learner's predictions of `targets`, one each.
+fn predictions_of<L: ClosedLoop>(
+    closed_loop: &mut L,
+    targets: &[Target],
+) -> Result<Vec<Prediction>, ExperimentError> {
+    let predictions = closed_loop
+        .predict(targets)
+        .map_err(step_error("predicting"))?;
+    if predictions.len() != targets.len() {
+        return Err(ExperimentError::WrongCount {
+            expected: targets.len(),
+            got: predictions.len(),
+        });
+    }
+    Ok(predictions)
+}
+
 /// One E1 run: the first object, then the learner's `next_request` until
 /// `all_confident` or the budget is spent; calibration pairs of every step.
 #[allow(clippy::too_many_arguments)]
@@ -344,15 +361,7 @@ pub fn assembly_run<L: ClosedLoop>(
         demonstrations.push(teach(closed_loop, &targets[request])?);
         demonstrated[request] = true;
         let ranking = ranking_of(closed_loop, targets.len())?;
-        let predictions = closed_loop
-            .predict(targets)
-            .map_err(step_error("predicting"))?;
-        if predictions.len() != targets.len() {
-            return Err(ExperimentError::WrongCount {
-                expected: targets.len(),
-                got: predictions.len(),
-            });
-        }
+        let predictions = predictions_of(closed_loop, targets)?;
         pairs.extend(calibration_pairs(
             closed_loop,
             source,
@@ -466,15 +475,7 @@ pub fn run_held_out<L: ClosedLoop>(
     let all_confident = loop {
         demonstrations.push(teach(&mut closed_loop, &targets[request])?);
         let ranking = ranking_of(&mut closed_loop, candidates.len())?;
-        let predictions = closed_loop
-            .predict(targets)
-            .map_err(step_error("predicting"))?;
-        if predictions.len() != targets.len() {
-            return Err(ExperimentError::WrongCount {
-                expected: targets.len(),
-                got: predictions.len(),
-            });
-        }
+        let predictions = predictions_of(&mut closed_loop, targets)?;
         steps.push(RequestStep {
             requested: request,
             uncertainty: predictions.iter().map(|p| p.uncertainty).collect(),
@@ -639,15 +640,7 @@ pub fn run_contextual<L: ClosedLoop>(
         return Err(ExperimentError::NoTargets("the contextual experiment"));
     }
     let demonstrations = teach_all(closed_loop, training)?;
-    let predictions = closed_loop
-        .predict(tests)
-        .map_err(step_error("predicting"))?;
-    if predictions.len() != tests.len() {
-        return Err(ExperimentError::WrongCount {
-            expected: tests.len(),
-            got: predictions.len(),
-        });
-    }
+    let predictions = predictions_of(closed_loop, tests)?;
     let pairs = calibration_pairs(
         closed_loop,
         source,
