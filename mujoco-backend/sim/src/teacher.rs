@@ -189,6 +189,16 @@ struct Variation {
     turn_start: f64,
 }
 
+impl Variation {
+    /// None: no bow, the nominal duration, the usual turn (the intended path).
+    fn noise_free() -> Self {
+        Self {
+            duration_scale: 1.0,
+            ..Self::default()
+        }
+    }
+}
+
 impl Teacher {
     pub fn new(obstacles: Vec<Aabb>, settings: TeacherSettings) -> Self {
         Self {
@@ -211,10 +221,7 @@ impl Teacher {
         goal: &Goal,
         period: f64,
     ) -> Result<HandPath, TeacherError> {
-        let variation = Variation {
-            duration_scale: 1.0,
-            ..Variation::default()
-        };
+        let variation = Variation::noise_free();
         self.path(start, goal, period, variation)
     }
 
@@ -274,10 +281,7 @@ impl Teacher {
         period: f64,
         kinematics: &mut HandKinematics,
     ) -> Result<JointDemonstration, TeacherError> {
-        let variation = Variation {
-            duration_scale: 1.0,
-            ..Variation::default()
-        };
+        let variation = Variation::noise_free();
         self.joint_motion(start, q_start, goal, period, kinematics, variation, WAVER)
     }
 
@@ -295,10 +299,7 @@ impl Teacher {
         period: f64,
         kinematics: &mut HandKinematics,
     ) -> Result<JointDemonstration, TeacherError> {
-        let usual = Variation {
-            duration_scale: 1.0,
-            ..Variation::default()
-        };
+        let usual = Variation::noise_free();
         let turns = turns(start, goal, kinematics);
         let mut solve = |variation, on_the_way| {
             self.joint_motion(
@@ -756,10 +757,7 @@ mod tests {
         goal.pose.orientation =
             UnitQuaternion::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2);
         let teacher = Teacher::new(Vec::new(), TeacherSettings::default());
-        let usual = Variation {
-            duration_scale: 1.0,
-            ..Variation::default()
-        };
+        let usual = Variation::noise_free();
         let late = Variation {
             turn_start: LATE_TURN_START,
             ..usual
