@@ -31,6 +31,9 @@ use calibration_plot::CalibrationFigure;
 use workspace::{ContextualFigure, CoverageFigure};
 
 const FONT: &str = "sans-serif";
+/// The family that "sans-serif" means in the PNGs (the package `fonts-dejavu-core`,
+/// installed by `packaging/setup.sh`).
+const SANS_SERIF_FAMILY: &str = "DejaVu Sans";
 const CONFIDENT: RGBColor = RGBColor(31, 90, 200);
 const UNCERTAIN: RGBColor = RGBColor(210, 40, 40);
 const DEMONSTRATION: RGBColor = RGBColor(60, 60, 60);
@@ -59,6 +62,14 @@ pub enum FigureError {
     },
     #[error("nothing to draw for {0}")]
     NoData(String),
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot turn {stem}.svg into a PNG: {reason}")]
+    Rasterise { stem: String, reason: String },
 }
 
 /// A plotters drawing error of any backend, kept as the source of a [`FigureError`].
@@ -82,26 +93,62 @@ trait Figure {
 }
 
 /// Writes `figure` as `<dir>/<stem>.svg` and `.png`; returns both paths relative to `dir`.
+/// The PNG is the SVG rasterised by resvg, so the two are the same picture (plotters'
+/// own bitmap text clips glyphs that reach left of their origin, such as "j").
 fn save(dir: &Path, stem: &str, figure: &impl Figure) -> Result<Vec<PathBuf>, FigureError> {
-    let failed = |source: DrawError| FigureError::Draw {
+    let mut svg_text = String::new();
+    draw_on_white(
+        SVGBackend::with_string(&mut svg_text, figure.size()).into_drawing_area(),
+        figure,
+    )
+    .map_err(|source| FigureError::Draw {
         stem: stem.to_owned(),
         source,
-    };
+    })?;
     let svg = PathBuf::from(format!("{stem}.svg"));
     let png = PathBuf::from(format!("{stem}.png"));
-    let svg_path = dir.join(&svg);
-    draw_on_white(
-        SVGBackend::new(&svg_path, figure.size()).into_drawing_area(),
-        figure,
-    )
-    .map_err(failed)?;
-    let png_path = dir.join(&png);
-    draw_on_white(
-        BitMapBackend::new(&png_path, figure.size()).into_drawing_area(),
-        figure,
-    )
-    .map_err(failed)?;
+    let write = |path: PathBuf, bytes: &[u8]| {
+        std::fs::write(&path, bytes).map_err(|source| FigureError::Write { path, source })
+    };
+    let png_bytes = rasterise(&svg_text).map_err(|reason| FigureError::Rasterise {
+        stem: stem.to_owned(),
+        reason,
+    })?;
+    write(dir.join(&svg), svg_text.as_bytes())?;
+    write(dir.join(&png), &png_bytes)?;
     Ok(vec![svg, png])
+}
+
+/// The system's fonts, loaded once; plotters writes text as the generic "sans-serif".
+fn fonts() -> std::sync::Arc<resvg::usvg::fontdb::Database> {
+    static FONTS: std::sync::OnceLock<std::sync::Arc<resvg::usvg::fontdb::Database>> =
+        std::sync::OnceLock::new();
+    FONTS
+        .get_or_init(|| {
+            let mut fonts = resvg::usvg::fontdb::Database::new();
+            fonts.load_system_fonts();
+            fonts.set_sans_serif_family(SANS_SERIF_FAMILY);
+            std::sync::Arc::new(fonts)
+        })
+        .clone()
+}
+
+/// `svg` as PNG bytes at its own size.
+fn rasterise(svg: &str) -> Result<Vec<u8>, String> {
+    let options = resvg::usvg::Options {
+        fontdb: fonts(),
+        ..resvg::usvg::Options::default()
+    };
+    let tree = resvg::usvg::Tree::from_str(svg, &options).map_err(|e| e.to_string())?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or_else(|| format!("empty size {}x{}", size.width(), size.height()))?;
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::default(),
+        &mut pixmap.as_mut(),
+    );
+    pixmap.encode_png().map_err(|e| e.to_string())
 }
 
 /// Draws `figure` on a white `root` and finishes the file.
@@ -182,4 +229,33 @@ pub fn write_figures(
         )?);
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rasterise;
+
+    fn inked(text: &str) -> usize {
+        let svg = format!(
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="60" height="40"><rect width="60" height="40" fill="white"/><text x="20" y="28" font-family="sans-serif" font-size="24">{text}</text></svg>"#
+        );
+        let png = rasterise(&svg).unwrap();
+        let image = image::load_from_memory(&png).unwrap().to_rgb8();
+        assert_eq!(image.dimensions(), (60, 40));
+        image.pixels().filter(|p| p.0[0] < 128).count()
+    }
+
+    #[test]
+    fn the_png_draws_the_svgs_text_glyph_for_glyph() {
+        assert_eq!(inked(""), 0);
+        // plotters' bitmap text drew 1 dark pixel of a 12 px "j" against 6 of an "i".
+        let (j, i) = (inked("j"), inked("i"));
+        assert!(j >= i, "j {j} dark pixels, i {i}");
+        assert!(inked("jj") > j);
+    }
+
+    #[test]
+    fn a_broken_svg_is_an_error() {
+        assert!(rasterise("<svg").is_err());
+    }
 }
