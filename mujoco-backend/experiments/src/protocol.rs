@@ -221,19 +221,22 @@ fn truths_of<L: ClosedLoop>(
     })
 }
 
-/// A prediction's errors against one truth: raw, time-aligned and interval hits.
-fn against(prediction: &Prediction, truth: &[Point3]) -> Result<TruthErrors, ExperimentError> {
-    let n = prediction.mean.len();
-    let resampled = calibration::resample(truth, n)?;
+/// A prediction's errors against one truth, given as sampled and `resampled` at the
+/// prediction's N normalised times: raw, time-aligned and interval hits.
+fn against(
+    prediction: &Prediction,
+    truth: &[Point3],
+    resampled: &[Point3],
+) -> Result<TruthErrors, ExperimentError> {
     let [within_1sigma, within_2sigma] = calibration::interval_hits(
         &prediction.mean,
         &prediction.std,
-        &resampled,
+        resampled,
         prediction.interval_half_widths,
     )?;
     Ok(TruthErrors {
-        error: calibration::trajectory_error(&prediction.mean, &resampled)?,
-        aligned_error: calibration::aligned_error(&prediction.mean, truth, n)?,
+        error: calibration::trajectory_error(&prediction.mean, resampled)?,
+        aligned_error: calibration::aligned_error(&prediction.mean, truth, resampled.len())?,
         within_1sigma,
         within_2sigma,
     })
@@ -265,12 +268,11 @@ fn calibration_pairs<L: ClosedLoop>(
             empty => empty.insert(truths_of(closed_loop, target)?),
         };
         let n = prediction.mean.len();
-        let recorded = against(prediction, &truth.recorded)?;
-        let intended = against(prediction, &truth.intended)?;
-        let (gap_mean, gap_max) = calibration::step_distances(
-            &calibration::resample(&truth.recorded, n)?,
-            &calibration::resample(&truth.intended, n)?,
-        )?;
+        let recorded_n = calibration::resample(&truth.recorded, n)?;
+        let intended_n = calibration::resample(&truth.intended, n)?;
+        let recorded = against(prediction, &truth.recorded, &recorded_n)?;
+        let intended = against(prediction, &truth.intended, &intended_n)?;
+        let (gap_mean, gap_max) = calibration::step_distances(&recorded_n, &intended_n)?;
         pairs.push(CalibrationPair {
             experiment: source.experiment.to_owned(),
             model: source.model.to_owned(),
