@@ -244,13 +244,8 @@ impl Teacher {
         rng: &mut impl Rng,
     ) -> Result<JointDemonstration, TeacherError> {
         let direction = (goal.pose.position - start.position).normalize();
-        let schedules: &[f64] = if turns(start, goal, kinematics) {
-            &[0.0, LATE_TURN_START]
-        } else {
-            &[0.0]
-        };
         let mut last = None;
-        for &turn_start in schedules {
+        for &turn_start in turn_schedules(start, goal, kinematics) {
             for _ in 0..DEMONSTRATION_ATTEMPTS {
                 let random = Vector3::new(gaussian(rng), gaussian(rng), gaussian(rng));
                 // Sideways only: a bow along the direction of motion would just retime the path.
@@ -299,29 +294,26 @@ impl Teacher {
         period: f64,
         kinematics: &mut HandKinematics,
     ) -> Result<JointDemonstration, TeacherError> {
-        let usual = Variation::noise_free();
-        let turns = turns(start, goal, kinematics);
-        let mut solve = |variation, on_the_way| {
-            self.joint_motion(
-                start, q_start, goal, period, kinematics, variation, on_the_way,
-            )
-        };
-        if turns {
-            match solve(usual, WAVER) {
-                Err(TeacherError::Unreachable { .. }) => {
-                    let late = Variation {
-                        turn_start: LATE_TURN_START,
-                        ..usual
-                    };
-                    if let followed @ Ok(_) = solve(late, WAVER) {
-                        return followed;
-                    }
-                }
-                // Within the tolerance everywhere, the motion is the one below.
+        for &turn_start in turn_schedules(start, goal, kinematics) {
+            let variation = Variation {
+                turn_start,
+                ..Variation::noise_free()
+            };
+            match self.joint_motion(start, q_start, goal, period, kinematics, variation, WAVER) {
+                Err(TeacherError::Unreachable { .. }) => {}
                 result => return result,
             }
         }
-        solve(usual, f64::INFINITY)
+        let usual = Variation::noise_free();
+        self.joint_motion(
+            start,
+            q_start,
+            goal,
+            period,
+            kinematics,
+            usual,
+            f64::INFINITY,
+        )
     }
 
     /// The path for `variation`, solved into joint references seeded at `q_start`; a pose
@@ -591,10 +583,18 @@ impl SmoothCurve {
     }
 }
 
-/// Whether the hand turns from `start` to `goal` by more than the IK resolves: only
-/// then is a late turn another path.
-fn turns(start: &Pose, goal: &Goal, kinematics: &HandKinematics) -> bool {
-    start.orientation.angle_to(&goal.pose.orientation) > kinematics.settings().orientation_tolerance
+/// When the hand begins to turn, in the order the teacher tries ([`Variation::turn_start`]):
+/// the usual turn, then the late one ([`LATE_TURN_START`]), but only if the hand turns
+/// from `start` to `goal` by more than the IK resolves; otherwise a late turn is the
+/// same path.
+fn turn_schedules(start: &Pose, goal: &Goal, kinematics: &HandKinematics) -> &'static [f64] {
+    let turns = start.orientation.angle_to(&goal.pose.orientation)
+        > kinematics.settings().orientation_tolerance;
+    if turns {
+        &[0.0, LATE_TURN_START]
+    } else {
+        &[0.0]
+    }
 }
 
 /// Minimum-jerk position profile on [0, 1] (Flash and Hogan 1985).
