@@ -46,6 +46,13 @@ struct State {
     stop: bool,
 }
 
+impl State {
+    /// A save is running or requested and not started yet.
+    fn pending(&self) -> bool {
+        self.busy || self.requested != self.started
+    }
+}
+
 #[derive(Default)]
 struct Shared {
     state: Mutex<State>,
@@ -139,16 +146,13 @@ impl LibrarySaver {
 
     /// Whether a requested save has not finished yet.
     pub fn pending(&self) -> bool {
-        let state = self.shared.lock();
-        state.busy || state.requested != state.started
+        self.shared.lock().pending()
     }
 
     /// Waits until every requested save has finished (or the thread is gone).
     pub fn wait_idle(&self) {
         let mut state = self.shared.lock();
-        while (state.busy || state.requested != state.started)
-            && !self.thread.as_ref().is_none_or(JoinHandle::is_finished)
-        {
+        while state.pending() && !self.thread.as_ref().is_none_or(JoinHandle::is_finished) {
             state = self
                 .shared
                 .changed
