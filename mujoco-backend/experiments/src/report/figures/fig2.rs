@@ -14,9 +14,10 @@ use plotters::prelude::*;
 use gpdmp_core::dmp::{CartesianDmp, DmpError, DmpSettings};
 
 use super::super::data::{AssemblyResult, AssemblyRun, Point3};
+use super::plot::{ChartLayout, MeshLook, chart_on, draw_legend, mesh};
 use super::{
-    Backend, CONFIDENT, DEMONSTRATION, DrawError, FONT, Figure, FigureError, UNCERTAIN, draw_error,
-    save,
+    Backend, CONFIDENT, DEMONSTRATION, DrawError, Figure, FigureError, LIGHT_GRID, UNCERTAIN,
+    draw_error, save,
 };
 
 /// One panel column: a context's GP mean, the DMP rollout and the goal.
@@ -110,20 +111,22 @@ impl Figure for DmpEndFigure {
                 } else {
                     String::new()
                 };
-                let mut chart = ChartBuilder::on(area)
-                    .caption(caption, (FONT, 18))
-                    .margin(8)
-                    .x_label_area_size(30)
-                    .y_label_area_size(60)
-                    .build_cartesian_2d(0.0..1.0, (lo - pad)..(hi + pad))
-                    .map_err(draw_error)?;
-                chart
-                    .configure_mesh()
-                    .x_desc("normalised time")
-                    .y_desc(format!("{} (m)", ["x", "y", "z"][axis]))
-                    .label_style((FONT, 13))
-                    .draw()
-                    .map_err(draw_error)?;
+                let layout = ChartLayout {
+                    caption_size: 18,
+                    margin: 8,
+                    x_label_area: 40,
+                    y_label_area: 60,
+                };
+                let mut chart = chart_on(area, &caption, layout, 0.0..1.0, (lo - pad)..(hi + pad))?;
+                let y_desc = format!("{} (m)", ["x", "y", "z"][axis]);
+                let look = MeshLook {
+                    x_desc: "normalised time",
+                    y_desc: &y_desc,
+                    grid: LIGHT_GRID.into(),
+                    label_size: 13,
+                    desc_size: 13,
+                };
+                mesh(&mut chart, look).draw().map_err(draw_error)?;
                 let n = panel.mean.len();
                 let time = |k: usize| k as f64 / (n - 1) as f64;
                 chart
@@ -156,14 +159,7 @@ impl Figure for DmpEndFigure {
                     .label("goal")
                     .legend(|(x, y)| Circle::new((x + 10, y), 4, UNCERTAIN.filled()));
                 if axis == 0 {
-                    chart
-                        .configure_series_labels()
-                        .background_style(WHITE.mix(0.8))
-                        .border_style(BLACK)
-                        .label_font((FONT, 13))
-                        .position(SeriesLabelPosition::UpperLeft)
-                        .draw()
-                        .map_err(draw_error)?;
+                    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 13)?;
                 }
             }
         }
