@@ -1,12 +1,12 @@
 //! The GpDmp FMU's interface — the `config.h` of this model: the sizes, the [`Var`]
 //! of every variable, the parameters, inputs and outputs with their start values, the
-//! shipped resources, and the integer codes of the `policy` and `gp.treatment`
-//! parameters. The variable table ([`crate::variables`]) and Algorithm 1
+//! shipped resources, and the integer codes of the `policy`, `gp.treatment` and
+//! `gp.amplitude_sharing` parameters. The variable table ([`crate::variables`]) and Algorithm 1
 //! ([`crate::learner`]) both build on it and not on each other.
 
 use gpdmp_core::demonstration::DEFAULT_TRIM_SPEED;
 use gpdmp_core::dmp::DmpSettings;
-use gpdmp_core::gp::{AmplitudeTreatment, GpSettings};
+use gpdmp_core::gp::{AmplitudeSharing, AmplitudeTreatment, GpSettings};
 use gpdmp_core::policy::RequestPolicy;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -29,6 +29,7 @@ pub enum Var {
     DmpAlphaZ,
     GpOptimize,
     GpTreatment,
+    GpAmplitudeSharing,
     /// `gp.length_scale[i + 1]`
     GpLengthScale(usize),
     GpSignalStd,
@@ -210,6 +211,23 @@ pub fn treatment_from_code(code: i32) -> Option<AmplitudeTreatment> {
     }
 }
 
+/// The `gp.amplitude_sharing` parameter's code: 1 per step and axis, 2 per step.
+pub fn sharing_code(sharing: AmplitudeSharing) -> i32 {
+    match sharing {
+        AmplitudeSharing::PerAxis => 1,
+        AmplitudeSharing::PerStep => 2,
+    }
+}
+
+/// The sharing of a `gp.amplitude_sharing` code, `None` for an unknown code.
+pub fn sharing_from_code(code: i32) -> Option<AmplitudeSharing> {
+    match code {
+        1 => Some(AmplitudeSharing::PerAxis),
+        2 => Some(AmplitudeSharing::PerStep),
+        _ => None,
+    }
+}
+
 /// [`Parameters::policy`] as its code in a serialised state, the number the
 /// Integer parameter reads.
 mod policy_as_code {
@@ -253,6 +271,15 @@ mod tests {
         }
         assert_eq!(treatment_from_code(0), None);
         assert_eq!(treatment_from_code(3), None);
+    }
+
+    #[test]
+    fn sharing_codes_round_trip_and_unknown_codes_are_refused() {
+        for g in [AmplitudeSharing::PerAxis, AmplitudeSharing::PerStep] {
+            assert_eq!(sharing_from_code(sharing_code(g)), Some(g));
+        }
+        assert_eq!(sharing_from_code(0), None);
+        assert_eq!(sharing_from_code(3), None);
     }
 
     #[test]

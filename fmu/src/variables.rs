@@ -5,7 +5,7 @@
 
 use crate::event::{Event, NO_EVENT};
 use crate::interface::{
-    Inputs, MAX_CANDIDATES, N_JOINTS, Parameters, Var, policy_code, treatment_code,
+    Inputs, MAX_CANDIDATES, N_JOINTS, Parameters, Var, policy_code, sharing_code, treatment_code,
 };
 use fmi2_cs::model::{ScalarVariable, Start, TableBuilder, ValueType, Variability, table_guid};
 
@@ -101,6 +101,14 @@ pub fn table() -> Vec<Variable> {
         Integer(treatment_code(p.gp.treatment)),
         None,
         "With gp.optimize, how the per-step signal amplitudes enter the predictions: 1 maximum-likelihood plug-in, Gaussian (Eq. 3-4 literally); 2 marginalised under a weak inverse-gamma prior, Student-t reported as the Gaussian sigma of equal expected absolute error",
+    );
+    t.parameter(
+        Var::GpAmplitudeSharing,
+        "gp.amplitude_sharing",
+        Variability::Fixed,
+        Integer(sharing_code(p.gp.sharing)),
+        None,
+        "With gp.optimize, which outputs share a fitted signal amplitude, and with it a noise (noise = noise-to-signal ratio x amplitude): 1 each step and axis its own; 2 the three axes of a step share one, so a step's noise is the same in every direction",
     );
     for (i, length_scale) in p.gp.initial.length_scales.iter().enumerate() {
         let name = format!("gp.length_scale[{}]", i + 1);
@@ -360,10 +368,11 @@ fn event_description() -> String {
 }
 
 /// The parameters a session is built from: the library, its GP settings and N.
-const LIBRARY_KNOWNS: [Var; 9] = [
+const LIBRARY_KNOWNS: [Var; 10] = [
     Var::NSamples,
     Var::GpOptimize,
     Var::GpTreatment,
+    Var::GpAmplitudeSharing,
     Var::GpLengthScale(0),
     Var::GpLengthScale(1),
     Var::GpLengthScale(2),

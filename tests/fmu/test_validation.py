@@ -16,6 +16,7 @@ def test_interface_names_types_and_causality(model_description):
         "dmp.n_basis": ("Integer", "parameter", "fixed"),
         "gp.optimize": ("Boolean", "parameter", "fixed"),
         "gp.treatment": ("Integer", "parameter", "fixed"),
+        "gp.amplitude_sharing": ("Integer", "parameter", "fixed"),
         "gp.length_scale[3]": ("Real", "parameter", "fixed"),
         "library_path": ("String", "parameter", "fixed"),
         "robot_description": ("String", "parameter", "fixed"),

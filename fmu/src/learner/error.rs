@@ -19,6 +19,8 @@ pub enum LearnerError {
     Refused(#[source] LimitError),
     #[error("gp.treatment {0} is unknown: 1 maximum likelihood, 2 marginalised")]
     UnknownTreatment(i32),
+    #[error("gp.amplitude_sharing {0} is unknown: 1 per step and axis, 2 per step")]
+    UnknownSharing(i32),
     #[error("not a settable {0}")]
     NotSettable(&'static str),
     #[error("the learner is not initialised")]

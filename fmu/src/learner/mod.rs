@@ -53,7 +53,8 @@ use rand_chacha::ChaCha8Rng;
 use crate::checks;
 use crate::event::Event;
 use crate::interface::{
-    Parameters, Var, policy_code, policy_from_code, treatment_code, treatment_from_code,
+    Parameters, Var, policy_code, policy_from_code, sharing_code, sharing_from_code,
+    treatment_code, treatment_from_code,
 };
 use crate::variables::{self, Variable};
 use algorithm::clamp_to;
@@ -311,6 +312,7 @@ impl Model for Learner {
             Var::NSamples => self.settings.parameters.n_samples as i32,
             Var::DmpNBasis => self.settings.parameters.dmp.n_basis as i32,
             Var::GpTreatment => treatment_code(self.settings.parameters.gp.treatment),
+            Var::GpAmplitudeSharing => sharing_code(self.settings.parameters.gp.sharing),
             Var::Policy => policy_code(self.settings.parameters.policy),
             Var::Seed => self.settings.parameters.seed,
             Var::CandidatesN => self.settings.parameters.candidates_n as i32,
@@ -391,6 +393,10 @@ impl Model for Learner {
                 p.gp.treatment = treatment_from_code(value)
                     .ok_or_else(|| Failure::error(LearnerError::UnknownTreatment(value)))?;
             }
+            Var::GpAmplitudeSharing => {
+                p.gp.sharing = sharing_from_code(value)
+                    .ok_or_else(|| Failure::error(LearnerError::UnknownSharing(value)))?;
+            }
             Var::Policy => {
                 p.policy = policy_from_code(value).map_err(|e| {
                     refused(LimitError::Invalid {
@@ -413,7 +419,10 @@ impl Model for Learner {
         self.state.stale = true;
         self.state.request_stale = true;
         self.state.initial_stale = true;
-        self.state.session_stale |= matches!(id, Var::NSamples | Var::GpTreatment);
+        self.state.session_stale |= matches!(
+            id,
+            Var::NSamples | Var::GpTreatment | Var::GpAmplitudeSharing
+        );
         Ok(())
     }
 

@@ -4,7 +4,7 @@
 
 use super::AmplitudeTreatment;
 
-/// ε of the amplitude estimate `σ̂² = rᵀK̃⁻¹r/D + ε²` (metres): the smallest signal
+/// ε of the amplitude estimate `σ̂² = rᵀK̃⁻¹r/D + ε²` (metres, per output): the smallest signal
 /// standard deviation an output is given. 1 mm is below any meaningful reaching
 /// variability and keeps the profile likelihood finite for outputs whose residuals
 /// are all zero (the start of the movement with one demonstration).
@@ -17,28 +17,37 @@ pub const MARGINAL_PRIOR_DOF: usize = 1;
 /// σ₀ of that prior (metres): the amplitude the pseudo-demonstrations report.
 pub const MARGINAL_PRIOR_STD: f64 = AMPLITUDE_FLOOR;
 
-/// σ_{n,a} of one output from `s = rᵀK̃⁻¹r`, its residuals' squared whitened norm over
-/// `d` ≥ 1 demonstrations: the maximum-likelihood value plus the floor
-/// (`σ̂² = s/D + ε²`), or the Student-t amplitude of the marginalised σ²; ε and σ₀ at
-/// the task's `scale` ([`super::task_scale`], decision 5).
-pub(super) fn output_amplitude(treatment: AmplitudeTreatment, s: f64, d: usize, scale: f64) -> f64 {
+/// The amplitude of a group of outputs that share it ([`super::AmplitudeSharing`])
+/// from `s = Σ rᵀK̃⁻¹r`, the squared whitened norm of their residuals, which are
+/// `observations` = group size × D ≥ 1 numbers: the maximum-likelihood value plus the
+/// floor (`σ̂² = s/observations + ε²`), or the Student-t amplitude of the marginalised
+/// σ²; ε and σ₀ at the task's `scale` ([`super::task_scale`], decision 5).
+pub(super) fn group_amplitude(
+    treatment: AmplitudeTreatment,
+    s: f64,
+    observations: usize,
+    scale: f64,
+) -> f64 {
     match treatment {
         AmplitudeTreatment::MaximumLikelihood => {
             let floor = AMPLITUDE_FLOOR * scale;
-            (s / d as f64 + floor * floor).sqrt()
+            (s / observations as f64 + floor * floor).sqrt()
         }
-        AmplitudeTreatment::Marginalised => marginal_amplitude(s, d, MARGINAL_PRIOR_STD * scale),
+        AmplitudeTreatment::Marginalised => {
+            marginal_amplitude(s, observations, MARGINAL_PRIOR_STD * scale)
+        }
     }
 }
 
 /// The amplitude of the Student-t prediction with σ² marginalised (decision 4): with
-/// the prior σ² ~ scaled-inv-χ²(ν₀, σ₀²) and `s = rᵀK̃⁻¹r` of D demonstrations, the
-/// posterior is scaled-inv-χ²(ν, (ν₀σ₀² + s)/ν), ν = ν₀ + D, and the prediction is
-/// Student-t with ν degrees of freedom and scale² `(ν₀σ₀² + s)/ν · (1 − vᵀv)`. The
-/// returned σ makes a Gaussian's E|e| = σ√(2/π) equal the Student-t's E|e|, so Eq. 5
-/// keeps measuring expected absolute error. `prior_std` is σ₀ at the task's scale.
-pub(super) fn marginal_amplitude(s: f64, d: usize, prior_std: f64) -> f64 {
-    let dof = MARGINAL_PRIOR_DOF + d;
+/// the prior σ² ~ scaled-inv-χ²(ν₀, σ₀²) and `s = Σ rᵀK̃⁻¹r` of `observations`
+/// residuals, the posterior is scaled-inv-χ²(ν, (ν₀σ₀² + s)/ν), ν = ν₀ + observations,
+/// and the prediction is Student-t with ν degrees of freedom and scale²
+/// `(ν₀σ₀² + s)/ν · (1 − vᵀv)`. The returned σ makes a Gaussian's E|e| = σ√(2/π) equal
+/// the Student-t's E|e|, so Eq. 5 keeps measuring expected absolute error.
+/// `prior_std` is σ₀ at the task's scale.
+pub(super) fn marginal_amplitude(s: f64, observations: usize, prior_std: f64) -> f64 {
+    let dof = MARGINAL_PRIOR_DOF + observations;
     let nu = dof as f64;
     let scale_sq = (MARGINAL_PRIOR_DOF as f64 * prior_std * prior_std + s) / nu;
     scale_sq.sqrt() * student_t_mean_abs(dof) / GAUSSIAN_MEAN_ABS

@@ -35,6 +35,8 @@ pub(crate) struct FitProblem {
     prior_centre: [f64; 4],
     /// ε at the task's scale (decision 5).
     amplitude_floor: f64,
+    /// Outputs (adjacent columns) that share an amplitude.
+    group_size: usize,
 }
 
 impl FitProblem {
@@ -54,40 +56,50 @@ impl FitProblem {
             n_fit_steps: n_fit,
             prior_centre: settings.prior_kernel(scale).to_log(),
             amplitude_floor: AMPLITUDE_FLOOR * scale,
+            group_size: settings.sharing.group_size(),
         }
     }
 
     /// The negative log posterior in θ = (ln ℓ₁, ln ℓ₂, ln ℓ₃, ln ρ) and its gradient,
     /// or `None` where `K̃` is not positive definite.
     ///
-    /// With `s_m = r_mᵀ K̃⁻¹ r_m` and c = D ε², output m's log likelihood plus amplitude
-    /// prior at `σ̂²_m = (s_m + c)/D` is `−D/2 − (D/2) ln σ̂²_m − ½ ln|K̃|`; summed over
-    /// the 3·N_fit outputs, divided by N_fit and without constants:
-    /// `J = −(3/2) ln|K̃| − (D / 2N_fit) Σ_m ln(s_m + c)`, and
-    /// `∂J/∂θ_j = ½ tr(B ∂K̃/∂θ_j)` with `B = L⁻ᵀ [(D/N_fit) β diag(1/(s+c)) βᵀ − 3I] L⁻¹`,
-    /// β = L⁻¹ R. `∂K̃/∂ln ℓ_j = k̃ ⊙ (Δ_j/ℓ_j)²`, `∂K̃/∂ln ρ = 2ρ² I`.
+    /// A group of g outputs sharing an amplitude (g = 1 or 3, [`super::AmplitudeSharing`])
+    /// has `S = Σ r_mᵀ K̃⁻¹ r_m` over its outputs; with c = g D ε² its log likelihood
+    /// plus amplitude prior at `σ̂² = (S + c)/(g D)` is
+    /// `−g D/2 − (g D/2) ln σ̂² − (g/2) ln|K̃|`. Summed over the groups, divided by N_fit
+    /// and without constants: `J = −(3/2) ln|K̃| − (g D / 2N_fit) Σ_groups ln(S + c)`,
+    /// and `∂J/∂θ_j = ½ tr(B ∂K̃/∂θ_j)` with
+    /// `B = L⁻ᵀ [(g D/N_fit) β diag(1/(S+c)) βᵀ − 3I] L⁻¹` (each column weighted by its
+    /// group's S), β = L⁻¹ R. `∂K̃/∂ln ℓ_j = k̃ ⊙ (Δ_j/ℓ_j)²`, `∂K̃/∂ln ρ = 2ρ² I`.
     pub(crate) fn negative_log_posterior(&self, theta: &[f64; 4]) -> Option<(f64, [f64; 4])> {
         let kernel = UnitKernel::from_log(theta);
         let d = self.contexts.len();
-        let df = d as f64;
         let k = kernel_matrix(&kernel, &self.contexts);
         let l = linalg::cholesky_of(&k)?;
         let mut beta = self.residuals.clone();
         linalg::solve_lower_in_place(l.as_ref(), beta.as_mut());
-        let floor = df * self.amplitude_floor * self.amplitude_floor;
+        let g = self.group_size;
+        let observations = (g * d) as f64;
+        let floor = observations * self.amplitude_floor * self.amplitude_floor;
         let n_fit = self.n_fit_steps as f64;
         let mut log_sum = 0.0;
         let mut weighted = beta.clone();
-        for col in 0..beta.ncols() {
-            let s: f64 = beta.col_as_slice(col).iter().map(|x| x * x).sum();
+        for group in 0..beta.ncols() / g {
+            let columns = group * g..(group + 1) * g;
+            let s: f64 = columns
+                .clone()
+                .map(|col| beta.col_as_slice(col).iter().map(|x| x * x).sum::<f64>())
+                .sum();
             log_sum += (s + floor).ln();
-            let w = (df / n_fit) / (s + floor);
-            for i in 0..d {
-                weighted[(i, col)] *= w;
+            let w = (observations / n_fit) / (s + floor);
+            for col in columns {
+                for i in 0..d {
+                    weighted[(i, col)] *= w;
+                }
             }
         }
         let log_det: f64 = (0..d).map(|i| 2.0 * l[(i, i)].ln()).sum();
-        let j_data = -1.5 * log_det - df / (2.0 * n_fit) * log_sum;
+        let j_data = -1.5 * log_det - observations / (2.0 * n_fit) * log_sum;
 
         let mut inner = Mat::zeros(d, d);
         linalg::multiply(

@@ -50,6 +50,10 @@ pub struct GpSettings {
     /// the maximum-likelihood recipe.
     #[serde(default = "AmplitudeTreatment::maximum_likelihood")]
     pub treatment: AmplitudeTreatment,
+    /// Which outputs share an amplitude (with `optimize`). A library file without the
+    /// field was written before the choice existed, with one amplitude per axis.
+    #[serde(default = "AmplitudeSharing::per_axis")]
+    pub sharing: AmplitudeSharing,
 }
 
 impl Default for GpSettings {
@@ -59,6 +63,7 @@ impl Default for GpSettings {
             initial: Hyperparameters::default(),
             max_fit_steps: 100,
             treatment: AmplitudeTreatment::default(),
+            sharing: AmplitudeSharing::default(),
         }
     }
 }
@@ -80,6 +85,34 @@ pub enum AmplitudeTreatment {
 impl AmplitudeTreatment {
     fn maximum_likelihood() -> AmplitudeTreatment {
         AmplitudeTreatment::MaximumLikelihood
+    }
+}
+
+/// Which of the 3·N outputs share a signal amplitude when they are fitted (decision 1
+/// in the module doc). The noise of an output is ρ times its amplitude, so this also
+/// decides whether the noise may differ between the axes of a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum AmplitudeSharing {
+    /// σ_{n,a} per step and axis: an axis along which the path barely changes with the
+    /// context gets a small amplitude and with it a small noise.
+    #[default]
+    PerAxis,
+    /// σ_n per step, shared by its three axes: the noise ρσ_n of a step is the same in
+    /// every direction, as a teacher's variability is, and so is the latent σ.
+    PerStep,
+}
+
+impl AmplitudeSharing {
+    fn per_axis() -> AmplitudeSharing {
+        AmplitudeSharing::PerAxis
+    }
+
+    /// The number of outputs that share one amplitude: 1 or the 3 axes of a step.
+    pub fn group_size(self) -> usize {
+        match self {
+            AmplitudeSharing::PerAxis => 1,
+            AmplitudeSharing::PerStep => 3,
+        }
     }
 }
 

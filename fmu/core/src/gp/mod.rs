@@ -12,16 +12,32 @@
 //! and the ratio ρ are shared by all steps and axes, so ONE Cholesky factor `L` of the
 //! D×D matrix `K̃` serves all 3·N outputs, and the posterior variance of every output
 //! is its amplitude times one number per context: `σ²_{n,a}(x*) = σ²_{n,a} (1 - vᵀv)`,
-//! `v = L⁻¹ k̃(X, x*)` (Eq. 4). Only the amplitudes σ²_{n,a} differ between outputs. With
-//! [`GpSettings::optimize`] they take, in closed form, their maximum-likelihood value
-//! given ℓ and ρ plus a floor: `σ̂²_{n,a} = r_{n,a}ᵀ K̃⁻¹ r_{n,a} / D + ε²` (`r` are the
+//! `v = L⁻¹ k̃(X, x*)` (Eq. 4). Only the amplitudes differ between outputs. Sharing ℓ
+//! and ρ across time steps is what keeps the mean trajectories smooth: per-step
+//! hyperparameters were measured to give jagged means (docs/design.md §5). The noise
+//! of an output is ρ times its amplitude, so which outputs share an amplitude
+//! ([`GpSettings::sharing`], FMU parameter `gp.amplitude_sharing`) also decides where
+//! the noise may differ:
+//! - [`AmplitudeSharing::PerAxis`] (the default): σ_{n,a} per step and axis. An axis
+//!   that varies little with the context gets a small amplitude and a small noise, so
+//!   the GP mean follows each demonstration's bow along it and its σ is below the
+//!   error (docs/design.md §5: E2's table reaches, σ_x 0.5 mm against 6 mm off).
+//! - [`AmplitudeSharing::PerStep`]: the three axes of step n share σ_n, so the step's
+//!   noise ρσ_n is the same in every direction, as a teacher's variability is — but
+//!   so is the latent σ, which then undercovers the axis that varies most (measured
+//!   on the tuning seeds in docs/design.md §5; it is not the default).
+//!
+//! The model that fits the teacher — a latent amplitude per axis and a noise per step
+//! shared by the axes — gives every output its own noise-to-signal ratio and so no
+//! longer shares one factor (docs/design.md §2).
+//!
+//! With [`GpSettings::optimize`] the amplitudes take, in closed form, their
+//! maximum-likelihood value given ℓ and ρ plus a floor: for a group of g outputs
+//! sharing one (g = 3 or 1), `σ̂² = Σ_m r_mᵀ K̃⁻¹ r_m / (g D) + ε²` (`r` are the
 //! residuals against the prior mean, ε = [`AMPLITUDE_FLOOR`]). That is exactly the
-//! maximiser of the likelihood times the prior `p(σ²) ∝ exp(−D ε² / (2σ²))`; the floor
-//! keeps outputs with zero residual — every demonstration's start — well defined.
-//! Sharing ℓ and ρ across time steps is what keeps the mean trajectories smooth:
-//! per-step hyperparameters were measured to give jagged means (docs/design.md §5). The
-//! noise is `ρ σ_{n,a}`: demonstrations are equally reproducible relative to how much
-//! the outputs vary.
+//! maximiser of the likelihood times the prior `p(σ²) ∝ exp(−g D ε² / (2σ²))`; the
+//! floor keeps outputs with zero residual — every demonstration's start — well
+//! defined. With the same ℓ and ρ, sharing changes the amplitudes, not the means.
 //!
 //! **Decision 2 — fitting.** ℓ and ρ maximise the log posterior with the amplitudes at
 //! their maximising values (a profile over σ²), summed over the outputs and divided
@@ -46,16 +62,16 @@
 //!
 //! **Decision 4 — the amplitudes' uncertainty** ([`GpSettings::treatment`], FMU
 //! parameter `gp.treatment`). Plugging the ML amplitude into Eq. 4
-//! ([`AmplitudeTreatment::MaximumLikelihood`]) ignores that σ̂² is estimated from D
-//! residuals — with D = 1-3 it is as likely to be far too small as right. The default,
-//! [`AmplitudeTreatment::Marginalised`], integrates each σ²_{n,a} out under a weak
-//! scaled-inverse-χ² prior (ν₀ = [`MARGINAL_PRIOR_DOF`] pseudo-demonstration of
+//! ([`AmplitudeTreatment::MaximumLikelihood`]) ignores that σ̂² is estimated from
+//! g·D residuals — with D = 1-3 it can be far too small. The default,
+//! [`AmplitudeTreatment::Marginalised`], integrates each amplitude out under a weak
+//! scaled-inverse-χ² prior (ν₀ = [`MARGINAL_PRIOR_DOF`] pseudo-observation of
 //! amplitude σ₀ = [`MARGINAL_PRIOR_STD`]): the prediction becomes Student-t with
-//! ν₀ + D degrees of freedom, heavier-tailed the fewer the demonstrations. It is
+//! ν₀ + g·D degrees of freedom, heavier-tailed the fewer the demonstrations. It is
 //! reported as the Gaussian σ with the same expected absolute error, so Eq. 5 still
 //! reads as "expected summed error / √(2/π)" and u_trig keeps its meaning; with one
-//! demonstration that is exactly √(π/2) ≈ 1.25 times the ML σ, and the factor falls
-//! to 1 as D grows. The hyperparameter fit (decision 2) is the same for both.
+//! demonstration and amplitudes per axis that is exactly √(π/2) ≈ 1.25 times the ML
+//! σ, and the factor falls to 1 as g·D grows. The hyperparameter fit (decision 2) is the same for both.
 //! The measured effect of the two treatments in closed loop is in docs/design.md §5.
 //!
 //! **Decision 5 — priors in the task's own units.** Everything metric in the fit —
@@ -103,7 +119,7 @@ pub use amplitude::{
     student_t_central_quantile,
 };
 pub use fit::PRIOR_LOG_STD;
-pub use kernel::{AmplitudeTreatment, GpSettings, Hyperparameters, UnitKernel};
+pub use kernel::{AmplitudeSharing, AmplitudeTreatment, GpSettings, Hyperparameters, UnitKernel};
 pub use trajectory::{REFERENCE_TASK_LENGTH, TrajectoryGp, TrajectoryPrediction, task_scale};
 
 /// Why a GP cannot be built or updated.

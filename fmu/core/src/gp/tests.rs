@@ -192,11 +192,15 @@ fn incremental_add_equals_fit_from_scratch() {
 #[test]
 fn gradient_matches_finite_differences() {
     let demos = some_demos(30);
-    let settings = GpSettings {
-        max_fit_steps: 30,
-        ..GpSettings::default()
-    };
-    for d in [1, 2, 5] {
+    for (d, sharing) in [1, 2, 5]
+        .into_iter()
+        .flat_map(|d| SHARINGS.map(|sharing| (d, sharing)))
+    {
+        let settings = GpSettings {
+            max_fit_steps: 30,
+            sharing,
+            ..GpSettings::default()
+        };
         let problem = FitProblem::new(&demos[..d], &settings);
         let theta = [-1.1, -1.5, -0.9, -2.5];
         let (_, grad) = problem.negative_log_posterior(&theta).unwrap();
@@ -217,16 +221,100 @@ fn gradient_matches_finite_differences() {
 #[test]
 fn fit_finds_a_stationary_point_of_the_posterior() {
     let demos = some_demos(40);
-    let gp = TrajectoryGp::fit(&demos, GpSettings::default()).unwrap();
-    let problem = FitProblem::new(&demos, &GpSettings::default());
-    let (f, grad) = problem
-        .negative_log_posterior(&gp.kernel().to_log())
-        .unwrap();
-    assert!(grad.iter().all(|g| g.abs() < 1e-3), "{grad:?}");
-    let (f0, _) = problem
-        .negative_log_posterior(&GpSettings::default().initial_kernel().to_log())
-        .unwrap();
-    assert!(f < f0);
+    for sharing in SHARINGS {
+        let settings = GpSettings {
+            sharing,
+            ..GpSettings::default()
+        };
+        let gp = TrajectoryGp::fit(&demos, settings).unwrap();
+        let problem = FitProblem::new(&demos, &settings);
+        let (f, grad) = problem
+            .negative_log_posterior(&gp.kernel().to_log())
+            .unwrap();
+        assert!(grad.iter().all(|g| g.abs() < 1e-3), "{grad:?}");
+        let (f0, _) = problem
+            .negative_log_posterior(&settings.initial_kernel().to_log())
+            .unwrap();
+        assert!(f < f0);
+    }
+}
+
+const SHARINGS: [AmplitudeSharing; 2] = [AmplitudeSharing::PerAxis, AmplitudeSharing::PerStep];
+
+#[test]
+fn a_shared_amplitude_is_the_root_mean_square_of_the_axes_own() {
+    // σ̂²_n = Σ_a s_a / (3D) + ε² = mean_a (s_a/D + ε²): the mean of the per-axis
+    // estimates with the same kernel.
+    let demos = some_demos(20);
+    let kernel = GpSettings::default().initial_kernel();
+    let settings = |sharing| GpSettings {
+        sharing,
+        treatment: AmplitudeTreatment::MaximumLikelihood,
+        ..GpSettings::default()
+    };
+    let per_axis =
+        TrajectoryGp::fit_with_kernel(&demos[..4], settings(AmplitudeSharing::PerAxis), kernel)
+            .unwrap();
+    let per_step =
+        TrajectoryGp::fit_with_kernel(&demos[..4], settings(AmplitudeSharing::PerStep), kernel)
+            .unwrap();
+    let mut spread = 0.0f64;
+    for (own, shared) in per_axis.amplitudes().iter().zip(per_step.amplitudes()) {
+        let rms = (own.norm_squared() / 3.0).sqrt();
+        assert_vec_close(*shared, Vector3::repeat(rms), 1e-15);
+        spread = spread.max(own.max() - own.min());
+    }
+    assert!(spread > 1e-3, "the axes' own amplitudes differ: {spread}");
+    // The means do not depend on the amplitudes; the uncertainties do.
+    let queries = [Vector3::new(0.5, 0.1, 0.2)];
+    assert_eq!(
+        per_axis.predict(&queries)[0].mean,
+        per_step.predict(&queries)[0].mean
+    );
+    assert_eq!(
+        per_step.predictive_shape(),
+        PredictiveShape::Gaussian,
+        "plug-in amplitudes"
+    );
+}
+
+#[test]
+fn a_shared_marginalised_amplitude_counts_every_axis_as_an_observation() {
+    // D = 2 demonstrations, three axes: ν = ν₀ + 6 = 7 and
+    // σ = √((ν₀σ₀² + Σ_a s_a)/ν) · E|T₇| / √(2/π).
+    let demos = some_demos(20);
+    let kernel = GpSettings::default().initial_kernel();
+    let ml = TrajectoryGp::fit_with_kernel(
+        &demos[..2],
+        GpSettings {
+            sharing: AmplitudeSharing::PerStep,
+            treatment: AmplitudeTreatment::MaximumLikelihood,
+            ..GpSettings::default()
+        },
+        kernel,
+    )
+    .unwrap();
+    let marginal = TrajectoryGp::fit_with_kernel(
+        &demos[..2],
+        GpSettings {
+            sharing: AmplitudeSharing::PerStep,
+            treatment: AmplitudeTreatment::Marginalised,
+            ..GpSettings::default()
+        },
+        kernel,
+    )
+    .unwrap();
+    assert_eq!(
+        marginal.predictive_shape(),
+        PredictiveShape::StudentT { dof: 7 }
+    );
+    let floor_sq = (AMPLITUDE_FLOOR * ml.task_scale()).powi(2);
+    for (m, a) in ml.amplitudes().iter().zip(marginal.amplitudes()) {
+        // ML: σ̂² = S/6 + ε².
+        let s = 6.0 * (m[0] * m[0] - floor_sq);
+        let expected = ((floor_sq + s) / 7.0).sqrt() * student_t_mean_abs(7) / GAUSSIAN_MEAN_ABS;
+        assert_vec_close(*a, Vector3::repeat(expected), 1e-12);
+    }
 }
 
 #[test]
@@ -512,11 +600,12 @@ fn marginalised_amplitudes_match_the_student_t_closed_form() {
 }
 
 #[test]
-fn settings_without_a_treatment_are_the_maximum_likelihood_recipe() {
+fn settings_without_a_treatment_or_sharing_are_the_first_recipe() {
     let json = r#"{"optimize": true, "initial": {"length_scales": [0.3, 0.3, 0.3],
         "signal_std": 0.1, "noise_std": 0.005}, "max_fit_steps": 100}"#;
     let settings: GpSettings = serde_json::from_str(json).unwrap();
     assert_eq!(settings.treatment, AmplitudeTreatment::MaximumLikelihood);
+    assert_eq!(settings.sharing, AmplitudeSharing::PerAxis);
 }
 
 #[test]

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use faer::{Accum, Mat};
 use nalgebra::Vector3;
 
-use super::amplitude::{MARGINAL_PRIOR_DOF, PredictiveShape, output_amplitude};
+use super::amplitude::{MARGINAL_PRIOR_DOF, PredictiveShape, group_amplitude};
 use super::fit::fit_kernel;
 use super::kernel::{
     AmplitudeTreatment, GpSettings, Hyperparameters, UnitKernel, capacity_for, kernel_matrix,
@@ -254,37 +254,45 @@ impl TrajectoryGp {
         }
     }
 
-    /// Recomputes σ_{n,a} from `s = rᵀK̃⁻¹r`: the whitened residuals β = L⁻¹(T − 1μ₀ᵀ)
-    /// give `s = βᵀβ`; the sparse posterior's give `s = (rᵀr − βᵀβ)/ρ²`.
+    /// Recomputes σ_{n,a} from `s = rᵀK̃⁻¹r` of each output, summed over the outputs
+    /// that share an amplitude ([`super::AmplitudeSharing`]): the whitened residuals
+    /// β = L⁻¹(T − 1μ₀ᵀ) give `s = βᵀβ`; the sparse posterior's give
+    /// `s = (rᵀr − βᵀβ)/ρ²`.
     fn update_amplitudes(&mut self) {
         let d = self.demos.len();
-        let fixed = self.settings.initial.signal_std;
-        let (whitened_targets, whitened_ones) = self.whitened();
-        let ones = whitened_ones.col_as_slice(0);
-        let rho2 = self.kernel.noise_ratio * self.kernel.noise_ratio;
-        self.amplitudes = (0..self.n_samples)
-            .map(|n| {
-                Vector3::from_fn(|a, _| {
-                    if !self.settings.optimize || d == 0 {
-                        return fixed;
-                    }
-                    let mu = self.prior_mean[a];
-                    let whitened: f64 = whitened_targets
-                        .col_as_slice(3 * n + a)
-                        .iter()
-                        .zip(ones)
-                        .map(|(t, o)| (t - o * mu).powi(2))
-                        .sum();
-                    let s = match &self.sparse {
-                        None => whitened,
-                        Some(sparse) => {
-                            ((sparse.residual_squares(3 * n + a, mu) - whitened) / rho2).max(0.0)
-                        }
-                    };
-                    output_amplitude(self.settings.treatment, s, d, self.task_scale)
-                })
-            })
-            .collect();
+        if !self.settings.optimize || d == 0 {
+            let fixed = self.settings.initial.signal_std;
+            self.amplitudes = vec![Vector3::repeat(fixed); self.n_samples];
+        } else {
+            let (whitened_targets, whitened_ones) = self.whitened();
+            let ones = whitened_ones.col_as_slice(0);
+            let rho2 = self.kernel.noise_ratio * self.kernel.noise_ratio;
+            let squared_norm = |col: usize| {
+                let mu = self.prior_mean[col % 3];
+                let whitened: f64 = whitened_targets
+                    .col_as_slice(col)
+                    .iter()
+                    .zip(ones)
+                    .map(|(t, o)| (t - o * mu).powi(2))
+                    .sum();
+                match &self.sparse {
+                    None => whitened,
+                    Some(sparse) => ((sparse.residual_squares(col, mu) - whitened) / rho2).max(0.0),
+                }
+            };
+            let group = self.settings.sharing.group_size();
+            let mut amplitudes = vec![0.0; 3 * self.n_samples];
+            for (g, shared) in amplitudes.chunks_mut(group).enumerate() {
+                let s: f64 = (g * group..(g + 1) * group).map(squared_norm).sum();
+                let amplitude =
+                    group_amplitude(self.settings.treatment, s, group * d, self.task_scale);
+                shared.fill(amplitude);
+            }
+            self.amplitudes = amplitudes
+                .chunks(3)
+                .map(|step| Vector3::new(step[0], step[1], step[2]))
+                .collect();
+        }
         self.amplitude_mean_sum =
             self.amplitudes.iter().map(|s| s.sum()).sum::<f64>() / self.n_samples as f64;
     }
@@ -506,14 +514,15 @@ fn check_sample_counts(demos: &[Demonstration]) -> Result<usize, GpError> {
 }
 
 impl TrajectoryGp {
-    /// The distribution the reported σ describes: Student-t with ν₀ + D degrees of
-    /// freedom when the amplitudes are marginalised and fitted, else Gaussian.
+    /// The distribution the reported σ describes: Student-t with ν₀ + g·D degrees of
+    /// freedom (g outputs share an amplitude) when the amplitudes are marginalised and
+    /// fitted, else Gaussian.
     pub fn predictive_shape(&self) -> PredictiveShape {
         let d = self.demos.len();
         match self.settings.treatment {
             AmplitudeTreatment::Marginalised if self.settings.optimize && d > 0 => {
                 PredictiveShape::StudentT {
-                    dof: MARGINAL_PRIOR_DOF + d,
+                    dof: MARGINAL_PRIOR_DOF + self.settings.sharing.group_size() * d,
                 }
             }
             _ => PredictiveShape::Gaussian,
