@@ -7,7 +7,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::report::calibration::{self, CalibrationError};
+use crate::report::calibration::{self, CalibrationError, IntervalHits};
 use crate::report::data::{
     AssemblyResult, AssemblyRun, BoxObstacle, CalibrationPair, ContextualResult, CoverageGoal,
     CoverageResult, Execution, ExperimentPolicy, HeldOutRun, Point3, Prediction, RequestStep,
@@ -222,24 +222,26 @@ fn truths_of<L: ClosedLoop>(
 }
 
 /// A prediction's errors against one truth, given as sampled and `resampled` at the
-/// prediction's N normalised times: raw, time-aligned and interval hits.
+/// prediction's N normalised times: raw, time-aligned and interval hits (also by part
+/// of the path).
 fn against(
     prediction: &Prediction,
     truth: &[Point3],
     resampled: &[Point3],
-) -> Result<TruthErrors, ExperimentError> {
-    let [within_1sigma, within_2sigma] = calibration::interval_hits(
+) -> Result<(TruthErrors, IntervalHits), ExperimentError> {
+    let hits = calibration::interval_hits(
         &prediction.mean,
         &prediction.std,
         resampled,
         prediction.interval_half_widths,
     )?;
-    Ok(TruthErrors {
+    let errors = TruthErrors {
         error: calibration::trajectory_error(&prediction.mean, resampled)?,
         aligned_error: calibration::aligned_error(&prediction.mean, truth, resampled.len())?,
-        within_1sigma,
-        within_2sigma,
-    })
+        within_1sigma: hits.total[0],
+        within_2sigma: hits.total[1],
+    };
+    Ok((errors, hits))
 }
 
 /// True error of each prediction whose target was not demonstrated yet, beside its u,
@@ -270,10 +272,10 @@ fn calibration_pairs<L: ClosedLoop>(
         let n = prediction.mean.len();
         let recorded_n = calibration::resample(&truth.recorded, n)?;
         let intended_n = calibration::resample(&truth.intended, n)?;
-        let recorded = against(prediction, &truth.recorded, &recorded_n)?;
-        let intended = against(prediction, &truth.intended, &intended_n)?;
+        let (recorded, recorded_hits) = against(prediction, &truth.recorded, &recorded_n)?;
+        let (intended, _) = against(prediction, &truth.intended, &intended_n)?;
         let (gap_mean, gap_max) = calibration::step_distances(&recorded_n, &intended_n)?;
-        pairs.push(CalibrationPair {
+        let mut pair = CalibrationPair {
             experiment: source.experiment.to_owned(),
             model: source.model.to_owned(),
             seed: source.seed,
@@ -284,8 +286,6 @@ fn calibration_pairs<L: ClosedLoop>(
             confident: prediction.uncertainty < u_trig,
             recorded_error: recorded.error,
             recorded_aligned_error: recorded.aligned_error,
-            recorded_within_1sigma: recorded.within_1sigma,
-            recorded_within_2sigma: recorded.within_2sigma,
             intended_error: intended.error,
             intended_aligned_error: intended.aligned_error,
             intended_within_1sigma: intended.within_1sigma,
@@ -293,7 +293,10 @@ fn calibration_pairs<L: ClosedLoop>(
             components: 3 * n,
             recording_gap_mean: gap_mean,
             recording_gap_max: gap_max,
-        });
+            ..CalibrationPair::default()
+        };
+        pair.set_recorded_hits(&recorded_hits);
+        pairs.push(pair);
     }
     Ok(pairs)
 }

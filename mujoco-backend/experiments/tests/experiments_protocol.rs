@@ -306,9 +306,12 @@ fn calibration_pairs_compare_each_prediction_with_both_truths() {
             assert!((errors.error - error).abs() < 1e-12, "{truth:?}");
             assert_eq!(
                 [errors.within_1sigma, errors.within_2sigma],
-                hits,
+                hits.total,
                 "{truth:?}"
             );
+            if truth == Truth::Recorded {
+                assert_eq!(pair.recorded_hits(), hits);
+            }
         }
         // The synthetic robot's lag separates the truths, so each field above is told
         // apart from the other truth's.

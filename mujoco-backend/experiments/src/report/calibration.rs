@@ -191,23 +191,44 @@ pub fn interval_hits(
     std: &[Point3],
     truth: &[Point3],
     half_widths: [f64; 2],
-) -> Result<[usize; 2], CalibrationError> {
+) -> Result<IntervalHits, CalibrationError> {
     if predicted.len() != truth.len() || std.len() != truth.len() {
         return Err(CalibrationError::LengthMismatch {
             predicted: predicted.len(),
             intended: truth.len(),
         });
     }
-    let mut hits = [0; 2];
-    for ((p, s), t) in predicted.iter().zip(std).zip(truth) {
+    let n = truth.len();
+    let mut hits = IntervalHits::default();
+    for (step, ((p, s), t)) in predicted.iter().zip(std).zip(truth).enumerate() {
         for axis in 0..3 {
             let error = (p[axis] - t[axis]).abs();
-            for (hit, width) in hits.iter_mut().zip(half_widths) {
-                *hit += usize::from(error <= width * s[axis]);
+            for (k, width) in half_widths.into_iter().enumerate() {
+                let hit = usize::from(error <= width * s[axis]);
+                hits.total[k] += hit;
+                hits.quarters[quarter_of(step, n)][k] += hit;
+                hits.axes[axis][k] += hit;
             }
         }
     }
     Ok(hits)
+}
+
+/// The quarter of the path (0-3) that step `step` of `n` lies in: the first quarter
+/// starts at the hand's start, the last ends on the goal.
+pub fn quarter_of(step: usize, n: usize) -> usize {
+    (4 * step / n.max(1)).min(3)
+}
+
+/// A prediction's (step, axis) errors within the 1σ- and 2σ-probability intervals
+/// (index 0 and 1): in all, in each quarter of the path ([`quarter_of`]) and on each
+/// axis, so that a calibrated total cannot hide a path that is overconfident in one
+/// part and underconfident in another.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct IntervalHits {
+    pub total: [usize; 2],
+    pub quarters: [[usize; 2]; 4],
+    pub axes: [[usize; 2]; 3],
 }
 
 /// One bin of u in the calibration table.
@@ -464,13 +485,33 @@ mod tests {
         let predicted = [[0.0, 0.0, 0.0]];
         let std = [[0.1, 0.1, 0.1]];
         let truth = [[0.05, 0.15, 0.25]];
+        let hits = interval_hits(&predicted, &std, &truth, [1.0, 2.0]).unwrap();
+        assert_eq!(hits.total, [1, 2]);
+        assert_eq!(hits.axes, [[1, 1], [0, 1], [0, 0]]);
+        assert_eq!(hits.quarters, [[1, 2], [0, 0], [0, 0], [0, 0]]);
         assert_eq!(
-            interval_hits(&predicted, &std, &truth, [1.0, 2.0]).unwrap(),
-            [1, 2]
-        );
-        assert_eq!(
-            interval_hits(&predicted, &std, &truth, [0.4, 3.0]).unwrap(),
+            interval_hits(&predicted, &std, &truth, [0.4, 3.0])
+                .unwrap()
+                .total,
             [0, 3]
         );
+    }
+
+    #[test]
+    fn interval_hits_are_split_by_quarter_of_the_path() {
+        // 8 steps: two per quarter; only the last quarter's errors are inside.
+        let predicted = [[0.0; 3]; 8];
+        let std = [[0.1; 3]; 8];
+        let truth: Vec<Point3> = (0..8)
+            .map(|n| if n >= 6 { [0.05; 3] } else { [0.5; 3] })
+            .collect();
+        let hits = interval_hits(&predicted, &std, &truth, [1.0, 2.0]).unwrap();
+        assert_eq!(hits.quarters, [[0, 0], [0, 0], [0, 0], [6, 6]]);
+        assert_eq!(hits.axes, [[2, 2]; 3]);
+        assert_eq!(
+            (0..8).map(|n| quarter_of(n, 8)).collect::<Vec<_>>(),
+            [0, 0, 1, 1, 2, 2, 3, 3]
+        );
+        assert_eq!(quarter_of(99, 100), 3);
     }
 }

@@ -10,6 +10,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::calibration::{IntervalHits, quarter_of};
+
 /// A Cartesian point in the robot's base frame, metres.
 pub type Point3 = [f64; 3];
 
@@ -321,6 +323,24 @@ pub struct CalibrationPair {
     /// (step, axis) errors against the recording within the predictive 2σ-probability
     /// interval.
     pub recorded_within_2sigma: usize,
+    /// The recording's interval hits by part of the path, at the 1σ and 2σ
+    /// probabilities: in each quarter of the steps (q1 starts at the hand's start, q4
+    /// ends on the goal) and on each axis ([`CalibrationPair::recorded_hits`]). Flat
+    /// fields, so that calibration.csv keeps one column each.
+    pub recorded_1sigma_q1: usize,
+    pub recorded_1sigma_q2: usize,
+    pub recorded_1sigma_q3: usize,
+    pub recorded_1sigma_q4: usize,
+    pub recorded_2sigma_q1: usize,
+    pub recorded_2sigma_q2: usize,
+    pub recorded_2sigma_q3: usize,
+    pub recorded_2sigma_q4: usize,
+    pub recorded_1sigma_x: usize,
+    pub recorded_1sigma_y: usize,
+    pub recorded_1sigma_z: usize,
+    pub recorded_2sigma_x: usize,
+    pub recorded_2sigma_y: usize,
+    pub recorded_2sigma_z: usize,
     /// Against the teacher's intended path: raw error (m).
     pub intended_error: f64,
     /// Against the teacher's intended path: time-aligned error (m).
@@ -375,6 +395,47 @@ pub struct TruthErrors {
 }
 
 impl CalibrationPair {
+    /// Sets the recording's hits.
+    pub fn set_recorded_hits(&mut self, hits: &IntervalHits) {
+        [self.recorded_within_1sigma, self.recorded_within_2sigma] = hits.total;
+        [self.recorded_1sigma_q1, self.recorded_2sigma_q1] = hits.quarters[0];
+        [self.recorded_1sigma_q2, self.recorded_2sigma_q2] = hits.quarters[1];
+        [self.recorded_1sigma_q3, self.recorded_2sigma_q3] = hits.quarters[2];
+        [self.recorded_1sigma_q4, self.recorded_2sigma_q4] = hits.quarters[3];
+        [self.recorded_1sigma_x, self.recorded_2sigma_x] = hits.axes[0];
+        [self.recorded_1sigma_y, self.recorded_2sigma_y] = hits.axes[1];
+        [self.recorded_1sigma_z, self.recorded_2sigma_z] = hits.axes[2];
+    }
+
+    /// The recording's hits, in all, by quarter of the path and by axis.
+    pub fn recorded_hits(&self) -> IntervalHits {
+        IntervalHits {
+            total: [self.recorded_within_1sigma, self.recorded_within_2sigma],
+            quarters: [
+                [self.recorded_1sigma_q1, self.recorded_2sigma_q1],
+                [self.recorded_1sigma_q2, self.recorded_2sigma_q2],
+                [self.recorded_1sigma_q3, self.recorded_2sigma_q3],
+                [self.recorded_1sigma_q4, self.recorded_2sigma_q4],
+            ],
+            axes: [
+                [self.recorded_1sigma_x, self.recorded_2sigma_x],
+                [self.recorded_1sigma_y, self.recorded_2sigma_y],
+                [self.recorded_1sigma_z, self.recorded_2sigma_z],
+            ],
+        }
+    }
+
+    /// The (step, axis) errors in each quarter of the path ([`quarter_of`]) and on each
+    /// axis: the denominators of [`CalibrationPair::recorded_hits`].
+    pub fn part_components(&self) -> ([usize; 4], [usize; 3]) {
+        let n = self.components / 3;
+        let mut quarters = [0; 4];
+        for step in 0..n {
+            quarters[quarter_of(step, n)] += 3;
+        }
+        (quarters, [n; 3])
+    }
+
     /// The errors against `truth`.
     pub fn against(&self, truth: Truth) -> TruthErrors {
         match truth {

@@ -43,6 +43,28 @@ pub struct Headline {
     pub recording_gap_mean: f64,
     /// The same gap's largest summed axis distance of any step (m).
     pub recording_gap_max: f64,
+    /// Coverage against the recording by part of the path: each quarter of the
+    /// steps, then each axis ([`PART_NAMES`]).
+    pub parts: Vec<PartCoverage>,
+}
+
+/// The parts of [`Headline::parts`], in order.
+pub const PART_NAMES: [&str; 7] = [
+    "steps, 1st quarter (from the start)",
+    "steps, 2nd quarter",
+    "steps, 3rd quarter",
+    "steps, 4th quarter (onto the goal)",
+    "x",
+    "y",
+    "z",
+];
+
+/// The coverage of one part of the path against the recording.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PartCoverage {
+    pub part: String,
+    pub coverage_1sigma: Interval,
+    pub coverage_2sigma: Interval,
 }
 
 impl Headline {
@@ -148,8 +170,12 @@ fn headline(
             ratio_median: bootstrap(&clusters, |s| quantile_of(s, ratios, 0.5)),
             ratio_p90: bootstrap(&clusters, |s| quantile_of(s, ratios, 0.9)),
             aligned_ratio_median: bootstrap(&clusters, |s| quantile_of(s, aligned, 0.5)),
-            coverage_1sigma: bootstrap(&clusters, |s| coverage(s, |p| errors(p).within_1sigma)),
-            coverage_2sigma: bootstrap(&clusters, |s| coverage(s, |p| errors(p).within_2sigma)),
+            coverage_1sigma: bootstrap(&clusters, |s| {
+                share(s, |p| errors(p).within_1sigma, |p| p.components)
+            }),
+            coverage_2sigma: bootstrap(&clusters, |s| {
+                share(s, |p| errors(p).within_2sigma, |p| p.components)
+            }),
             beyond_threshold: kept.iter().filter(|p| errors(p).error > u_trig).count(),
             largest_error: errors(largest).error,
             largest_error_u: largest.uncertainty,
@@ -166,7 +192,44 @@ fn headline(
         recording_gap_mean: kept.iter().map(|p| p.recording_gap_mean).sum::<f64>()
             / kept.len() as f64,
         recording_gap_max: kept.iter().map(|p| p.recording_gap_max).fold(0.0, f64::max),
+        parts: part_coverages(&clusters),
     })
+}
+
+/// [`Headline::parts`]: per quarter of the path and per axis, bootstrapped over seeds.
+fn part_coverages(clusters: &[Vec<&CalibrationPair>]) -> Vec<PartCoverage> {
+    let part_hits = |p: &CalibrationPair, part: usize| {
+        let hits = p.recorded_hits();
+        if part < 4 {
+            hits.quarters[part]
+        } else {
+            hits.axes[part - 4]
+        }
+    };
+    let part_total = |p: &CalibrationPair, part: usize| {
+        let (quarters, axes) = p.part_components();
+        if part < 4 {
+            quarters[part]
+        } else {
+            axes[part - 4]
+        }
+    };
+    PART_NAMES
+        .iter()
+        .enumerate()
+        .map(|(part, name)| {
+            let at = |k: usize| {
+                bootstrap(clusters, |s| {
+                    share(s, |p| part_hits(p, part)[k], |p| part_total(p, part))
+                })
+            };
+            PartCoverage {
+                part: (*name).to_owned(),
+                coverage_1sigma: at(0),
+                coverage_2sigma: at(1),
+            }
+        })
+        .collect()
 }
 
 fn quantile_of(
@@ -179,10 +242,15 @@ fn quantile_of(
     quantile(&values, q)
 }
 
-/// Share of all (step, axis) errors of `pairs` within the interval that `hits` counts.
-fn coverage(pairs: &[&CalibrationPair], hits: impl Fn(&CalibrationPair) -> usize) -> f64 {
+/// Share of the (step, axis) errors of `pairs` that `total` counts within the interval
+/// that `hits` counts.
+fn share(
+    pairs: &[&CalibrationPair],
+    hits: impl Fn(&CalibrationPair) -> usize,
+    total: impl Fn(&CalibrationPair) -> usize,
+) -> f64 {
     let hits: usize = pairs.iter().map(|p| hits(p)).sum();
-    let total: usize = pairs.iter().map(|p| p.components).sum();
+    let total: usize = pairs.iter().map(|p| total(p)).sum();
     if total == 0 {
         return f64::NAN;
     }
@@ -262,6 +330,45 @@ mod tests {
         // The gap over the kept trajectories (3 and 1 demonstrations).
         assert!((h.recording_gap_mean - 0.01).abs() < 1e-12);
         assert!((h.recording_gap_max - 0.006).abs() < 1e-12);
+    }
+
+    #[test]
+    fn parts_split_the_coverage_by_quarter_of_the_path_and_by_axis() {
+        // N = 100 steps: 75 (step, axis) errors per quarter, 100 per axis.
+        let hits = super::super::calibration::IntervalHits {
+            total: [150, 240],
+            quarters: [[0, 30], [15, 60], [60, 75], [75, 75]],
+            axes: [[20, 60], [100, 100], [30, 80]],
+        };
+        let mut pairs = [pair(1, "a", 2, 0.05, 0.01), pair(2, "a", 2, 0.05, 0.01)];
+        for p in &mut pairs {
+            p.components = 300;
+            p.set_recorded_hits(&hits);
+            assert_eq!(p.recorded_hits(), hits);
+            assert_eq!(p.part_components(), ([75; 4], [100; 3]));
+        }
+        let h = &headlines(&pairs, 0.09)[0];
+        let names: Vec<&str> = h.parts.iter().map(|p| p.part.as_str()).collect();
+        assert_eq!(names, PART_NAMES);
+        let estimates: Vec<[f64; 2]> = h
+            .parts
+            .iter()
+            .map(|p| [p.coverage_1sigma.estimate, p.coverage_2sigma.estimate])
+            .collect();
+        let expected = [
+            [0.0, 0.4],
+            [0.2, 0.8],
+            [0.8, 1.0],
+            [1.0, 1.0],
+            [0.2, 0.6],
+            [1.0, 1.0],
+            [0.3, 0.8],
+        ];
+        for (got, want) in estimates.iter().zip(expected) {
+            assert!((got[0] - want[0]).abs() < 1e-12 && (got[1] - want[1]).abs() < 1e-12);
+        }
+        // The parts add up to the total.
+        assert!((h.recorded.coverage_1sigma.estimate - 0.5).abs() < 1e-12);
     }
 
     #[test]

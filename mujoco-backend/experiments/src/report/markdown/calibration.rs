@@ -134,6 +134,73 @@ pub(super) fn headline_section(md: &mut String, headlines: &[Headline], u_trig: 
         })
         .collect();
     let _ = writeln!(md, "\n**Reading.** {}\n", readings.join(" "));
+    parts_section(md, headlines);
+}
+
+/// The headline's coverage by part of the path, so that a calibrated total cannot hide
+/// a path that is overconfident in one part and underconfident in another.
+fn parts_section(md: &mut String, headlines: &[Headline]) {
+    if headlines.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "**Where on the path.** The same coverage against the recording, 1σ / 2σ, split by quarter of the \
+         path's N steps and by axis (same trajectories, brackets as above):\n"
+    );
+    let columns: Vec<String> = headlines
+        .iter()
+        .map(|h| format!("{} ({})", h.experiment, h.model))
+        .collect();
+    let _ = writeln!(
+        md,
+        "| part | {} |\n|---|{}",
+        columns.join(" | "),
+        "---|".repeat(columns.len())
+    );
+    for (k, name) in PART_NAMES.iter().enumerate() {
+        let cells: Vec<String> = headlines
+            .iter()
+            .map(|h| {
+                let part = &h.parts[k];
+                format!(
+                    "{} / {}",
+                    percent(&part.coverage_1sigma),
+                    percent(&part.coverage_2sigma)
+                )
+            })
+            .collect();
+        let _ = writeln!(md, "| {name} | {} |", cells.join(" | "));
+    }
+    let readings: Vec<String> = headlines
+        .iter()
+        .map(|h| {
+            let off: Vec<String> = h
+                .parts
+                .iter()
+                .filter_map(|part| {
+                    let c = part.coverage_1sigma.estimate;
+                    let reading = coverage_reading(c, CALIBRATED_COVERAGE[0], COVERAGE_TOLERANCE);
+                    (reading != "calibrated")
+                        .then(|| format!("{} {reading} ({:.0}%)", part.part, c * 100.0))
+                })
+                .collect();
+            if off.is_empty() {
+                format!(
+                    "{} (*{}*): every part calibrated at 1σ.",
+                    h.experiment, h.model
+                )
+            } else {
+                format!(
+                    "{} (*{}*) at 1σ: {}.",
+                    h.experiment,
+                    h.model,
+                    off.join("; ")
+                )
+            }
+        })
+        .collect();
+    let _ = writeln!(md, "\n**Reading.** {}\n", readings.join(" "));
 }
 
 pub(super) fn calibration_section(

@@ -180,6 +180,7 @@ mod tests {
             components: 100,
             recording_gap_mean: 0.002,
             recording_gap_max: 0.004,
+            ..CalibrationPair::default()
         }
     }
 

@@ -8,7 +8,7 @@ use super::data::{
     AssemblyResult, ContextualResult, CoverageResult, CoverageVolumes, Execution, ExperimentPolicy,
     ReportData, SeedOutcome,
 };
-use super::honesty::{Headline, coverage_reading};
+use super::honesty::{Headline, PART_NAMES, coverage_reading};
 use super::{DerivedNumbers, ModelCalibration};
 use crate::stats::{self, Interval, mean, median, std_dev};
 
