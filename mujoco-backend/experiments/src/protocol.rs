@@ -734,10 +734,12 @@ pub fn run_coverage<L: ClosedLoop>(
 }
 
 /// The model variants compared: the FMU's default (fitted hyperparameters, per-step
-/// amplitudes marginalised: Student-t predictions), the same fit with plug-in
-/// maximum-likelihood amplitudes (the treatment before calibration, `gp.treatment = 1`),
-/// and the fixed initial hyperparameters (docs/design.md §2, `gp.optimize`).
-pub fn model_variants() -> [ModelVariant; 3] {
+/// and per-axis amplitudes marginalised: Student-t predictions), the same fit with
+/// plug-in maximum-likelihood amplitudes (the treatment before calibration,
+/// `gp.treatment = 1`), the fixed initial hyperparameters (docs/design.md §2,
+/// `gp.optimize`), and the default with one amplitude shared by the three axes of a
+/// step (`gp.amplitude_sharing = 2`).
+pub fn model_variants() -> [ModelVariant; 4] {
     [
         ModelVariant {
             name: "fitted, marginalised amplitudes".into(),
@@ -756,6 +758,14 @@ pub fn model_variants() -> [ModelVariant; 3] {
         ModelVariant {
             name: "fixed hyperparameters".into(),
             parameters: vec![("gp.optimize".into(), "false".into())],
+        },
+        ModelVariant {
+            name: "fitted, amplitude shared by a step's axes".into(),
+            parameters: vec![
+                ("gp.optimize".into(), "true".into()),
+                ("gp.treatment".into(), "2".into()),
+                ("gp.amplitude_sharing".into(), "2".into()),
+            ],
         },
     ]
 }
