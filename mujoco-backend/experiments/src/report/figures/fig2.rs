@@ -14,7 +14,7 @@ use plotters::prelude::*;
 use gpdmp_core::dmp::{CartesianDmp, DmpError, DmpSettings};
 
 use super::super::data::{AssemblyResult, AssemblyRun, Point3};
-use super::plot::{ChartLayout, MeshLook, chart_on, draw_legend, mesh};
+use super::plot::{ChartLayout, MeshLook, chart_on, draw_legend, emptiest_corner, mesh};
 use super::{
     Backend, CONFIDENT, DEMONSTRATION, DrawError, Figure, FigureError, LIGHT_GRID, UNCERTAIN,
     draw_error, save,
@@ -159,7 +159,15 @@ impl Figure for DmpEndFigure {
                     .label("goal")
                     .legend(|(x, y)| Circle::new((x + 10, y), 4, UNCERTAIN.filled()));
                 if axis == 0 {
-                    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 13)?;
+                    let samples = panel
+                        .mean
+                        .iter()
+                        .chain(&panel.dmp)
+                        .enumerate()
+                        .map(|(k, p)| (time(k % n), p[axis]))
+                        .chain([(1.0, panel.goal[axis])]);
+                    let corner = emptiest_corner(samples, (0.0, 1.0), (lo - pad, hi + pad));
+                    draw_legend(&mut chart, corner, 13)?;
                 }
             }
         }

@@ -47,6 +47,43 @@ pub(super) fn draw_legend<'a, DB: Backend + 'a>(
         .map_err(draw_error)
 }
 
+/// The corner of a chart over `x` × `y` whose box (35 % of the width, 30 % of the
+/// height) holds the fewest of `points`, for a legend that hides no data; ties go to
+/// the first of upper left, upper right, lower left, lower right.
+pub(super) fn emptiest_corner(
+    points: impl Iterator<Item = (f64, f64)> + Clone,
+    x: (f64, f64),
+    y: (f64, f64),
+) -> SeriesLabelPosition {
+    let (width, height) = (x.1 - x.0, y.1 - y.0);
+    let corners = [
+        (SeriesLabelPosition::UpperLeft, false, true),
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::LowerLeft, false, false),
+        (SeriesLabelPosition::LowerRight, true, false),
+    ];
+    let inside = |right: bool, upper: bool, (px, py): (f64, f64)| {
+        let in_x = if right {
+            px >= x.1 - 0.35 * width
+        } else {
+            px <= x.0 + 0.35 * width
+        };
+        let in_y = if upper {
+            py >= y.1 - 0.3 * height
+        } else {
+            py <= y.0 + 0.3 * height
+        };
+        in_x && in_y
+    };
+    corners
+        .into_iter()
+        .min_by_key(|&(_, right, upper)| {
+            points.clone().filter(|&p| inside(right, upper, p)).count()
+        })
+        .map(|(corner, _, _)| corner)
+        .expect("four corners")
+}
+
 /// Axis descriptions, the light grid's style and the text sizes of a chart's mesh.
 pub(super) struct MeshLook<'s> {
     pub(super) x_desc: &'s str,
@@ -322,6 +359,21 @@ pub(super) fn prediction_extent(plane: Plane, prediction: &Prediction) -> Vec<(f
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_legend_goes_to_the_corner_without_data() {
+        let corner =
+            |points: &[(f64, f64)]| emptiest_corner(points.iter().copied(), (0.0, 1.0), (0.0, 1.0));
+        // A line rising from the lower left: the upper left is free.
+        let rising: Vec<(f64, f64)> = (0..=10).map(|k| (0.1 * k as f64, 0.1 * k as f64)).collect();
+        assert!(matches!(corner(&rising), SeriesLabelPosition::UpperLeft));
+        // A line starting high on the left and falling: the upper left is taken.
+        let falling: Vec<(f64, f64)> = rising.iter().map(|&(x, y)| (x, 1.0 - y)).collect();
+        assert!(matches!(corner(&falling), SeriesLabelPosition::UpperRight));
+        // Flat along the top: a lower corner.
+        let top: Vec<(f64, f64)> = (0..=10).map(|k| (0.1 * k as f64, 0.95)).collect();
+        assert!(matches!(corner(&top), SeriesLabelPosition::LowerLeft));
+    }
 
     #[test]
     fn equal_aspect_ranges_contain_the_points_at_one_scale() {
