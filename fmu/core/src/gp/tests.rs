@@ -284,26 +284,16 @@ fn a_shared_marginalised_amplitude_counts_every_axis_as_an_observation() {
     // σ = √((ν₀σ₀² + Σ_a s_a)/ν) · E|T₇| / √(2/π).
     let demos = some_demos(20);
     let kernel = GpSettings::default().initial_kernel();
-    let ml = TrajectoryGp::fit_with_kernel(
-        &demos[..2],
-        GpSettings {
+    let shared = |treatment| {
+        let settings = GpSettings {
             sharing: AmplitudeSharing::PerStep,
-            treatment: AmplitudeTreatment::MaximumLikelihood,
+            treatment,
             ..GpSettings::default()
-        },
-        kernel,
-    )
-    .unwrap();
-    let marginal = TrajectoryGp::fit_with_kernel(
-        &demos[..2],
-        GpSettings {
-            sharing: AmplitudeSharing::PerStep,
-            treatment: AmplitudeTreatment::Marginalised,
-            ..GpSettings::default()
-        },
-        kernel,
-    )
-    .unwrap();
+        };
+        TrajectoryGp::fit_with_kernel(&demos[..2], settings, kernel).unwrap()
+    };
+    let ml = shared(AmplitudeTreatment::MaximumLikelihood);
+    let marginal = shared(AmplitudeTreatment::Marginalised);
     assert_eq!(
         marginal.predictive_shape(),
         PredictiveShape::StudentT { dof: 7 }
