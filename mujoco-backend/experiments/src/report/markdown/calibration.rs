@@ -134,13 +134,18 @@ pub(super) fn headline_section(md: &mut String, headlines: &[Headline], u_trig: 
         })
         .collect();
     let _ = writeln!(md, "\n**Reading.** {}\n", readings.join(" "));
-    parts_section(md, headlines);
+    let columns: Vec<(String, &Headline)> = headlines
+        .iter()
+        .map(|h| (format!("{} (*{}*)", h.experiment, h.model), h))
+        .collect();
+    parts_section(md, &columns);
 }
 
-/// The headline's coverage by part of the path, so that a calibrated total cannot hide
-/// a path that is overconfident in one part and underconfident in another.
-fn parts_section(md: &mut String, headlines: &[Headline]) {
-    if headlines.is_empty() {
+/// The coverage of each (label, headline) by part of the path, so that a calibrated
+/// total cannot hide a path that is overconfident in one part and underconfident in
+/// another.
+pub(super) fn parts_section(md: &mut String, columns: &[(String, &Headline)]) {
+    if columns.is_empty() {
         return;
     }
     let _ = writeln!(
@@ -148,20 +153,17 @@ fn parts_section(md: &mut String, headlines: &[Headline]) {
         "**Where on the path.** The same coverage against the recording, 1σ / 2σ, split by quarter of the \
          path's N steps and by axis (same trajectories, brackets as above):\n"
     );
-    let columns: Vec<String> = headlines
-        .iter()
-        .map(|h| format!("{} ({})", h.experiment, h.model))
-        .collect();
+    let labels: Vec<&str> = columns.iter().map(|(label, _)| label.as_str()).collect();
     let _ = writeln!(
         md,
         "| part | {} |\n|---|{}",
-        columns.join(" | "),
-        "---|".repeat(columns.len())
+        labels.join(" | "),
+        "---|".repeat(labels.len())
     );
     for (k, name) in PART_NAMES.iter().enumerate() {
-        let cells: Vec<String> = headlines
+        let cells: Vec<String> = columns
             .iter()
-            .map(|h| {
+            .map(|(_, h)| {
                 let part = &h.parts[k];
                 format!(
                     "{} / {}",
@@ -172,9 +174,9 @@ fn parts_section(md: &mut String, headlines: &[Headline]) {
             .collect();
         let _ = writeln!(md, "| {name} | {} |", cells.join(" | "));
     }
-    let readings: Vec<String> = headlines
+    let readings: Vec<String> = columns
         .iter()
-        .map(|h| {
+        .map(|(label, h)| {
             let off: Vec<String> = h
                 .parts
                 .iter()
@@ -186,17 +188,9 @@ fn parts_section(md: &mut String, headlines: &[Headline]) {
                 })
                 .collect();
             if off.is_empty() {
-                format!(
-                    "{} (*{}*): every part calibrated at 1σ.",
-                    h.experiment, h.model
-                )
+                format!("{label}: every part calibrated at 1σ.")
             } else {
-                format!(
-                    "{} (*{}*) at 1σ: {}.",
-                    h.experiment,
-                    h.model,
-                    off.join("; ")
-                )
+                format!("{label} at 1σ: {}.", off.join("; "))
             }
         })
         .collect();

@@ -62,6 +62,7 @@ pub fn section(md: &mut String, conditions: &[ConditionResult]) {
         "\n| condition | experiment | seeds | trajectories | coverage 1σ | coverage 2σ | > u_trig off | largest error / u_trig | intended path: coverage 1σ / 2σ | > u_trig off | largest error / u_trig | recording gap, mean / largest (mm) |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     let mut misses = Vec::new();
+    let mut parts = Vec::new();
     for c in conditions {
         let requests: Vec<f64> = c.e1_requests.iter().map(|&r| r as f64).collect();
         if !requests.is_empty() && mean(&requests) > E1_REQUEST_TARGET {
@@ -115,6 +116,7 @@ pub fn section(md: &mut String, conditions: &[ConditionResult]) {
                     c.label, h.experiment, r.beyond_threshold
                 ));
             }
+            parts.push((format!("{} {}", c.label, h.experiment), h));
         }
         for experiment in ["E1", "E2", "E3"] {
             if !has_confident(&c.calibration, experiment) {
@@ -146,6 +148,9 @@ pub fn section(md: &mut String, conditions: &[ConditionResult]) {
             misses.join("; ")
         );
     }
+    let columns: Vec<(String, &Headline)> =
+        parts.iter().map(|(label, h)| (label.clone(), h)).collect();
+    parts_section(md, &columns);
 }
 
 fn has_confident(pairs: &[CalibrationPair], experiment: &str) -> bool {
@@ -208,6 +213,11 @@ mod tests {
         let mut md = String::new();
         section(&mut md, &[condition(vec![5, 6, 5], [68, 95], 0.01)]);
         assert!(md.contains("Every target holds"), "{md}");
+        // Where on the path: one column per condition and experiment.
+        assert!(
+            md.contains("| part | task x0.5 E1 | task x0.5 E2 | task x0.5 E3 |"),
+            "{md}"
+        );
         assert!(
             md.contains("| task x0.5 | E2 | 4 | 4 | 68% [68, 68] | 95% [95, 95] | 0 | 0.22 | 0% / 0% | 4 | 22.22 | 2.0 / 4.0 |"),
             "{md}"
