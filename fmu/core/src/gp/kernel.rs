@@ -51,8 +51,12 @@ pub struct GpSettings {
     #[serde(default = "AmplitudeTreatment::maximum_likelihood")]
     pub treatment: AmplitudeTreatment,
     /// Which outputs share an amplitude (with `optimize`). A library file without the
-    /// field was written before the choice existed, with one amplitude per axis.
-    #[serde(default = "AmplitudeSharing::per_axis")]
+    /// field has one amplitude per axis: written before the choice existed, or with
+    /// that default, which is left out so that earlier versions still read the file.
+    #[serde(
+        default = "AmplitudeSharing::per_axis",
+        skip_serializing_if = "AmplitudeSharing::is_per_axis"
+    )]
     pub sharing: AmplitudeSharing,
 }
 
@@ -105,6 +109,10 @@ pub enum AmplitudeSharing {
 impl AmplitudeSharing {
     fn per_axis() -> AmplitudeSharing {
         AmplitudeSharing::PerAxis
+    }
+
+    fn is_per_axis(&self) -> bool {
+        *self == AmplitudeSharing::PerAxis
     }
 
     /// The number of outputs that share one amplitude: 1 or the 3 axes of a step.

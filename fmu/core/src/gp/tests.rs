@@ -599,6 +599,19 @@ fn settings_without_a_treatment_or_sharing_are_the_first_recipe() {
 }
 
 #[test]
+fn the_default_sharing_is_left_out_of_a_file_and_any_other_round_trips() {
+    let default = serde_json::to_value(GpSettings::default()).unwrap();
+    assert!(default.get("sharing").is_none(), "{default}");
+    let per_step = GpSettings {
+        sharing: AmplitudeSharing::PerStep,
+        ..GpSettings::default()
+    };
+    let json = serde_json::to_string(&per_step).unwrap();
+    assert!(json.contains(r#""sharing":"PerStep""#), "{json}");
+    assert_eq!(serde_json::from_str::<GpSettings>(&json).unwrap(), per_step);
+}
+
+#[test]
 fn repeated_context_without_noise_is_reported() {
     let demos = some_demos(20);
     let settings = fixed(0.3, 1.0, 1e-9);
