@@ -4,7 +4,7 @@
 
 use super::AmplitudeTreatment;
 
-/// ε of the amplitude estimate `σ̂² = rᵀK̃⁻¹r/D + ε²` (metres, per output): the smallest signal
+/// ε of the amplitude estimate `σ̂² = rᵀK̃⁻¹r/D + ε²` (metres): the smallest signal
 /// standard deviation an output is given. 1 mm is below any meaningful reaching
 /// variability and keeps the profile likelihood finite for outputs whose residuals
 /// are all zero (the start of the movement with one demonstration).
