@@ -231,6 +231,16 @@ pub struct IntervalHits {
     pub axes: [[usize; 2]; 3],
 }
 
+impl IntervalHits {
+    /// The hits of every part: the four quarters, then the three axes.
+    pub fn parts(&self) -> [[usize; 2]; 7] {
+        let mut parts = [[0; 2]; 7];
+        parts[..4].copy_from_slice(&self.quarters);
+        parts[4..].copy_from_slice(&self.axes);
+        parts
+    }
+}
+
 /// One bin of u in the calibration table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CalibrationBin {

@@ -425,15 +425,16 @@ impl CalibrationPair {
         }
     }
 
-    /// The (step, axis) errors in each quarter of the path ([`quarter_of`]) and on each
-    /// axis: the denominators of [`CalibrationPair::recorded_hits`].
-    pub fn part_components(&self) -> ([usize; 4], [usize; 3]) {
+    /// The (step, axis) errors in each part, in the order of [`IntervalHits::parts`]
+    /// (the quarters of the path, [`quarter_of`], then the axes): their denominators.
+    pub fn part_components(&self) -> [usize; 7] {
         let n = self.components / 3;
-        let mut quarters = [0; 4];
+        let mut parts = [n; 7];
+        parts[..4].fill(0);
         for step in 0..n {
-            quarters[quarter_of(step, n)] += 3;
+            parts[quarter_of(step, n)] += 3;
         }
-        (quarters, [n; 3])
+        parts
     }
 
     /// The errors against `truth`.

@@ -198,31 +198,26 @@ fn headline(
 
 /// [`Headline::parts`]: per quarter of the path and per axis, bootstrapped over seeds.
 fn part_coverages(clusters: &[Vec<&CalibrationPair>]) -> Vec<PartCoverage> {
-    let part_hits = |p: &CalibrationPair, part: usize| {
-        let hits = p.recorded_hits();
-        if part < 4 {
-            hits.quarters[part]
-        } else {
-            hits.axes[part - 4]
-        }
-    };
-    let part_total = |p: &CalibrationPair, part: usize| {
-        let (quarters, axes) = p.part_components();
-        if part < 4 {
-            quarters[part]
-        } else {
-            axes[part - 4]
-        }
-    };
+    // Each pair's hits and totals per part once, not again in every resample:
+    // [hits at 1σ, hits at 2σ, total] for each part.
+    let counts: Vec<Vec<[[usize; 3]; 7]>> = clusters
+        .iter()
+        .map(|cluster| {
+            cluster
+                .iter()
+                .map(|p| {
+                    let (hits, totals) = (p.recorded_hits().parts(), p.part_components());
+                    std::array::from_fn(|k| [hits[k][0], hits[k][1], totals[k]])
+                })
+                .collect()
+        })
+        .collect();
     PART_NAMES
         .iter()
         .enumerate()
         .map(|(part, name)| {
-            let at = |k: usize| {
-                bootstrap(clusters, |s| {
-                    share(s, |p| part_hits(p, part)[k], |p| part_total(p, part))
-                })
-            };
+            let at =
+                |level: usize| bootstrap(&counts, |s| share(s, |c| c[part][level], |c| c[part][2]));
             PartCoverage {
                 part: (*name).to_owned(),
                 coverage_1sigma: at(0),
@@ -242,15 +237,11 @@ fn quantile_of(
     quantile(&values, q)
 }
 
-/// Share of the (step, axis) errors of `pairs` that `total` counts within the interval
+/// Share of the (step, axis) errors of `items` that `total` counts within the interval
 /// that `hits` counts.
-fn share(
-    pairs: &[&CalibrationPair],
-    hits: impl Fn(&CalibrationPair) -> usize,
-    total: impl Fn(&CalibrationPair) -> usize,
-) -> f64 {
-    let hits: usize = pairs.iter().map(|p| hits(p)).sum();
-    let total: usize = pairs.iter().map(|p| total(p)).sum();
+fn share<T>(items: &[T], hits: impl Fn(&T) -> usize, total: impl Fn(&T) -> usize) -> f64 {
+    let hits: usize = items.iter().map(&hits).sum();
+    let total: usize = items.iter().map(&total).sum();
     if total == 0 {
         return f64::NAN;
     }
@@ -345,7 +336,7 @@ mod tests {
             p.components = 300;
             p.set_recorded_hits(&hits);
             assert_eq!(p.recorded_hits(), hits);
-            assert_eq!(p.part_components(), ([75; 4], [100; 3]));
+            assert_eq!(p.part_components(), [75, 75, 75, 75, 100, 100, 100]);
         }
         let h = &headlines(&pairs, 0.09)[0];
         let names: Vec<&str> = h.parts.iter().map(|p| p.part.as_str()).collect();
