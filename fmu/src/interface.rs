@@ -1,12 +1,12 @@
 //! The GpDmp FMU's interface — the `config.h` of this model: the sizes, the [`Var`]
 //! of every variable, the parameters, inputs and outputs with their start values, the
-//! shipped resources, and the integer codes of the `policy`, `gp.treatment` and
-//! `gp.amplitude_sharing` parameters. The variable table ([`crate::variables`]) and Algorithm 1
+//! shipped resources, and the integer codes of the `policy`, `gp.treatment`,
+//! `gp.amplitude_sharing` and `gp.noise_sharing` parameters. The variable table ([`crate::variables`]) and Algorithm 1
 //! ([`crate::learner`]) both build on it and not on each other.
 
 use gpdmp_core::demonstration::DEFAULT_TRIM_SPEED;
 use gpdmp_core::dmp::DmpSettings;
-use gpdmp_core::gp::{AmplitudeSharing, AmplitudeTreatment, GpSettings};
+use gpdmp_core::gp::{AmplitudeSharing, AmplitudeTreatment, GpSettings, NoiseSharing};
 use gpdmp_core::policy::RequestPolicy;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -30,6 +30,7 @@ pub enum Var {
     GpOptimize,
     GpTreatment,
     GpAmplitudeSharing,
+    GpNoiseSharing,
     /// `gp.length_scale[i + 1]`
     GpLengthScale(usize),
     GpSignalStd,
@@ -228,6 +229,23 @@ pub fn sharing_from_code(code: i32) -> Option<AmplitudeSharing> {
     }
 }
 
+/// The `gp.noise_sharing` parameter's code: 1 per step and axis, 2 per step.
+pub fn noise_sharing_code(noise: NoiseSharing) -> i32 {
+    match noise {
+        NoiseSharing::PerOutput => 1,
+        NoiseSharing::PerStep => 2,
+    }
+}
+
+/// The noise sharing of a `gp.noise_sharing` code, `None` for an unknown code.
+pub fn noise_sharing_from_code(code: i32) -> Option<NoiseSharing> {
+    match code {
+        1 => Some(NoiseSharing::PerOutput),
+        2 => Some(NoiseSharing::PerStep),
+        _ => None,
+    }
+}
+
 /// [`Parameters::policy`] as its code in a serialised state, the number the
 /// Integer parameter reads.
 mod policy_as_code {
@@ -280,6 +298,15 @@ mod tests {
         }
         assert_eq!(sharing_from_code(0), None);
         assert_eq!(sharing_from_code(3), None);
+    }
+
+    #[test]
+    fn noise_sharing_codes_round_trip_and_unknown_codes_are_refused() {
+        for g in [NoiseSharing::PerOutput, NoiseSharing::PerStep] {
+            assert_eq!(noise_sharing_from_code(noise_sharing_code(g)), Some(g));
+        }
+        assert_eq!(noise_sharing_from_code(0), None);
+        assert_eq!(noise_sharing_from_code(3), None);
     }
 
     #[test]

@@ -5,7 +5,8 @@
 
 use crate::event::{Event, NO_EVENT};
 use crate::interface::{
-    Inputs, MAX_CANDIDATES, N_JOINTS, Parameters, Var, policy_code, sharing_code, treatment_code,
+    Inputs, MAX_CANDIDATES, N_JOINTS, Parameters, Var, noise_sharing_code, policy_code,
+    sharing_code, treatment_code,
 };
 use fmi2_cs::model::{ScalarVariable, Start, TableBuilder, ValueType, Variability, table_guid};
 
@@ -108,7 +109,15 @@ pub fn table() -> Vec<Variable> {
         Variability::Fixed,
         Integer(sharing_code(p.gp.sharing)),
         None,
-        "With gp.optimize, which outputs share a fitted signal amplitude, and with it a noise (noise = noise-to-signal ratio x amplitude): 1 each step and axis its own; 2 the three axes of a step share one, so a step's noise is the same in every direction",
+        "With gp.optimize, which outputs share a fitted signal amplitude: 1 each step and axis its own; 2 the three axes of a step share one (and with it the noise)",
+    );
+    t.parameter(
+        Var::GpNoiseSharing,
+        "gp.noise_sharing",
+        Variability::Fixed,
+        Integer(noise_sharing_code(p.gp.noise)),
+        None,
+        "With gp.optimize and amplitudes per axis, which outputs share an observation noise: 1 each step and axis its own (the noise-to-signal ratio times its amplitude); 2 the three axes of a step share one (the ratio times the root mean square of their amplitudes), as a teacher's variability is the same in every direction; per step and axis above 100 demonstrations",
     );
     for (i, length_scale) in p.gp.initial.length_scales.iter().enumerate() {
         let name = format!("gp.length_scale[{}]", i + 1);
@@ -368,11 +377,12 @@ fn event_description() -> String {
 }
 
 /// The parameters a session is built from: the library, its GP settings and N.
-const LIBRARY_KNOWNS: [Var; 10] = [
+const LIBRARY_KNOWNS: [Var; 11] = [
     Var::NSamples,
     Var::GpOptimize,
     Var::GpTreatment,
     Var::GpAmplitudeSharing,
+    Var::GpNoiseSharing,
     Var::GpLengthScale(0),
     Var::GpLengthScale(1),
     Var::GpLengthScale(2),

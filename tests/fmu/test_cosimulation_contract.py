@@ -95,7 +95,7 @@ def perturbed(v):
             return 10.0
         return start * 1.3 + 0.05
     if v.type == "Integer":
-        return {"policy": 3, "seed": 7, "candidates.n": 2, "gp.treatment": 1, "gp.amplitude_sharing": 1}.get(
+        return {"policy": 3, "seed": 7, "candidates.n": 2, "gp.treatment": 1, "gp.amplitude_sharing": 1, "gp.noise_sharing": 1}.get(
             v.name, int(v.start) + 5
         )
     if v.type == "Boolean":

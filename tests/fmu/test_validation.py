@@ -17,6 +17,7 @@ def test_interface_names_types_and_causality(model_description):
         "gp.optimize": ("Boolean", "parameter", "fixed"),
         "gp.treatment": ("Integer", "parameter", "fixed"),
         "gp.amplitude_sharing": ("Integer", "parameter", "fixed"),
+        "gp.noise_sharing": ("Integer", "parameter", "fixed"),
         "gp.length_scale[3]": ("Real", "parameter", "fixed"),
         "library_path": ("String", "parameter", "fixed"),
         "robot_description": ("String", "parameter", "fixed"),

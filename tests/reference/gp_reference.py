@@ -15,6 +15,10 @@ observations carry noise s_n^2.
   p(s_f^2) ~ exp(-D eps^2 / (2 s_f^2)). The MAP objective of the shared parameters (that
   posterior at the maximising amplitudes) is evaluated here directly (slogdet, solve) so
   that its gradient at the Rust optimum can be checked.
+- "fitted" with "noise": "per_step": the noise s_n = rho * rms over the axes of the step's
+  amplitudes, shared by its three axes; the three amplitudes of a step maximise the step's
+  likelihood times their priors jointly. The marginalised amplitudes keep each output's
+  ratio s_n^2 / s_f^2 and integrate its scale out.
 
 Usage: gp_reference.py CASE.json  -> prints a JSON result on stdout.
 """
@@ -131,6 +135,64 @@ def log_posterior(theta, demos, floor, prior_centre, prior_log_std):
     return total / n_steps - np.sum(dev * dev) / (2.0 * prior_log_std**2)
 
 
+def step_noise_amplitudes(demos, length_scales, noise_ratio, floor, prior_dof=None, prior_std=None):
+    """Amplitudes (N, 3) and noise stds (N, 3) with a noise per step shared by the axes: per
+    step the three variances v maximise sum_a [log N(r_a; 0, v_a K + s_n^2 I) - D eps^2/(2 v_a)]
+    with s_n^2 = rho^2 mean(v), by Newton's method in ln v on the dense gradient (the GP
+    derivative formula tr((a a^T - C^-1) dC) / 2) and its finite-difference Hessian."""
+    demos = np.asarray(demos, dtype=float)
+    n_demos, n_steps, _ = demos.shape
+    contexts = demos[:, -1, :]
+    prior = demos[:, 0, :].mean(axis=0)
+    kxx = unit_kernel(contexts, contexts, length_scales)
+    eye = np.eye(n_demos)
+    residuals = demos - prior[None, None, :]
+    rho2 = noise_ratio**2
+
+    def gradient(u, n):
+        v = np.exp(u)
+        noise = rho2 * v.mean()
+        own, shared = np.empty(3), 0.0
+        for a in range(3):
+            c_inv = np.linalg.inv(v[a] * kxx + noise * eye)
+            alpha = c_inv @ residuals[:, n, a]
+            w = np.outer(alpha, alpha) - c_inv
+            own[a] = 0.5 * np.sum(w * kxx) + 0.5 * n_demos * floor**2 / v[a] ** 2
+            shared += 0.5 * np.trace(w)
+        return v * (own + rho2 / 3 * shared)
+
+    amp = np.empty((n_steps, 3))
+    noise = np.empty((n_steps, 3))
+    s = np.empty((n_steps, 3))
+    for n in range(n_steps):
+        u = np.log(np.array([residuals[:, n, a] @ np.linalg.solve(kxx + rho2 * eye, residuals[:, n, a]) / n_demos
+                             + floor**2 for a in range(3)]))
+        for _ in range(100):
+            g = gradient(u, n)
+            h = 1e-5
+            hessian = np.array([(gradient(u + h * e, n) - gradient(u - h * e, n)) / (2 * h) for e in np.eye(3)])
+            step = -np.linalg.solve(0.5 * (hessian + hessian.T), g)
+            u = u + np.clip(step, -1.0, 1.0)
+            if np.max(np.abs(step)) < 1e-13:
+                break
+        v = np.exp(u)
+        noise_var = rho2 * v.mean()
+        for a in range(3):
+            r = residuals[:, n, a]
+            s[n, a] = r @ np.linalg.solve(kxx + noise_var / v[a] * eye, r)
+        amp[n] = np.sqrt(v)
+        noise[n] = math.sqrt(noise_var)
+    if prior_dof is not None:
+        nu = prior_dof + n_demos
+        mean_abs_t = 2 * math.sqrt(nu) * math.exp(math.lgamma((nu + 1) / 2) - math.lgamma(nu / 2))
+        mean_abs_t /= math.sqrt(math.pi) * (nu - 1)
+        marginal = np.sqrt((prior_dof * prior_std**2 + s) / nu) * mean_abs_t / math.sqrt(2 / math.pi)
+        # the same ratio s_n^2 / v_a, the scale integrated out
+        noise = noise / amp * marginal
+        amp = marginal
+    return amp, noise
+
+
 def expected_totals(demos, candidates, length_scales, signal_std, noise_std):
     """For each candidate c: sum of Eq. 5 over all candidates after adding a
     demonstration at c, by brute force (the positions do not matter for the variance)."""
@@ -155,11 +217,18 @@ def run(case):
         out["expected_totals"] = expected_totals(demos, queries, ls, sf, sn)
     else:
         ls, rho, floor = case["length_scales"], case["noise_ratio"], case["amplitude_floor"]
-        if case.get("treatment") == "marginalised":
+        marginalised = case.get("treatment") == "marginalised"
+        if case.get("noise") == "per_step":
+            prior = (case["marginal_prior_dof"], case["marginal_prior_std"]) if marginalised else ()
+            amp, noise = step_noise_amplitudes(demos, ls, rho, floor, *prior)
+            out["expected_totals"] = expected_totals(demos, queries, ls, amp, noise)
+        elif marginalised:
             amp = marginalised_amplitudes(demos, ls, rho, case["marginal_prior_dof"], case["marginal_prior_std"])
+            noise = rho * amp
         else:
             amp = fitted_amplitudes(demos, ls, rho, floor)
-        mean, std = predict(demos, queries, ls, amp, rho * amp)
+            noise = rho * amp
+        mean, std = predict(demos, queries, ls, amp, noise)
         theta = np.log(np.append(np.asarray(ls, dtype=float), rho))
         args = (demos, floor, case["prior_centre"], case["prior_log_std"])
         h = 1e-5

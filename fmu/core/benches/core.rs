@@ -78,7 +78,7 @@ fn gp_benches(c: &mut Criterion) {
 
     let mut fit_only = c.benchmark_group("gp_fit");
     fit_only.sample_size(10);
-    for (d, n) in [(10, 100), (200, 1000)] {
+    for (d, n) in [(10, 100), (50, 100), (200, 1000)] {
         let data = demos(d, n);
         fit_only.bench_with_input(BenchmarkId::new(format!("N{n}"), d), &data, |b, data| {
             b.iter(|| TrajectoryGp::fit(black_box(data), GpSettings::default()).unwrap());
@@ -103,7 +103,8 @@ fn gp_benches(c: &mut Criterion) {
     uncertainty.finish();
 
     let mut add = c.benchmark_group("gp_add");
-    for d in [10, 200] {
+    // 99: the last add with a noise per step (STEP_NOISE_MAX_DEMOS).
+    for d in [10, 50, 99, 200] {
         let data = demos(d + 1, 100);
         let gp = TrajectoryGp::fit(&data[..d], GpSettings::default()).unwrap();
         add.bench_function(BenchmarkId::new("N100", d), |b| {

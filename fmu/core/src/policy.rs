@@ -25,27 +25,12 @@ pub enum RequestPolicy {
 }
 
 /// For every candidate c, the summed uncertainty `Σ_j u_j` of all candidates after a
-/// demonstration at c, computed exactly before the demonstration exists: the
-/// posterior variance does not depend on the demonstrated positions (Eq. 4), and with
-/// the shared hyperparameters and amplitudes kept, conditioning on one more noisy
-/// observation at c turns the unit posterior covariance `C` into
-/// `C_jj − C_jc² / (C_cc + ρ²)`, so `u_j' = scale · √(C_jj − C_jc² / (C_cc + ρ²))`.
-/// With fixed hyperparameters this equals adding any demonstration at c; with fitted
-/// ones the amplitudes will move with the new positions, which no policy can know.
+/// demonstration at c, computed exactly before the demonstration exists
+/// ([`TrajectoryGp::uncertainties_after_demonstration`]).
 pub fn expected_totals(gp: &TrajectoryGp, candidates: &[Vector3<f64>]) -> Vec<f64> {
-    let cov = gp.posterior_unit_covariance(candidates);
-    let noise = gp.kernel().noise_ratio.powi(2);
-    let scale = gp.uncertainty_scale();
+    let after = gp.uncertainties_after_demonstration(candidates);
     (0..candidates.len())
-        .map(|c| {
-            let denom = cov[(c, c)].max(0.0) + noise;
-            (0..candidates.len())
-                .map(|j| {
-                    let reduced = cov[(j, j)] - cov[(j, c)] * cov[(j, c)] / denom;
-                    scale * reduced.max(0.0).sqrt()
-                })
-                .sum()
-        })
+        .map(|c| (0..candidates.len()).map(|j| after[(c, j)]).sum())
         .collect()
 }
 

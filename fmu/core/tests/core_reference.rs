@@ -10,7 +10,7 @@ use std::process::Command;
 use gpdmp_core::demonstration::Demonstration;
 use gpdmp_core::gp::{
     AMPLITUDE_FLOOR, AmplitudeTreatment, GpSettings, Hyperparameters, MARGINAL_PRIOR_DOF,
-    MARGINAL_PRIOR_STD, PRIOR_LOG_STD, TrajectoryGp,
+    MARGINAL_PRIOR_STD, NoiseSharing, PRIOR_LOG_STD, TrajectoryGp,
 };
 use gpdmp_core::policy::expected_totals;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -148,6 +148,7 @@ fn fitted_hyperparameters_match_numpy_and_are_its_optimum() {
     // checked against a closed form in gp/tests.rs.
     let settings = GpSettings {
         treatment: AmplitudeTreatment::MaximumLikelihood,
+        noise: NoiseSharing::PerOutput,
         ..GpSettings::default()
     };
     let gp = TrajectoryGp::fit(&demos, settings).unwrap();
@@ -197,6 +198,7 @@ fn marginalised_amplitudes_match_numpy() {
     let demos = demonstrations(3, 30);
     let settings = GpSettings {
         treatment: AmplitudeTreatment::Marginalised,
+        noise: NoiseSharing::PerOutput,
         ..GpSettings::default()
     };
     let gp = TrajectoryGp::fit(&demos, settings).unwrap();
@@ -219,4 +221,54 @@ fn marginalised_amplitudes_match_numpy() {
     }));
     let worst = compare_predictions(&gp, &reference);
     assert!(worst < TOLERANCE, "largest difference {worst}");
+}
+
+#[test]
+fn a_noise_per_step_matches_numpy_with_both_treatments() {
+    // The reference solves each output's GP densely and iterates amplitudes and
+    // ratios to their fixed point itself; the expected totals re-condition by brute
+    // force.
+    let demos = demonstrations(5, 20);
+    for treatment in [
+        AmplitudeTreatment::MaximumLikelihood,
+        AmplitudeTreatment::Marginalised,
+    ] {
+        let settings = GpSettings {
+            treatment,
+            noise: NoiseSharing::PerStep,
+            ..GpSettings::default()
+        };
+        let gp = TrajectoryGp::fit(&demos, settings).unwrap();
+        let kernel = gp.kernel();
+        let scale = gp.task_scale();
+        let mut case = json!({
+            "mode": "fitted",
+            "noise": "per_step",
+            "demos": demos.iter().map(|d| as_json(d.positions())).collect::<Vec<_>>(),
+            "queries": as_json(&queries()),
+            "length_scales": kernel.length_scales,
+            "noise_ratio": kernel.noise_ratio,
+            "amplitude_floor": AMPLITUDE_FLOOR * scale,
+            "prior_log_std": PRIOR_LOG_STD,
+            "prior_centre": [0.0, 0.0, 0.0, 0.0],
+        });
+        if treatment == AmplitudeTreatment::Marginalised {
+            case["treatment"] = json!("marginalised");
+            case["marginal_prior_dof"] = json!(MARGINAL_PRIOR_DOF);
+            case["marginal_prior_std"] = json!(MARGINAL_PRIOR_STD * scale);
+        }
+        let reference = run_reference(&case);
+        let worst = compare_predictions(&gp, &reference);
+        assert!(
+            worst < TOLERANCE,
+            "{treatment:?}: largest difference {worst}"
+        );
+        for (c, total) in expected_totals(&gp, &queries()).iter().enumerate() {
+            let expected = reference["expected_totals"][c].as_f64().unwrap();
+            assert!(
+                (total - expected).abs() < TOLERANCE,
+                "{treatment:?}, candidate {c}: {total} vs {expected}"
+            );
+        }
+    }
 }

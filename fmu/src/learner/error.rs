@@ -21,6 +21,8 @@ pub enum LearnerError {
     UnknownTreatment(i32),
     #[error("gp.amplitude_sharing {0} is unknown: 1 per step and axis, 2 per step")]
     UnknownSharing(i32),
+    #[error("gp.noise_sharing {0} is unknown: 1 per step and axis, 2 per step")]
+    UnknownNoiseSharing(i32),
     #[error("not a settable {0}")]
     NotSettable(&'static str),
     #[error("the learner is not initialised")]

@@ -53,8 +53,8 @@ use rand_chacha::ChaCha8Rng;
 use crate::checks;
 use crate::event::Event;
 use crate::interface::{
-    Parameters, Var, policy_code, policy_from_code, sharing_code, sharing_from_code,
-    treatment_code, treatment_from_code,
+    Parameters, Var, noise_sharing_code, noise_sharing_from_code, policy_code, policy_from_code,
+    sharing_code, sharing_from_code, treatment_code, treatment_from_code,
 };
 use crate::variables::{self, Variable};
 use algorithm::clamp_to;
@@ -313,6 +313,7 @@ impl Model for Learner {
             Var::DmpNBasis => self.settings.parameters.dmp.n_basis as i32,
             Var::GpTreatment => treatment_code(self.settings.parameters.gp.treatment),
             Var::GpAmplitudeSharing => sharing_code(self.settings.parameters.gp.sharing),
+            Var::GpNoiseSharing => noise_sharing_code(self.settings.parameters.gp.noise),
             Var::Policy => policy_code(self.settings.parameters.policy),
             Var::Seed => self.settings.parameters.seed,
             Var::CandidatesN => self.settings.parameters.candidates_n as i32,
@@ -397,6 +398,10 @@ impl Model for Learner {
                 p.gp.sharing = sharing_from_code(value)
                     .ok_or_else(|| Failure::error(LearnerError::UnknownSharing(value)))?;
             }
+            Var::GpNoiseSharing => {
+                p.gp.noise = noise_sharing_from_code(value)
+                    .ok_or_else(|| Failure::error(LearnerError::UnknownNoiseSharing(value)))?;
+            }
             Var::Policy => {
                 p.policy = policy_from_code(value).map_err(|e| {
                     refused(LimitError::Invalid {
@@ -421,7 +426,7 @@ impl Model for Learner {
         self.state.initial_stale = true;
         self.state.session_stale |= matches!(
             id,
-            Var::NSamples | Var::GpTreatment | Var::GpAmplitudeSharing
+            Var::NSamples | Var::GpTreatment | Var::GpAmplitudeSharing | Var::GpNoiseSharing
         );
         Ok(())
     }

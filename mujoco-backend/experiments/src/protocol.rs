@@ -734,12 +734,13 @@ pub fn run_coverage<L: ClosedLoop>(
 }
 
 /// The model variants compared: the FMU's default (fitted hyperparameters, per-step
-/// and per-axis amplitudes marginalised: Student-t predictions), the same fit with
+/// and per-axis amplitudes marginalised: Student-t predictions, a noise per step), the same fit with
 /// plug-in maximum-likelihood amplitudes (the treatment before calibration,
 /// `gp.treatment = 1`), the fixed initial hyperparameters (docs/design.md §2,
-/// `gp.optimize`), and the default with one amplitude shared by the three axes of a
-/// step (`gp.amplitude_sharing = 2`).
-pub fn model_variants() -> [ModelVariant; 4] {
+/// `gp.optimize`), the default with one amplitude shared by the three axes of a step
+/// (`gp.amplitude_sharing = 2`), and the default with a noise per step and axis rather
+/// than per step (`gp.noise_sharing = 1`, the model before the noise was shared).
+pub fn model_variants() -> [ModelVariant; 5] {
     [
         ModelVariant {
             name: "fitted, marginalised amplitudes".into(),
@@ -765,6 +766,14 @@ pub fn model_variants() -> [ModelVariant; 4] {
                 ("gp.optimize".into(), "true".into()),
                 ("gp.treatment".into(), "2".into()),
                 ("gp.amplitude_sharing".into(), "2".into()),
+            ],
+        },
+        ModelVariant {
+            name: "fitted, a noise per step and axis".into(),
+            parameters: vec![
+                ("gp.optimize".into(), "true".into()),
+                ("gp.treatment".into(), "2".into()),
+                ("gp.noise_sharing".into(), "1".into()),
             ],
         },
     ]

@@ -9,6 +9,7 @@ use nalgebra::Vector3;
 
 use super::amplitude::AMPLITUDE_FLOOR;
 use super::kernel::{GpSettings, UnitKernel, kernel_matrix};
+use super::step_noise::{STEP_NOISE_MAX_DEMOS, profile_objective};
 use super::trajectory::{mean_start, task_scale};
 use super::{GpError, linalg};
 use crate::demonstration::Demonstration;
@@ -37,6 +38,9 @@ pub(crate) struct FitProblem {
     amplitude_floor: f64,
     /// Outputs (adjacent columns) that share an amplitude.
     group_size: usize,
+    /// A noise per step shared by its axes ([`GpSettings::noise_per_step`]), the
+    /// model of the posterior up to [`STEP_NOISE_MAX_DEMOS`] demonstrations.
+    noise_per_step: bool,
 }
 
 impl FitProblem {
@@ -57,6 +61,7 @@ impl FitProblem {
             prior_centre: settings.prior_kernel(scale).to_log(),
             amplitude_floor: AMPLITUDE_FLOOR * scale,
             group_size: settings.sharing.group_size(),
+            noise_per_step: settings.noise_per_step() && demos.len() <= STEP_NOISE_MAX_DEMOS,
         }
     }
 
@@ -71,10 +76,35 @@ impl FitProblem {
     /// and `∂J/∂θ_j = ½ tr(B ∂K̃/∂θ_j)` with
     /// `B = L⁻ᵀ [(g D/N_fit) β diag(1/(S+c)) βᵀ − 3I] L⁻¹` (each column weighted by its
     /// group's S), β = L⁻¹ R. `∂K̃/∂ln ℓ_j = k̃ ⊙ (Δ_j/ℓ_j)²`, `∂K̃/∂ln ρ = 2ρ² I`.
+    /// With a noise per step the data term is [`profile_objective`].
     pub(crate) fn negative_log_posterior(&self, theta: &[f64; 4]) -> Option<(f64, [f64; 4])> {
         let kernel = UnitKernel::from_log(theta);
+        let (j_data, mut grad) = if self.noise_per_step {
+            profile_objective(
+                &kernel,
+                &self.contexts,
+                &self.residuals,
+                self.amplitude_floor,
+            )?
+        } else {
+            self.per_output_objective(&kernel)?
+        };
+        let var = PRIOR_LOG_STD * PRIOR_LOG_STD;
+        let mut log_prior = 0.0;
+        for j in 0..4 {
+            let dev = theta[j] - self.prior_centre[j];
+            log_prior -= dev * dev / (2.0 * var);
+            grad[j] -= dev / var;
+        }
+        let value = -(j_data + log_prior);
+        Some((value, grad.map(|g| -g)))
+    }
+
+    /// The data term of [`FitProblem::negative_log_posterior`] with a noise per
+    /// output, and its gradient.
+    fn per_output_objective(&self, kernel: &UnitKernel) -> Option<(f64, [f64; 4])> {
         let d = self.contexts.len();
-        let k = kernel_matrix(&kernel, &self.contexts);
+        let k = kernel_matrix(kernel, &self.contexts);
         let l = linalg::cholesky_of(&k)?;
         let mut beta = self.residuals.clone();
         linalg::solve_lower_in_place(l.as_ref(), beta.as_mut());
@@ -134,15 +164,7 @@ impl FitProblem {
             }
             grad[3] += b[(i, i)] * kernel.noise_ratio.powi(2);
         }
-        let var = PRIOR_LOG_STD * PRIOR_LOG_STD;
-        let mut log_prior = 0.0;
-        for j in 0..4 {
-            let dev = theta[j] - self.prior_centre[j];
-            log_prior -= dev * dev / (2.0 * var);
-            grad[j] -= dev / var;
-        }
-        let value = -(j_data + log_prior);
-        Some((value, grad.map(|g| -g)))
+        Some((j_data, grad))
     }
 }
 

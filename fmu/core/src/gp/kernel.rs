@@ -58,6 +58,15 @@ pub struct GpSettings {
         skip_serializing_if = "AmplitudeSharing::is_per_axis"
     )]
     pub sharing: AmplitudeSharing,
+    /// Which outputs share a noise (with `optimize` and amplitudes per axis). A
+    /// library file without the field has a noise per output: written before the
+    /// choice existed, or with that value, which is left out so that earlier versions
+    /// still read the file.
+    #[serde(
+        default = "NoiseSharing::per_output",
+        skip_serializing_if = "NoiseSharing::is_per_output"
+    )]
+    pub noise: NoiseSharing,
 }
 
 impl Default for GpSettings {
@@ -68,6 +77,7 @@ impl Default for GpSettings {
             max_fit_steps: 100,
             treatment: AmplitudeTreatment::default(),
             sharing: AmplitudeSharing::default(),
+            noise: NoiseSharing::default(),
         }
     }
 }
@@ -124,7 +134,41 @@ impl AmplitudeSharing {
     }
 }
 
+/// Which of the 3·N outputs share an observation noise when the amplitudes are
+/// fitted per axis (decision 1 in the module doc). With amplitudes per step the two
+/// are the same model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum NoiseSharing {
+    /// τ_{n,a} = ρσ_{n,a}: every output has the ratio ρ, and one Cholesky factor of
+    /// `K̃` serves all of them.
+    PerOutput,
+    /// τ_n = ρ·rms_a σ_{n,a}, shared by the three axes of step n: a teacher's
+    /// variability is the same in every direction, while the latent amplitudes
+    /// still differ per axis. Each output then has its own ratio τ_n²/σ²_{n,a}
+    /// ([`super::step_noise`]).
+    #[default]
+    PerStep,
+}
+
+impl NoiseSharing {
+    fn per_output() -> NoiseSharing {
+        NoiseSharing::PerOutput
+    }
+
+    fn is_per_output(&self) -> bool {
+        *self == NoiseSharing::PerOutput
+    }
+}
+
 impl GpSettings {
+    /// Whether the outputs of a step share a noise while their amplitudes differ, so
+    /// that every output has its own noise-to-signal ratio ([`super::step_noise`]).
+    pub fn noise_per_step(&self) -> bool {
+        self.optimize
+            && self.sharing == AmplitudeSharing::PerAxis
+            && self.noise == NoiseSharing::PerStep
+    }
+
     /// Checks that the hyperparameters are finite and positive and `max_fit_steps ≥ 2`.
     pub fn validate(&self) -> Result<(), GpError> {
         let h = &self.initial;

@@ -1,6 +1,6 @@
 //! The one owner of faer's dense kernels in the GP (exact and sparse,
-//! [`crate::sparse`]): the Cholesky factorisations, the triangular solves and the
-//! matrix product, each followed by the reset of the AVX
+//! [`crate::sparse`]): the Cholesky factorisations, the symmetric eigendecomposition,
+//! the triangular solves and the matrix product, each followed by the reset of the AVX
 //! state that faer's kernels leave dirty (see `clear_upper_simd_state`). Every solve
 //! and product is sequential (`Par::Seq`): the matrices are small and the FMU's step
 //! must not spawn threads.
@@ -80,6 +80,34 @@ pub(crate) fn cholesky(mut k: Mat<f64>) -> Result<Mat<f64>, GpError> {
         // factorisation breaks down.
         Err(LltError::NonPositivePivot { index }) => Err(GpError::NotPositiveDefinite { index }),
     }
+}
+
+/// The eigendecomposition `k = U diag(λ) Uᵀ` of a symmetric `k` (its lower triangle
+/// is read): the eigenvalues in nondecreasing order and the eigenvectors as the
+/// columns of U; `None` if the iteration does not converge.
+pub(crate) fn symmetric_eigen(k: &Mat<f64>) -> Option<(Vec<f64>, Mat<f64>)> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::evd::{ComputeEigenvectors, self_adjoint_evd, self_adjoint_evd_scratch};
+    let d = k.nrows();
+    let mut vectors = Mat::zeros(d, d);
+    let mut values = faer::diag::Diag::zeros(d);
+    let mut scratch = MemBuffer::new(self_adjoint_evd_scratch::<f64>(
+        d,
+        ComputeEigenvectors::Yes,
+        Par::Seq,
+        Default::default(),
+    ));
+    let solved = self_adjoint_evd(
+        k.as_ref(),
+        values.as_mut(),
+        Some(vectors.as_mut()),
+        Par::Seq,
+        MemStack::new(&mut scratch),
+        Default::default(),
+    );
+    clear_upper_simd_state();
+    solved.ok()?;
+    Some(((0..d).map(|i| values[i]).collect(), vectors))
 }
 
 /// Restores fast scalar floating point after a faer factorisation, solve or product.

@@ -14,22 +14,29 @@
 //! is its amplitude times one number per context: `σ²_{n,a}(x*) = σ²_{n,a} (1 - vᵀv)`,
 //! `v = L⁻¹ k̃(X, x*)` (Eq. 4). Only the amplitudes differ between outputs. Sharing ℓ
 //! and ρ across time steps is what keeps the mean trajectories smooth: per-step
-//! hyperparameters were measured to give jagged means (docs/design.md §5). The noise
-//! of an output is ρ times its amplitude, so which outputs share an amplitude
-//! ([`GpSettings::sharing`], FMU parameter `gp.amplitude_sharing`) also decides where
-//! the noise may differ:
-//! - [`AmplitudeSharing::PerAxis`] (the default): σ_{n,a} per step and axis. An axis
-//!   that varies little with the context gets a small amplitude and a small noise, so
-//!   the GP mean follows each demonstration's bow along it and its σ is below the
-//!   error (docs/design.md §5: E2's table reaches, σ_x 0.5 mm against 6 mm off).
-//! - [`AmplitudeSharing::PerStep`]: the three axes of step n share σ_n, so the step's
-//!   noise ρσ_n is the same in every direction, as a teacher's variability is — but
-//!   so is the latent σ, which then undercovers the axis that varies most (measured
-//!   on the tuning seeds in docs/design.md §5; it is not the default).
+//! hyperparameters were measured to give jagged means (docs/design.md §5). The
+//! noise, and which outputs share it, is the second choice ([`GpSettings::noise`], FMU
+//! parameter `gp.noise_sharing`):
+//! - [`NoiseSharing::PerStep`] (the default, with amplitudes per axis): the three axes
+//!   of step n share the noise `τ_n = ρ · rms_a σ_{n,a}`, as a teacher's variability is
+//!   the same in every direction, while each axis keeps its latent amplitude. Every
+//!   output then has its own noise-to-signal ratio `τ²_n/σ²_{n,a}`, so one
+//!   eigendecomposition of the noise-free kernel replaces the Cholesky factor, and the
+//!   amplitudes of a step are fitted jointly ([`step_noise`]; up to
+//!   [`STEP_NOISE_MAX_DEMOS`] demonstrations). Measured on the tuning seeds it
+//!   calibrates E2, which a noise per output leaves at 64/82 % (docs/design.md §5).
+//! - [`NoiseSharing::PerOutput`]: the noise of output (n, a) is ρσ_{n,a}, and one
+//!   Cholesky factor `L` of `K̃` serves all outputs (the description above). An axis
+//!   that varies little with the context gets a small noise, so the GP mean follows
+//!   each demonstration's bow along it and its σ is below the error
+//!   (docs/design.md §5: E2's table reaches, σ_x 0.5 mm against 6 mm off).
 //!
-//! The model that fits the teacher — a latent amplitude per axis and a noise per step
-//! shared by the axes — gives every output its own noise-to-signal ratio and so no
-//! longer shares one factor (docs/design.md §2).
+//! Which outputs share an amplitude is a third ([`GpSettings::sharing`], FMU parameter
+//! `gp.amplitude_sharing`): [`AmplitudeSharing::PerAxis`] (the default) or
+//! [`AmplitudeSharing::PerStep`], where the three axes of step n share σ_n and so the
+//! noise ρσ_n — but also the latent σ, which then undercovers the axis that varies
+//! most (measured on the tuning seeds in docs/design.md §5; it is not the default).
+//! The rest of this doc describes a noise per output; [`step_noise`] the other.
 //!
 //! With [`GpSettings::optimize`] the amplitudes take, in closed form, their
 //! maximum-likelihood value given ℓ and ρ plus a floor: for a group of g outputs
@@ -102,14 +109,16 @@
 //! `initial.signal_std` for every step and axis, so `u = 3 · signal_std`.
 //!
 //! The modules: [`kernel`] the settings and the shared kernel `K̃`, [`trajectory`] the
-//! 3·N GPs ([`TrajectoryGp`]), [`amplitude`] the amplitudes' estimate and predictive
-//! distribution (decision 4), [`fit`] the MAP fit of ℓ and ρ (decision 2), and
+//! 3·N GPs ([`TrajectoryGp`]), [`step_noise`] their posterior with a noise per step,
+//! [`amplitude`] the amplitudes' estimate and predictive distribution (decision 4),
+//! [`fit`] the MAP fit of ℓ and ρ (decision 2), and
 //! `linalg` the one place that calls faer's dense kernels (also for [`crate::sparse`]).
 
 pub mod amplitude;
 pub mod fit;
 pub mod kernel;
 pub(crate) mod linalg;
+pub mod step_noise;
 pub mod trajectory;
 
 use thiserror::Error;
@@ -119,7 +128,10 @@ pub use amplitude::{
     student_t_central_quantile,
 };
 pub use fit::PRIOR_LOG_STD;
-pub use kernel::{AmplitudeSharing, AmplitudeTreatment, GpSettings, Hyperparameters, UnitKernel};
+pub use kernel::{
+    AmplitudeSharing, AmplitudeTreatment, GpSettings, Hyperparameters, NoiseSharing, UnitKernel,
+};
+pub use step_noise::STEP_NOISE_MAX_DEMOS;
 pub use trajectory::{REFERENCE_TASK_LENGTH, TrajectoryGp, TrajectoryPrediction, task_scale};
 
 /// Why a GP cannot be built or updated.

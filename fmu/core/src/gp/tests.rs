@@ -192,13 +192,14 @@ fn incremental_add_equals_fit_from_scratch() {
 #[test]
 fn gradient_matches_finite_differences() {
     let demos = some_demos(30);
-    for (d, sharing) in [1, 2, 5]
+    for (d, (sharing, noise)) in [1, 2, 5]
         .into_iter()
-        .flat_map(|d| SHARINGS.map(|sharing| (d, sharing)))
+        .flat_map(|d| MODELS.map(|model| (d, model)))
     {
         let settings = GpSettings {
             max_fit_steps: 30,
             sharing,
+            noise,
             ..GpSettings::default()
         };
         let problem = FitProblem::new(&demos[..d], &settings);
@@ -221,9 +222,10 @@ fn gradient_matches_finite_differences() {
 #[test]
 fn fit_finds_a_stationary_point_of_the_posterior() {
     let demos = some_demos(40);
-    for sharing in SHARINGS {
+    for (sharing, noise) in MODELS {
         let settings = GpSettings {
             sharing,
+            noise,
             ..GpSettings::default()
         };
         let gp = TrajectoryGp::fit(&demos, settings).unwrap();
@@ -239,16 +241,23 @@ fn fit_finds_a_stationary_point_of_the_posterior() {
     }
 }
 
-const SHARINGS: [AmplitudeSharing; 2] = [AmplitudeSharing::PerAxis, AmplitudeSharing::PerStep];
+/// Amplitudes and noises per axis, amplitudes per axis and a noise per step (the
+/// default), both per step.
+const MODELS: [(AmplitudeSharing, NoiseSharing); 3] = [
+    (AmplitudeSharing::PerAxis, NoiseSharing::PerOutput),
+    (AmplitudeSharing::PerAxis, NoiseSharing::PerStep),
+    (AmplitudeSharing::PerStep, NoiseSharing::PerOutput),
+];
 
 #[test]
 fn a_shared_amplitude_is_the_root_mean_square_of_the_axes_own() {
     // σ̂²_n = Σ_a s_a / (3D) + ε² = mean_a (s_a/D + ε²): the mean of the per-axis
-    // estimates with the same kernel.
+    // estimates with the same kernel (and ratio, so a noise per output).
     let demos = some_demos(20);
     let kernel = GpSettings::default().initial_kernel();
     let settings = |sharing| GpSettings {
         sharing,
+        noise: NoiseSharing::PerOutput,
         treatment: AmplitudeTreatment::MaximumLikelihood,
         ..GpSettings::default()
     };
@@ -523,9 +532,11 @@ fn the_predictive_shape_follows_the_treatment_and_the_demonstrations() {
     assert_eq!(empty.predictive_shape(), PredictiveShape::Gaussian);
 }
 
+/// The closed forms below are those of a noise per output, where the ratio is ρ².
 fn with_treatment(treatment: AmplitudeTreatment) -> GpSettings {
     GpSettings {
         treatment,
+        noise: NoiseSharing::PerOutput,
         ..GpSettings::default()
     }
 }
@@ -621,4 +632,202 @@ fn repeated_context_without_noise_is_reported() {
         Err(GpError::NotPositiveDefinite { index: 1 })
     );
     assert_eq!(gp.n_demos(), 1);
+}
+
+fn noise_sharing(noise: NoiseSharing, treatment: AmplitudeTreatment) -> GpSettings {
+    GpSettings {
+        noise,
+        treatment,
+        ..GpSettings::default()
+    }
+}
+
+/// `(k̃ + r I)⁻¹` of the contexts as a dense nalgebra matrix, independent of the
+/// eigendecomposition the GP uses.
+fn dense_inverse(
+    kernel: &UnitKernel,
+    contexts: &[Vector3<f64>],
+    ratio: f64,
+) -> nalgebra::DMatrix<f64> {
+    let d = contexts.len();
+    let k = nalgebra::DMatrix::from_fn(d, d, |i, j| {
+        kernel.correlation(&contexts[i], &contexts[j]) + if i == j { ratio } else { 0.0 }
+    });
+    k.cholesky().unwrap().inverse()
+}
+
+#[test]
+fn a_noise_per_step_matches_dense_gps_at_the_joint_maximum() {
+    // Every output m = (n, a) is a plain GP with covariance v_m k̃ + τ²_n I, where
+    // τ²_n = ρ² mean_a v_{n,a} and the three v of a step maximise the step's log
+    // likelihood plus amplitude priors (ML plug-in: v = σ²): checked with dense
+    // solves per output and finite differences of that likelihood.
+    let demos = some_demos(12);
+    let used = &demos[..4];
+    let d = used.len();
+    let settings = noise_sharing(NoiseSharing::PerStep, AmplitudeTreatment::MaximumLikelihood);
+    let gp = TrajectoryGp::fit(used, settings).unwrap();
+    let kernel = gp.kernel();
+    let rho2 = kernel.noise_ratio.powi(2);
+    let prior = d as f64 * (AMPLITUDE_FLOOR * gp.task_scale()).powi(2);
+    let contexts: Vec<_> = used.iter().map(Demonstration::context).collect();
+    let mu = gp.prior_mean();
+    let unit = dense_inverse(&kernel, &contexts, 0.0)
+        .try_inverse()
+        .unwrap();
+    let residual = |n: usize, a: usize| {
+        nalgebra::DVector::from_fn(d, |i, _| used[i].positions()[n][a] - mu[a])
+    };
+    let step_likelihood = |n: usize, v: Vector3<f64>| -> f64 {
+        let noise = rho2 * v.sum() / 3.0;
+        (0..3)
+            .map(|a| {
+                let c = &unit * v[a] + nalgebra::DMatrix::identity(d, d) * noise;
+                let r = residual(n, a);
+                let cholesky = c.cholesky().unwrap();
+                let log_det = 2.0 * cholesky.l().diagonal().map(f64::ln).sum();
+                -0.5 * (log_det + (r.transpose() * cholesky.solve(&r))[0]) - 0.5 * prior / v[a]
+            })
+            .sum()
+    };
+    let queries = [Vector3::new(0.55, 0.0, 0.15), Vector3::new(0.9, -0.4, 0.0)];
+    let predictions = gp.predict(&queries);
+    let mut largest_ratio_spread = 0.0f64;
+    for (n, amplitude) in gp.amplitudes().iter().enumerate() {
+        let v = amplitude.map(|s| s * s);
+        for a in 0..3 {
+            let h: f64 = 1e-5;
+            let mut up = v;
+            up[a] *= h.exp();
+            let mut down = v;
+            down[a] /= h.exp();
+            let slope = (step_likelihood(n, up) - step_likelihood(n, down)) / (2.0 * h);
+            assert!(slope.abs() < 1e-6, "step {n}, axis {a}: ∂/∂ln v = {slope}");
+        }
+        let noise = rho2 * v.sum() / 3.0;
+        largest_ratio_spread = largest_ratio_spread.max(v.max() / v.min());
+        for a in 0..3 {
+            let inverse = dense_inverse(&kernel, &contexts, noise / v[a]);
+            let r = residual(n, a);
+            for (q, prediction) in queries.iter().zip(&predictions) {
+                let k = nalgebra::DVector::from_fn(d, |i, _| kernel.correlation(&contexts[i], q));
+                let mean = mu[a] + (k.transpose() * &inverse * &r)[0];
+                let variance = v[a] * (1.0 - (k.transpose() * &inverse * &k)[0]);
+                assert_relative_eq!(prediction.mean[n][a], mean, epsilon = 1e-10);
+                assert_relative_eq!(prediction.std[n][a], variance.sqrt(), epsilon = 1e-10);
+            }
+        }
+    }
+    assert!(
+        largest_ratio_spread > 2.0,
+        "the axes' ratios differ: {largest_ratio_spread}"
+    );
+}
+
+#[test]
+fn with_a_noise_per_step_adding_equals_fitting_and_uncertainties_are_eq5() {
+    let demos = some_demos(15);
+    let settings = noise_sharing(NoiseSharing::PerStep, AmplitudeTreatment::Marginalised);
+    let kernel = TrajectoryGp::fit(&demos[..3], settings).unwrap().kernel();
+    let mut grown = TrajectoryGp::fit_with_kernel(&demos[..1], settings, kernel).unwrap();
+    for demo in &demos[1..3] {
+        grown.add(demo).unwrap();
+    }
+    let built = TrajectoryGp::fit_with_kernel(&demos[..3], settings, kernel).unwrap();
+    let queries = [Vector3::new(0.55, 0.0, 0.15), Vector3::new(0.2, 0.4, 0.5)];
+    let (a, b) = (grown.predict(&queries), built.predict(&queries));
+    for (pa, pb) in a.iter().zip(&b) {
+        for n in 0..15 {
+            assert_vec_close(pa.mean[n], pb.mean[n], 1e-12);
+            assert_vec_close(pa.std[n], pb.std[n], 1e-12);
+        }
+    }
+    for (u, prediction) in built.uncertainties(&queries).iter().zip(&b) {
+        let eq5: f64 = prediction.std.iter().map(|s| s.sum()).sum::<f64>() / 15.0;
+        assert_relative_eq!(*u, eq5, max_relative = 1e-12);
+    }
+    assert_eq!(
+        built.predictive_shape(),
+        PredictiveShape::StudentT { dof: 4 }
+    );
+}
+
+#[test]
+fn the_noise_per_step_changes_the_model_only_where_it_applies() {
+    let demos = some_demos(12);
+    let queries = [Vector3::new(0.55, 0.0, 0.15)];
+    let kernel = GpSettings::default().initial_kernel();
+    let predict = |settings: GpSettings, d: usize| {
+        TrajectoryGp::fit_with_kernel(&demos[..d], settings, kernel)
+            .unwrap()
+            .predict(&queries)
+    };
+    let per_output = noise_sharing(NoiseSharing::PerOutput, AmplitudeTreatment::Marginalised);
+    let per_step = noise_sharing(NoiseSharing::PerStep, AmplitudeTreatment::Marginalised);
+    assert_ne!(predict(per_output, 3), predict(per_step, 3));
+    // Amplitudes shared by a step's axes: its noise is per step either way.
+    let shared = |noise| GpSettings {
+        sharing: AmplitudeSharing::PerStep,
+        ..noise_sharing(noise, AmplitudeTreatment::Marginalised)
+    };
+    assert_eq!(
+        predict(shared(NoiseSharing::PerOutput), 3),
+        predict(shared(NoiseSharing::PerStep), 3)
+    );
+    // Fixed hyperparameters: plain GPs.
+    let fixed_step = GpSettings {
+        noise: NoiseSharing::PerStep,
+        ..fixed(0.3, 0.1, 0.005)
+    };
+    assert_eq!(predict(fixed(0.3, 0.1, 0.005), 3), predict(fixed_step, 3));
+}
+
+#[test]
+fn above_its_bound_the_noise_is_per_output() {
+    let n = 4;
+    let demos: Vec<Demonstration> = (0..=STEP_NOISE_MAX_DEMOS)
+        .map(|i| {
+            let angle = i as f64 * 0.37;
+            let goal =
+                home() + Vector3::new(0.3 * angle.cos(), 0.3 * angle.sin(), 0.002 * i as f64);
+            reach(home(), goal, Vector3::new(0.0, 0.0, 0.05), n)
+        })
+        .collect();
+    let kernel = GpSettings::default().initial_kernel();
+    let per_step = noise_sharing(NoiseSharing::PerStep, AmplitudeTreatment::Marginalised);
+    let per_output = noise_sharing(NoiseSharing::PerOutput, AmplitudeTreatment::Marginalised);
+    let queries = [Vector3::new(0.5, 0.1, 0.3)];
+    let at_bound = &demos[..STEP_NOISE_MAX_DEMOS];
+    let predict = |settings, demos: &[Demonstration]| {
+        TrajectoryGp::fit_with_kernel(demos, settings, kernel)
+            .unwrap()
+            .predict(&queries)
+    };
+    assert_ne!(predict(per_step, at_bound), predict(per_output, at_bound));
+    let mut grown = TrajectoryGp::fit_with_kernel(at_bound, per_step, kernel).unwrap();
+    grown.add(&demos[STEP_NOISE_MAX_DEMOS]).unwrap();
+    let above = predict(per_output, &demos);
+    for (a, b) in grown.predict(&queries)[0].std.iter().zip(&above[0].std) {
+        assert_vec_close(*a, *b, 1e-12);
+    }
+}
+
+#[test]
+fn a_file_without_a_noise_sharing_has_a_noise_per_output() {
+    let json = r#"{"optimize": true, "initial": {"length_scales": [0.3, 0.3, 0.3],
+        "signal_std": 0.1, "noise_std": 0.005}, "max_fit_steps": 100}"#;
+    let settings: GpSettings = serde_json::from_str(json).unwrap();
+    assert_eq!(settings.noise, NoiseSharing::PerOutput);
+    let per_output = GpSettings {
+        noise: NoiseSharing::PerOutput,
+        ..GpSettings::default()
+    };
+    let value = serde_json::to_value(per_output).unwrap();
+    assert!(value.get("noise").is_none(), "{value}");
+    let json = serde_json::to_string(&GpSettings::default()).unwrap();
+    assert!(json.contains(r#""noise":"PerStep""#), "{json}");
+    assert_eq!(
+        serde_json::from_str::<GpSettings>(&json).unwrap(),
+        GpSettings::default()
+    );
 }

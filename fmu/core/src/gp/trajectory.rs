@@ -12,6 +12,7 @@ use super::fit::fit_kernel;
 use super::kernel::{
     AmplitudeTreatment, GpSettings, Hyperparameters, UnitKernel, capacity_for, kernel_matrix,
 };
+use super::step_noise::{STEP_NOISE_MAX_DEMOS, StepNoisePosterior};
 use super::{GpError, linalg};
 use crate::demonstration::Demonstration;
 use crate::sparse::{EXACT_MAX_DEMOS, SparsePosterior};
@@ -45,6 +46,10 @@ pub struct TrajectoryGp {
     /// Above [`EXACT_MAX_DEMOS`] demonstrations at build: the DTC posterior
     /// ([`crate::sparse`]), which then stands in for `chol` and the whitened targets.
     sparse: Option<SparsePosterior>,
+    /// With a noise per step ([`GpSettings::noise_per_step`], up to
+    /// [`STEP_NOISE_MAX_DEMOS`]): the posterior that then stands in for `chol` and the
+    /// whitened targets.
+    step_noise: Option<StepNoisePosterior>,
     /// Signal standard deviation σ_{n,a} per step.
     amplitudes: Vec<Vector3<f64>>,
     /// `(1/N) Σ_n Σ_a σ_{n,a}`: Eq. 5 of a context whose unit variance is 1.
@@ -112,34 +117,39 @@ impl TrajectoryGp {
         }
         let contexts: Vec<_> = demos.iter().map(Demonstration::context).collect();
         let targets = target_matrix(&demos, n_samples);
-        let (chol, whitened_targets, whitened_ones, sparse) = if exact {
+        let prior_mean = mean_start(&demos);
+        let scale = task_scale(&demos);
+        let per_step =
+            exact && settings.noise_per_step() && (1..=STEP_NOISE_MAX_DEMOS).contains(&demos.len());
+        let empty = || Mat::zeros(0, 0);
+        let (chol, whitened_targets, whitened_ones, sparse, step_noise) = if per_step {
+            let posterior =
+                StepNoisePosterior::new(&kernel, &contexts, &targets, &prior_mean, scale)?;
+            (empty(), empty(), empty(), None, Some(posterior))
+        } else if exact {
             let chol = linalg::cholesky(kernel_matrix(&kernel, &contexts))?;
             let mut whitened_targets = targets;
             linalg::solve_lower_in_place(chol.as_ref(), whitened_targets.as_mut());
             let mut whitened_ones = Mat::from_fn(demos.len(), 1, |_, _| 1.0);
             linalg::solve_lower_in_place(chol.as_ref(), whitened_ones.as_mut());
-            (chol, whitened_targets, whitened_ones, None)
+            (chol, whitened_targets, whitened_ones, None, None)
         } else {
             let sparse = SparsePosterior::new(&kernel, &contexts, &targets)?;
-            (
-                Mat::zeros(0, 0),
-                Mat::zeros(0, 0),
-                Mat::zeros(0, 0),
-                Some(sparse),
-            )
+            (empty(), empty(), empty(), Some(sparse), None)
         };
         let mut gp = TrajectoryGp {
             settings,
             n_samples,
             kernel,
-            prior_mean: mean_start(&demos),
-            task_scale: task_scale(&demos),
+            prior_mean,
+            task_scale: scale,
             demos: Arc::new(demos),
             contexts,
             chol,
             whitened_targets,
             whitened_ones,
             sparse,
+            step_noise,
             amplitudes: Vec::new(),
             amplitude_mean_sum: 0.0,
         };
@@ -152,7 +162,9 @@ impl TrajectoryGp {
     /// amplitudes re-estimated in closed form (O(D·N)). Equal to
     /// [`TrajectoryGp::fit_with_kernel`] on all demonstrations, up to rounding. With a
     /// sparse posterior it costs O(m³ + m²·N) ([`crate::sparse`]) and keeps its
-    /// inducing contexts.
+    /// inducing contexts; with a noise per step the posterior is built anew
+    /// (O(D³ + D²·N), [`super::step_noise`]), per output above
+    /// [`STEP_NOISE_MAX_DEMOS`].
     pub fn add(&mut self, demo: &Demonstration) -> Result<(), GpError> {
         let d = self.demos.len();
         if demo.n_samples() != self.n_samples {
@@ -163,6 +175,12 @@ impl TrajectoryGp {
             });
         }
         let x = demo.context();
+        if self.step_noise.is_some() {
+            let mut demos = Arc::unwrap_or_clone(std::mem::take(&mut self.demos));
+            demos.push(demo.clone());
+            *self = Self::build_posterior(self.n_samples, self.settings, self.kernel, demos, true)?;
+            return Ok(());
+        }
         if let Some(sparse) = self.sparse.as_mut() {
             let row: Vec<f64> = (0..3 * self.n_samples)
                 .map(|col| demo.positions()[col / 3][col % 3])
@@ -263,6 +281,21 @@ impl TrajectoryGp {
         if !self.settings.optimize || d == 0 {
             let fixed = self.settings.initial.signal_std;
             self.amplitudes = vec![Vector3::repeat(fixed); self.n_samples];
+        } else if let Some(posterior) = &self.step_noise {
+            // The plug-in amplitude is the joint maximum; the marginalised one integrates
+            // each output's scale out with its ratio held.
+            let amplitude = |m: usize| match self.settings.treatment {
+                AmplitudeTreatment::MaximumLikelihood => posterior.variances()[m].sqrt(),
+                AmplitudeTreatment::Marginalised => group_amplitude(
+                    AmplitudeTreatment::Marginalised,
+                    posterior.squared_norms()[m],
+                    d,
+                    self.task_scale,
+                ),
+            };
+            self.amplitudes = (0..self.n_samples)
+                .map(|n| Vector3::from_fn(|a, _| amplitude(3 * n + a)))
+                .collect();
         } else {
             let (whitened_targets, whitened_ones) = self.whitened();
             let ones = whitened_ones.col_as_slice(0);
@@ -324,6 +357,26 @@ impl TrajectoryGp {
     /// context, in one batch: one triangular solve for all contexts, one product for
     /// all means. Non-finite contexts give non-finite predictions.
     pub fn predict(&self, contexts: &[Vector3<f64>]) -> Vec<TrajectoryPrediction> {
+        if let Some(posterior) = &self.step_noise {
+            let w = posterior.projected_cross(&self.kernel, &self.contexts, contexts);
+            let (means, variances) = posterior.moments(&w);
+            return (0..contexts.len())
+                .map(|c| TrajectoryPrediction {
+                    mean: (0..self.n_samples)
+                        .map(|n| {
+                            Vector3::from_fn(|a, _| self.prior_mean[a] + means[(c, 3 * n + a)])
+                        })
+                        .collect(),
+                    std: (0..self.n_samples)
+                        .map(|n| {
+                            Vector3::from_fn(|a, _| {
+                                self.amplitudes[n][a] * variances[(c, 3 * n + a)].sqrt()
+                            })
+                        })
+                        .collect(),
+                })
+                .collect();
+        }
         let cross = self.whitened_cross(contexts);
         let v = cross.weights();
         let (whitened_targets, whitened_ones) = self.whitened();
@@ -354,24 +407,77 @@ impl TrajectoryGp {
             .collect()
     }
 
-    /// Eq. 5 for every context without computing the means: because the outputs share
-    /// `K̃`, `u(x*) = √(1 − vᵀv) · (1/N) Σ_n Σ_a σ_{n,a}`, O(D²) per context.
+    /// Eq. 5 for every context without computing the means: when the outputs share
+    /// `K̃`, `u(x*) = √(1 − vᵀv) · (1/N) Σ_n Σ_a σ_{n,a}`, O(D²) per context; with a
+    /// noise per step O(D² + D·N).
     pub fn uncertainties(&self, contexts: &[Vector3<f64>]) -> Vec<f64> {
+        if let Some(posterior) = &self.step_noise {
+            let w = posterior.projected_cross(&self.kernel, &self.contexts, contexts);
+            let (_, variances) = posterior.moments(&w);
+            return (0..contexts.len())
+                .map(|c| self.eq5(|m| variances[(c, m)]))
+                .collect();
+        }
         let cross = self.whitened_cross(contexts);
         (0..contexts.len())
             .map(|c| cross.unit_variance(c).sqrt() * self.amplitude_mean_sum)
             .collect()
     }
 
-    /// The posterior covariance of the unit-amplitude latent function between the
-    /// contexts, `k̃(X*, X*) − Vᵀ V` (C × C). Multiplying by σ²_{n,a} gives the
-    /// posterior covariance of output (n, a); policies use it to compute exactly how a
-    /// demonstration at one context would shrink the variance at the others.
-    pub fn posterior_unit_covariance(&self, contexts: &[Vector3<f64>]) -> Mat<f64> {
-        let cross = self.whitened_cross(contexts);
-        let mut cov = Mat::from_fn(contexts.len(), contexts.len(), |i, j| {
+    /// Eq. 5 from each output's unit posterior variance (output m = 3n + a):
+    /// `(1/N) Σ_n Σ_a σ_{n,a} √var_m`.
+    fn eq5(&self, unit_variance: impl Fn(usize) -> f64) -> f64 {
+        let sum: f64 = (0..self.n_samples)
+            .map(|n| {
+                (0..3)
+                    .map(|a| self.amplitudes[n][a] * unit_variance(3 * n + a).max(0.0).sqrt())
+                    .sum::<f64>()
+            })
+            .sum();
+        sum / self.n_samples as f64
+    }
+
+    /// The uncertainty (Eq. 5) of every context after one more demonstration at each
+    /// of them, before that demonstration exists: entry (c, j) is `u` at context j
+    /// after a demonstration at context c, with the hyperparameters, amplitudes and
+    /// ratios kept. The posterior variance does not depend on the demonstrated
+    /// positions (Eq. 4), and conditioning output m on one more observation at c turns
+    /// its unit posterior covariance `C` into `C_jj − C_jc² / (C_cc + r_m)`, r_m its
+    /// noise-to-signal ratio. With fixed hyperparameters this equals adding any
+    /// demonstration at c; with fitted ones the amplitudes will move with the new
+    /// positions, which nothing can know in advance.
+    pub fn uncertainties_after_demonstration(&self, contexts: &[Vector3<f64>]) -> Mat<f64> {
+        let n = contexts.len();
+        let prior = Mat::from_fn(n, n, |i, j| {
             self.kernel.correlation(&contexts[i], &contexts[j])
         });
+        let reduced = |cov: &Mat<f64>, ratio: f64, c: usize, j: usize| {
+            cov[(j, j)] - cov[(j, c)] * cov[(j, c)] / (cov[(c, c)].max(0.0) + ratio)
+        };
+        if let Some(posterior) = &self.step_noise {
+            let w = posterior.projected_cross(&self.kernel, &self.contexts, contexts);
+            let covariances: Vec<Mat<f64>> = (0..3 * self.n_samples)
+                .map(|m| posterior.unit_covariance(m, &prior, &w))
+                .collect();
+            let ratios = posterior.ratios();
+            return Mat::from_fn(n, n, |c, j| {
+                self.eq5(|m| reduced(&covariances[m], ratios[m], c, j))
+            });
+        }
+        let cov = self.posterior_unit_covariance(contexts, prior);
+        let ratio = self.kernel.noise_ratio.powi(2);
+        Mat::from_fn(n, n, |c, j| {
+            self.amplitude_mean_sum * reduced(&cov, ratio, c, j).max(0.0).sqrt()
+        })
+    }
+
+    /// The posterior covariance of the unit-amplitude latent function between the
+    /// contexts, `k̃(X*, X*) − Vᵀ V` (C × C), given `prior` = k̃(X*, X*), when the outputs
+    /// share `K̃`. Multiplying by σ²_{n,a} gives the posterior covariance of output
+    /// (n, a).
+    fn posterior_unit_covariance(&self, contexts: &[Vector3<f64>], prior: Mat<f64>) -> Mat<f64> {
+        let cross = self.whitened_cross(contexts);
+        let mut cov = prior;
         let v = &cross.reduce;
         linalg::multiply(cov.as_mut(), Accum::Add, v.transpose(), v.as_ref(), -1.0);
         if let Some(r) = &cross.restore {

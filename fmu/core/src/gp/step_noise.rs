@@ -1,0 +1,458 @@
+//! The exact posterior with a noise per time step shared by its three axes
+//! ([`super::NoiseSharing::PerStep`], decision 1 in [`super`]).
+//!
+//! Output m = (n, a) has the covariance `σ²_m k̃(X, X) + τ²_n I`, with the step's noise
+//! `τ_n = ρ · rms_a σ_{n,a}`: written per output, `σ²_m (k̃ + r_m I)` with the ratio
+//! `r_m = τ²_n / σ²_m`, which now differs between the axes of a step. One
+//! eigendecomposition `k̃(X, X) = U diag(λ) Uᵀ` of the noise-free unit kernel serves
+//! them all, since `(k̃ + r I)⁻¹ = U diag(1/(λ + r)) Uᵀ` for every r: with
+//! `z_m = Uᵀ(t_m − μ₀ 1)` and `w = Uᵀ k̃(X, x*)`, Eq. 3-4 become
+//! `μ_m(x*) = μ₀ + Σ_i w_i z_{m,i}/(λ_i + r_m)` and
+//! `σ²_m(x*) = σ²_m (1 − Σ_i w_i²/(λ_i + r_m))`, O(D) per output once w is known.
+//!
+//! The variances `v_m = σ²_m` of a step maximise, jointly, its three outputs' log
+//! likelihood times the amplitude prior of decision 1 (`exp(−D ε²/(2v))`), with
+//! `τ²_n = ρ² mean_a v_{n,a}` ([`joint_variances`], Newton's method on three numbers).
+//! The plug-in amplitude is `√v_m`; the marginalised one (decision 4) integrates each
+//! output's scale out with its ratio `r_m` held, from `s_m = Σ_i z²_{m,i}/(λ_i + r_m)`.
+//!
+//! The hyperparameters ℓ and ρ maximise this model's profile posterior
+//! ([`profile_objective`]); because the variances sit at their maximum, its gradient is
+//! the partial one (envelope theorem) and analytic. On the tuning seeds this model,
+//! unlike a noise per output, calibrates E2 (docs/design.md §5). Adding a
+//! demonstration computes the decomposition anew (O(D³)), so the model is used up to
+//! [`STEP_NOISE_MAX_DEMOS`] demonstrations and a noise per output above.
+
+use faer::{Accum, Mat};
+use nalgebra::{Matrix3, Vector3};
+
+use super::amplitude::AMPLITUDE_FLOOR;
+use super::kernel::UnitKernel;
+use super::{GpError, linalg};
+
+/// Up to this many demonstrations an exact GP shares a noise per step; above it the
+/// noise is per output, whose additions are O(D²) rather than O(D³).
+pub const STEP_NOISE_MAX_DEMOS: usize = 100;
+
+#[derive(Debug, Clone)]
+pub(super) struct StepNoisePosterior {
+    /// U, the eigenvectors of `k̃(X, X)` as columns (D×D).
+    basis: Mat<f64>,
+    /// `z_{m,i}/(λ_i + r_m)` (D × 3N): the weights of w for the means.
+    mean_weights: Mat<f64>,
+    /// `1/(λ_i + r_m)` (D × 3N): the weights of w² for the unit variances.
+    variance_weights: Mat<f64>,
+    /// `r_m` per output (3N).
+    ratios: Vec<f64>,
+    /// `s_m(r_m)` per output (3N): the marginalised amplitudes' closed form.
+    squared_norms: Vec<f64>,
+    /// The joint maximum-likelihood variances `v_m` (3N): the plug-in amplitudes².
+    variances: Vec<f64>,
+}
+
+impl StepNoisePosterior {
+    /// The posterior of D ≥ 1 demonstrations: `targets` is D × 3N (column `3n + a`),
+    /// `prior_mean` the constant prior mean, `scale` the task's scale (decision 5).
+    pub(super) fn new(
+        kernel: &UnitKernel,
+        contexts: &[Vector3<f64>],
+        targets: &Mat<f64>,
+        prior_mean: &Vector3<f64>,
+        scale: f64,
+    ) -> Result<StepNoisePosterior, GpError> {
+        let d = contexts.len();
+        let m = targets.ncols();
+        let unit = Mat::from_fn(d, d, |i, j| kernel.correlation(&contexts[i], &contexts[j]));
+        let (values, basis) =
+            linalg::symmetric_eigen(&unit).ok_or(GpError::NotPositiveDefinite { index: d - 1 })?;
+        // A positive semi-definite matrix; rounding may leave its zero eigenvalues
+        // slightly negative.
+        let lambda: Vec<f64> = values.iter().map(|v| v.max(0.0)).collect();
+        let residuals = Mat::from_fn(d, m, |i, col| targets[(i, col)] - prior_mean[col % 3]);
+        let mut projected = Mat::zeros(d, m);
+        linalg::multiply(
+            projected.as_mut(),
+            Accum::Replace,
+            basis.transpose(),
+            residuals.as_ref(),
+            1.0,
+        );
+        let squares = Mat::from_fn(d, m, |i, col| projected[(i, col)].powi(2));
+        let variances = joint_variances(
+            &lambda,
+            &squares,
+            kernel.noise_ratio,
+            AMPLITUDE_FLOOR * scale,
+        );
+        let rho2 = kernel.noise_ratio.powi(2);
+        let ratios: Vec<f64> = variances
+            .chunks(3)
+            .flat_map(|v| {
+                let noise = rho2 * (v[0] + v[1] + v[2]) / 3.0;
+                v.iter().map(move |v| noise / v)
+            })
+            .collect();
+        let variance_weights = Mat::from_fn(d, m, |i, col| 1.0 / (lambda[i] + ratios[col]));
+        let mean_weights = Mat::from_fn(d, m, |i, col| {
+            projected[(i, col)] * variance_weights[(i, col)]
+        });
+        let squared_norms = (0..m)
+            .map(|col| {
+                (0..d)
+                    .map(|i| projected[(i, col)] * mean_weights[(i, col)])
+                    .sum()
+            })
+            .collect();
+        Ok(StepNoisePosterior {
+            basis,
+            mean_weights,
+            variance_weights,
+            ratios,
+            squared_norms,
+            variances,
+        })
+    }
+
+    /// `s_m = r_mᵀ (k̃ + r_m I)⁻¹ r_m` of every output (3N).
+    pub(super) fn squared_norms(&self) -> &[f64] {
+        &self.squared_norms
+    }
+
+    /// The joint maximum-likelihood variances of every output (3N).
+    pub(super) fn variances(&self) -> &[f64] {
+        &self.variances
+    }
+
+    /// `r_m` of every output (3N).
+    pub(super) fn ratios(&self) -> &[f64] {
+        &self.ratios
+    }
+
+    /// `W = Uᵀ k̃(X, X*)` (D × C).
+    pub(super) fn projected_cross(
+        &self,
+        kernel: &UnitKernel,
+        contexts: &[Vector3<f64>],
+        queries: &[Vector3<f64>],
+    ) -> Mat<f64> {
+        let cross = Mat::from_fn(contexts.len(), queries.len(), |i, c| {
+            kernel.correlation(&contexts[i], &queries[c])
+        });
+        let mut w = Mat::zeros(contexts.len(), queries.len());
+        linalg::multiply(
+            w.as_mut(),
+            Accum::Replace,
+            self.basis.transpose(),
+            cross.as_ref(),
+            1.0,
+        );
+        w
+    }
+
+    /// The posterior mean minus the prior mean (C × 3N) and the unit posterior
+    /// variances, clamped at 0 against rounding (C × 3N), of the queries whose
+    /// [`StepNoisePosterior::projected_cross`] is `w`.
+    pub(super) fn moments(&self, w: &Mat<f64>) -> (Mat<f64>, Mat<f64>) {
+        let (c, m) = (w.ncols(), self.mean_weights.ncols());
+        let mut means = Mat::zeros(c, m);
+        linalg::multiply(
+            means.as_mut(),
+            Accum::Replace,
+            w.transpose(),
+            self.mean_weights.as_ref(),
+            1.0,
+        );
+        let squared = Mat::from_fn(w.nrows(), c, |i, j| w[(i, j)] * w[(i, j)]);
+        let mut variances = Mat::from_fn(c, m, |_, _| 1.0);
+        linalg::multiply(
+            variances.as_mut(),
+            Accum::Add,
+            squared.transpose(),
+            self.variance_weights.as_ref(),
+            -1.0,
+        );
+        for col in 0..m {
+            for row in 0..c {
+                variances[(row, col)] = variances[(row, col)].max(0.0);
+            }
+        }
+        (means, variances)
+    }
+
+    /// The unit posterior covariance of output m between the queries,
+    /// `k̃(X*, X*) − Wᵀ diag(1/(λ + r_m)) W` (C × C), given their correlations
+    /// `prior` = k̃(X*, X*) and [`StepNoisePosterior::projected_cross`] `w`.
+    pub(super) fn unit_covariance(
+        &self,
+        output: usize,
+        prior: &Mat<f64>,
+        w: &Mat<f64>,
+    ) -> Mat<f64> {
+        let weights = self.variance_weights.col_as_slice(output);
+        let scaled = Mat::from_fn(w.nrows(), w.ncols(), |i, j| w[(i, j)] * weights[i].sqrt());
+        let mut cov = prior.clone();
+        linalg::multiply(
+            cov.as_mut(),
+            Accum::Add,
+            scaled.transpose(),
+            scaled.as_ref(),
+            -1.0,
+        );
+        cov
+    }
+}
+
+/// The joint maximum, step by step, of the outputs' log likelihood plus the
+/// amplitude prior in the variances `v_m = σ²_m` (3N) with `τ²_n = ρ² mean_a v_{n,a}`:
+/// Newton's method in ln v on the three variances of a step, from the per-output
+/// closed form (ratio ρ²). `squares` are `z²` (D × 3N), `floor` is ε.
+pub(super) fn joint_variances(
+    lambda: &[f64],
+    squares: &Mat<f64>,
+    rho: f64,
+    floor: f64,
+) -> Vec<f64> {
+    let d = squares.nrows();
+    let mut variances = Vec::with_capacity(squares.ncols());
+    for step in 0..squares.ncols() / 3 {
+        let columns = [0, 1, 2].map(|a| squares.col_as_slice(3 * step + a));
+        let likelihood = StepLikelihood {
+            lambda,
+            squares: columns,
+            rho2: rho * rho,
+            prior: d as f64 * floor * floor,
+        };
+        let start = columns.map(|z2| {
+            let s: f64 = z2
+                .iter()
+                .zip(lambda)
+                .map(|(z, l)| z / (l + rho * rho))
+                .sum();
+            s / d as f64 + floor * floor
+        });
+        variances.extend(likelihood.maximise(start));
+    }
+    variances
+}
+
+/// The log likelihood plus amplitude prior of one step's three outputs as a function
+/// of their variances, in the eigenbasis (module doc).
+struct StepLikelihood<'a> {
+    lambda: &'a [f64],
+    /// `z²` of the three axes (D each).
+    squares: [&'a [f64]; 3],
+    rho2: f64,
+    /// `D ε²`: the amplitude prior is `exp(−D ε² / (2 v))` (decision 1).
+    prior: f64,
+}
+
+/// Newton's method stops when no ln v moves by more than this, or after
+/// [`MAX_NEWTON_ITERATIONS`].
+const NEWTON_TOLERANCE: f64 = 1e-10;
+const MAX_NEWTON_ITERATIONS: usize = 100;
+
+impl StepLikelihood<'_> {
+    fn noise(&self, v: &[f64; 3]) -> f64 {
+        self.rho2 * (v[0] + v[1] + v[2]) / 3.0
+    }
+
+    fn value(&self, v: &[f64; 3]) -> f64 {
+        let t = self.noise(v);
+        (0..3)
+            .map(|a| {
+                let data: f64 = self.squares[a]
+                    .iter()
+                    .zip(self.lambda)
+                    .map(|(z2, l)| {
+                        let c = v[a] * l + t;
+                        -0.5 * (c.ln() + z2 / c)
+                    })
+                    .sum();
+                data - 0.5 * self.prior / v[a]
+            })
+            .sum()
+    }
+
+    /// The gradient and Hessian in u = ln v.
+    fn derivatives(&self, v: &[f64; 3]) -> (Vector3<f64>, Matrix3<f64>) {
+        let t = self.noise(v);
+        let k = self.rho2 / 3.0;
+        // Per axis: Σ g λ, Σ g, Σ h λ², Σ h λ and Σ h, with g = ∂/∂c and h = ∂²/∂c² of
+        // the per-eigenvalue terms −½(ln c + z²/c), c = v_a λ + τ².
+        let mut sums = [[0.0; 5]; 3];
+        for (a, sum) in sums.iter_mut().enumerate() {
+            for (z2, l) in self.squares[a].iter().zip(self.lambda) {
+                let c = v[a] * l + t;
+                let g = 0.5 * (z2 / (c * c) - 1.0 / c);
+                let h = 0.5 / (c * c) - z2 / (c * c * c);
+                sum[0] += g * l;
+                sum[1] += g;
+                sum[2] += h * l * l;
+                sum[3] += h * l;
+                sum[4] += h;
+            }
+        }
+        // ∂c_{a,i}/∂v_b = δ_ab λ_i + k with k = ρ²/3.
+        let g_total: f64 = sums.iter().map(|s| s[1]).sum();
+        let h_total: f64 = sums.iter().map(|s| s[4]).sum();
+        let dv =
+            Vector3::from_fn(|a, _| sums[a][0] + k * g_total + 0.5 * self.prior / (v[a] * v[a]));
+        let hv = Matrix3::from_fn(|a, b| {
+            let diagonal = if a == b {
+                sums[a][2] - self.prior / (v[a] * v[a] * v[a])
+            } else {
+                0.0
+            };
+            diagonal + k * (sums[a][3] + sums[b][3]) + k * k * h_total
+        });
+        let vv = Vector3::from_fn(|a, _| v[a]);
+        let gu = vv.component_mul(&dv);
+        let hu = Matrix3::from_fn(|a, b| vv[a] * hv[(a, b)] * vv[b]) + Matrix3::from_diagonal(&gu);
+        (gu, hu)
+    }
+
+    /// The maximising variances from `start`: Newton steps on a Hessian made negative
+    /// definite, halved until the likelihood does not fall.
+    fn maximise(&self, start: [f64; 3]) -> [f64; 3] {
+        let mut u = start.map(f64::ln);
+        let mut value = self.value(&start);
+        for _ in 0..MAX_NEWTON_ITERATIONS {
+            let v = u.map(f64::exp);
+            let (gradient, hessian) = self.derivatives(&v);
+            let mut step = newton_step(&gradient, &hessian);
+            let longest = step.amax();
+            if longest > 2.0 {
+                step *= 2.0 / longest;
+            }
+            let mut accepted = None;
+            let mut length = 1.0;
+            for _ in 0..40 {
+                let candidate: [f64; 3] = std::array::from_fn(|a| u[a] + length * step[a]);
+                let candidate_value = self.value(&candidate.map(f64::exp));
+                if candidate_value >= value - 1e-14 * value.abs() {
+                    accepted = Some((candidate, candidate_value));
+                    break;
+                }
+                length *= 0.5;
+            }
+            let Some((next, next_value)) = accepted else {
+                break;
+            };
+            let moved = (0..3).fold(0.0f64, |m, a| m.max((next[a] - u[a]).abs()));
+            u = next;
+            value = next_value;
+            if moved < NEWTON_TOLERANCE {
+                break;
+            }
+        }
+        u.map(f64::exp)
+    }
+}
+
+/// The Newton step `−H⁻¹g` where the Hessian is negative definite (a Cholesky factor
+/// of −H exists), else the saddle-free step that gives every eigendirection the
+/// magnitude of its curvature, so that a direction of positive curvature is climbed.
+fn newton_step(gradient: &Vector3<f64>, hessian: &Matrix3<f64>) -> Vector3<f64> {
+    if let Some(factor) = (-hessian).cholesky() {
+        return factor.solve(gradient);
+    }
+    let eigen = hessian.symmetric_eigen();
+    let floor = 1e-10 * eigen.eigenvalues.amax() + 1e-300;
+    let along = (eigen.eigenvectors.transpose() * gradient)
+        .component_div(&eigen.eigenvalues.map(|w| w.abs().max(floor)));
+    eigen.eigenvectors * along
+}
+
+/// The hyperparameter fit's data term with a noise per step (decision 2 in [`super`]):
+/// the log likelihood plus amplitude priors of the `residuals` (D × 3·N_fit) at the
+/// joint maximum of the variances, over N_fit, and its gradient in
+/// θ = (ln ℓ₁, ln ℓ₂, ln ℓ₃, ln ρ). The variances maximise the objective, so its
+/// gradient is the partial one at fixed variances (envelope theorem): with
+/// `C_m = v_m k̃ + τ²_n I`, `α_m = C_m⁻¹ r_m`,
+/// `∂/∂ln ℓ_j = ½ tr(B ∂k̃/∂ln ℓ_j)`, `B = Σ_m v_m (α_m α_mᵀ − C_m⁻¹)
+/// = U [Σ_m v_m (z̃_m z̃_mᵀ − diag(1/c_m))] Uᵀ` (`c_m = v_m λ + τ²_n`, `z̃_m = z_m / c_m`),
+/// and `∂/∂ln ρ = Σ_m τ²_n Σ_i (z̃²_{m,i} − 1/c_{m,i})`. `None` if the
+/// eigendecomposition fails.
+pub(super) fn profile_objective(
+    kernel: &UnitKernel,
+    contexts: &[Vector3<f64>],
+    residuals: &Mat<f64>,
+    floor: f64,
+) -> Option<(f64, [f64; 4])> {
+    let (d, m) = (residuals.nrows(), residuals.ncols());
+    let n_fit = (m / 3) as f64;
+    let unit = Mat::from_fn(d, d, |i, j| kernel.correlation(&contexts[i], &contexts[j]));
+    let (values, basis) = linalg::symmetric_eigen(&unit)?;
+    let lambda: Vec<f64> = values.iter().map(|v| v.max(0.0)).collect();
+    let mut projected = Mat::zeros(d, m);
+    linalg::multiply(
+        projected.as_mut(),
+        Accum::Replace,
+        basis.transpose(),
+        residuals.as_ref(),
+        1.0,
+    );
+    let squares = Mat::from_fn(d, m, |i, col| projected[(i, col)].powi(2));
+    let rho2 = kernel.noise_ratio.powi(2);
+    let variances = joint_variances(&lambda, &squares, kernel.noise_ratio, floor);
+    let prior = d as f64 * floor * floor;
+    let mut value = 0.0;
+    let mut rho_gradient = 0.0;
+    let mut diagonal = vec![0.0; d];
+    // Columns √v_m z̃_m, so that their outer products sum to Σ_m v_m z̃_m z̃_mᵀ.
+    let mut scaled = Mat::zeros(d, m);
+    for (step, v) in variances.chunks(3).enumerate() {
+        let noise = rho2 * (v[0] + v[1] + v[2]) / 3.0;
+        for (a, &variance) in v.iter().enumerate() {
+            let col = 3 * step + a;
+            value -= 0.5 * prior / variance;
+            for i in 0..d {
+                let c = variance * lambda[i] + noise;
+                let whitened = projected[(i, col)] / c;
+                value -= 0.5 * (c.ln() + squares[(i, col)] / c);
+                rho_gradient += noise * (whitened * whitened - 1.0 / c);
+                diagonal[i] += variance / c;
+                scaled[(i, col)] = variance.sqrt() * whitened;
+            }
+        }
+    }
+    let mut inner = Mat::zeros(d, d);
+    linalg::multiply(
+        inner.as_mut(),
+        Accum::Replace,
+        scaled.as_ref(),
+        scaled.transpose(),
+        1.0,
+    );
+    for (i, w) in diagonal.iter().enumerate() {
+        inner[(i, i)] -= w;
+    }
+    let mut half = Mat::zeros(d, d);
+    linalg::multiply(
+        half.as_mut(),
+        Accum::Replace,
+        basis.as_ref(),
+        inner.as_ref(),
+        1.0,
+    );
+    let mut b = Mat::zeros(d, d);
+    linalg::multiply(
+        b.as_mut(),
+        Accum::Replace,
+        half.as_ref(),
+        basis.transpose(),
+        1.0,
+    );
+    let mut gradient = [0.0; 4];
+    for i in 0..d {
+        for j in 0..d {
+            let weight = 0.5 * b[(i, j)] * unit[(i, j)];
+            for (axis, g) in gradient.iter_mut().take(3).enumerate() {
+                let delta = (contexts[i][axis] - contexts[j][axis]) / kernel.length_scales[axis];
+                *g += weight * delta * delta;
+            }
+        }
+    }
+    gradient[3] = rho_gradient;
+    Some((value / n_fit, gradient.map(|g| g / n_fit)))
+}
