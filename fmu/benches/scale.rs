@@ -4,7 +4,7 @@
 //! rebuilding the GPs with the stored kernel: exact up to 1 000, the sparse posterior
 //! above), then every `fmi2DoStep` of one cycle at 100 Hz: teaching a demonstration
 //! (its falling edge adds it and hands the save to the saver thread; with
-//! `gp.optimize` the re-fit runs on a worker above 50 demonstrations), stepping on
+//! `gp.optimize` the re-fit runs on a worker above 30 demonstrations), stepping on
 //! until the save and the re-fit have finished and the re-fit is swapped in, and
 //! executing a movement to a goal, with the most candidates set (32). It reports the falling-edge step and the slowest
 //! step of each phase, and how long the save and the re-fit took in the background.

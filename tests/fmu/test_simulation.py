@@ -109,7 +109,8 @@ def test_fast_movement_respects_the_joint_speed_bound_and_settles_on_the_goal(ma
 
 def test_marginalised_amplitudes_widen_one_demonstration_by_sqrt_pi_over_2(fmu_path, arm):
     """gp.treatment 2 (the default) marginalises the amplitudes: with one demonstration
-    the reported u is the maximum-likelihood recipe's (gp.treatment 1) times sqrt(pi/2)."""
+    and a noise per output (gp.noise_sharing 1, where both treatments share the ratio) the
+    reported u is the maximum-likelihood recipe's (gp.treatment 1) times sqrt(pi/2)."""
     reach_end, reach_quat = arm.forward(Q_REACH)
     goal = reach_end + np.array([0.02, -0.015, 0.01])
     runs = {
@@ -119,7 +120,7 @@ def test_marginalised_amplitudes_widen_one_demonstration_by_sqrt_pi_over_2(fmu_p
             stop_time=STOP,
             step_size=H,
             output_interval=H,
-            start_values={"duration": DURATION, "gp.treatment": treatment},
+            start_values={"duration": DURATION, "gp.treatment": treatment, "gp.noise_sharing": 1},
             input=scenario(goal, reach_quat),
             output=["uncertainty", "n_demos"],
         )

@@ -26,7 +26,7 @@ use crate::demonstration::Demonstration;
 use crate::gp::{GpError, GpSettings, TrajectoryGp, UnitKernel};
 
 /// Up to this many demonstrations the re-fit runs inside the step.
-pub const INLINE_REFIT_MAX_DEMOS: usize = 50;
+pub const INLINE_REFIT_MAX_DEMOS: usize = 30;
 /// The hyperparameters are fitted on at most this many demonstrations.
 pub const MAX_FIT_DEMOS: usize = 1_000;
 

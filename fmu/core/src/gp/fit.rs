@@ -2,6 +2,7 @@
 //! profile log posterior over the evenly spaced fit steps, its analytic gradient, and
 //! a projected BFGS in log space.
 
+use std::cell::RefCell;
 use std::f64::consts::LN_10;
 
 use faer::{Accum, Mat};
@@ -41,6 +42,9 @@ pub(crate) struct FitProblem {
     /// A noise per step shared by its axes ([`GpSettings::noise_per_step`]), the
     /// model of the posterior up to [`STEP_NOISE_MAX_DEMOS`] demonstrations.
     noise_per_step: bool,
+    /// With a noise per step, the variances of the last evaluation: the next one's
+    /// Newton starts there (the optimiser's θ moves little between evaluations).
+    warm_variances: RefCell<Vec<f64>>,
 }
 
 impl FitProblem {
@@ -62,6 +66,7 @@ impl FitProblem {
             amplitude_floor: AMPLITUDE_FLOOR * scale,
             group_size: settings.sharing.group_size(),
             noise_per_step: settings.noise_per_step() && demos.len() <= STEP_NOISE_MAX_DEMOS,
+            warm_variances: RefCell::new(Vec::new()),
         }
     }
 
@@ -80,12 +85,17 @@ impl FitProblem {
     pub(crate) fn negative_log_posterior(&self, theta: &[f64; 4]) -> Option<(f64, [f64; 4])> {
         let kernel = UnitKernel::from_log(theta);
         let (j_data, mut grad) = if self.noise_per_step {
-            profile_objective(
+            let mut warm = self.warm_variances.borrow_mut();
+            let start = (!warm.is_empty()).then_some(warm.as_slice());
+            let (value, gradient, variances) = profile_objective(
                 &kernel,
                 &self.contexts,
                 &self.residuals,
                 self.amplitude_floor,
-            )?
+                start,
+            )?;
+            *warm = variances;
+            (value, gradient)
         } else {
             self.per_output_objective(&kernel)?
         };

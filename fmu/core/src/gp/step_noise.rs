@@ -62,27 +62,21 @@ impl StepNoisePosterior {
     ) -> Result<StepNoisePosterior, GpError> {
         let d = contexts.len();
         let m = targets.ncols();
-        let unit = Mat::from_fn(d, d, |i, j| kernel.correlation(&contexts[i], &contexts[j]));
-        let (values, basis) =
-            linalg::symmetric_eigen(&unit).ok_or(GpError::NotPositiveDefinite { index: d - 1 })?;
-        // A positive semi-definite matrix; rounding may leave its zero eigenvalues
-        // slightly negative.
-        let lambda: Vec<f64> = values.iter().map(|v| v.max(0.0)).collect();
         let residuals = Mat::from_fn(d, m, |i, col| targets[(i, col)] - prior_mean[col % 3]);
-        let mut projected = Mat::zeros(d, m);
-        linalg::multiply(
-            projected.as_mut(),
-            Accum::Replace,
-            basis.transpose(),
-            residuals.as_ref(),
-            1.0,
-        );
-        let squares = Mat::from_fn(d, m, |i, col| projected[(i, col)].powi(2));
+        let Eigenbasis {
+            lambda,
+            basis,
+            projected,
+            squares,
+            ..
+        } = Eigenbasis::new(kernel, contexts, &residuals)
+            .ok_or(GpError::NotPositiveDefinite { index: d - 1 })?;
         let variances = joint_variances(
             &lambda,
             &squares,
             kernel.noise_ratio,
             AMPLITUDE_FLOOR * scale,
+            None,
         );
         let rho2 = kernel.noise_ratio.powi(2);
         let ratios: Vec<f64> = variances
@@ -202,15 +196,54 @@ impl StepNoisePosterior {
     }
 }
 
+/// The noise-free unit kernel `k̃(X, X) = U diag(λ) Uᵀ` of the contexts and the
+/// residuals `r` (D × 3N) in its basis: `z = Uᵀ r` and `z²`.
+struct Eigenbasis {
+    unit: Mat<f64>,
+    /// λ, clamped at 0: the matrix is positive semi-definite, and rounding may leave
+    /// its zero eigenvalues slightly negative.
+    lambda: Vec<f64>,
+    basis: Mat<f64>,
+    projected: Mat<f64>,
+    squares: Mat<f64>,
+}
+
+impl Eigenbasis {
+    /// `None` if the eigendecomposition does not converge.
+    fn new(kernel: &UnitKernel, contexts: &[Vector3<f64>], residuals: &Mat<f64>) -> Option<Self> {
+        let (d, m) = (residuals.nrows(), residuals.ncols());
+        let unit = Mat::from_fn(d, d, |i, j| kernel.correlation(&contexts[i], &contexts[j]));
+        let (values, basis) = linalg::symmetric_eigen(&unit)?;
+        let mut projected = Mat::zeros(d, m);
+        linalg::multiply(
+            projected.as_mut(),
+            Accum::Replace,
+            basis.transpose(),
+            residuals.as_ref(),
+            1.0,
+        );
+        let squares = Mat::from_fn(d, m, |i, col| projected[(i, col)].powi(2));
+        Some(Eigenbasis {
+            unit,
+            lambda: values.iter().map(|v| v.max(0.0)).collect(),
+            basis,
+            projected,
+            squares,
+        })
+    }
+}
+
 /// The joint maximum, step by step, of the outputs' log likelihood plus the
 /// amplitude prior in the variances `v_m = σ²_m` (3N) with `τ²_n = ρ² mean_a v_{n,a}`:
-/// Newton's method in ln v on the three variances of a step, from the per-output
-/// closed form (ratio ρ²). `squares` are `z²` (D × 3N), `floor` is ε.
+/// Newton's method in ln v on the three variances of a step, from `start` (3N) or
+/// else the per-output closed form (ratio ρ²). `squares` are `z²` (D × 3N), `floor`
+/// is ε.
 pub(super) fn joint_variances(
     lambda: &[f64],
     squares: &Mat<f64>,
     rho: f64,
     floor: f64,
+    start: Option<&[f64]>,
 ) -> Vec<f64> {
     let d = squares.nrows();
     let mut variances = Vec::with_capacity(squares.ncols());
@@ -222,15 +255,19 @@ pub(super) fn joint_variances(
             rho2: rho * rho,
             prior: d as f64 * floor * floor,
         };
-        let start = columns.map(|z2| {
-            let s: f64 = z2
+        let closed_form = |a: usize| {
+            let s: f64 = columns[a]
                 .iter()
                 .zip(lambda)
                 .map(|(z, l)| z / (l + rho * rho))
                 .sum();
             s / d as f64 + floor * floor
+        };
+        let first = std::array::from_fn(|a| match start {
+            Some(start) => start[3 * step + a],
+            None => closed_form(a),
         });
-        variances.extend(likelihood.maximise(start));
+        variances.extend(likelihood.maximise(first));
     }
     variances
 }
@@ -371,30 +408,28 @@ fn newton_step(gradient: &Vector3<f64>, hessian: &Matrix3<f64>) -> Vector3<f64> 
 /// `C_m = v_m k̃ + τ²_n I`, `α_m = C_m⁻¹ r_m`,
 /// `∂/∂ln ℓ_j = ½ tr(B ∂k̃/∂ln ℓ_j)`, `B = Σ_m v_m (α_m α_mᵀ − C_m⁻¹)
 /// = U [Σ_m v_m (z̃_m z̃_mᵀ − diag(1/c_m))] Uᵀ` (`c_m = v_m λ + τ²_n`, `z̃_m = z_m / c_m`),
-/// and `∂/∂ln ρ = Σ_m τ²_n Σ_i (z̃²_{m,i} − 1/c_{m,i})`. `None` if the
+/// and `∂/∂ln ρ = Σ_m τ²_n Σ_i (z̃²_{m,i} − 1/c_{m,i})`. Newton's method starts from
+/// `start`, the variances of a nearby θ (as the optimiser's previous evaluation), if
+/// given; the maximising variances are returned with the value. `None` if the
 /// eigendecomposition fails.
 pub(super) fn profile_objective(
     kernel: &UnitKernel,
     contexts: &[Vector3<f64>],
     residuals: &Mat<f64>,
     floor: f64,
-) -> Option<(f64, [f64; 4])> {
+    start: Option<&[f64]>,
+) -> Option<(f64, [f64; 4], Vec<f64>)> {
     let (d, m) = (residuals.nrows(), residuals.ncols());
     let n_fit = (m / 3) as f64;
-    let unit = Mat::from_fn(d, d, |i, j| kernel.correlation(&contexts[i], &contexts[j]));
-    let (values, basis) = linalg::symmetric_eigen(&unit)?;
-    let lambda: Vec<f64> = values.iter().map(|v| v.max(0.0)).collect();
-    let mut projected = Mat::zeros(d, m);
-    linalg::multiply(
-        projected.as_mut(),
-        Accum::Replace,
-        basis.transpose(),
-        residuals.as_ref(),
-        1.0,
-    );
-    let squares = Mat::from_fn(d, m, |i, col| projected[(i, col)].powi(2));
+    let Eigenbasis {
+        unit,
+        lambda,
+        basis,
+        projected,
+        squares,
+    } = Eigenbasis::new(kernel, contexts, residuals)?;
     let rho2 = kernel.noise_ratio.powi(2);
-    let variances = joint_variances(&lambda, &squares, kernel.noise_ratio, floor);
+    let variances = joint_variances(&lambda, &squares, kernel.noise_ratio, floor, start);
     let prior = d as f64 * floor * floor;
     let mut value = 0.0;
     let mut rho_gradient = 0.0;
@@ -454,5 +489,5 @@ pub(super) fn profile_objective(
         }
     }
     gradient[3] = rho_gradient;
-    Some((value / n_fit, gradient.map(|g| g / n_fit)))
+    Some((value / n_fit, gradient.map(|g| g / n_fit), variances))
 }
