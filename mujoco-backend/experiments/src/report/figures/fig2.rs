@@ -1,9 +1,11 @@
 //! Fig. 2 of the paper redrawn: the GP's mean trajectory (Eq. 3) for a context, and the
 //! DMP (Eq. 6) trained on it with the goal set exactly, which corrects the mean's end
-//! onto the goal. Drawn for a near and a far context of E1's first step (one
-//! demonstration): near, the mean already ends close to the goal; far, the mean falls
-//! back towards the start (the prior mean, docs/design.md §2) and the DMP's attractor
-//! pulls the movement's end to the goal.
+//! onto the goal. Drawn for a near and a far context of an E1 run: near, the object
+//! not yet demonstrated with the lowest u of any kept step (a confident one, once the
+//! run has one), whose mean already ends close to the goal; far, the object of highest
+//! u after the first demonstration, whose mean falls back towards the start (the prior
+//! mean, docs/design.md §2) so that the DMP's attractor pulls the movement's end to the
+//! goal.
 
 use std::path::{Path, PathBuf};
 
@@ -43,37 +45,54 @@ fn dmp_of(mean: &[Point3], goal: Point3) -> Result<Vec<Point3>, DmpError> {
     Ok(samples.iter().take(n).map(|p| [p.x, p.y, p.z]).collect())
 }
 
-/// Writes `fig2_dmp_end` for `run`'s first step: the never-demonstrated target of
-/// lowest u (near) and of highest u (far). Nothing when that step kept no predictions.
+/// A (step, target) of a run: the prediction for the target after the step's
+/// demonstration.
+type Choice = (usize, usize);
+
+/// Fig. 2's near and far contexts among the steps of `run` that kept predictions and
+/// the targets not demonstrated up to them: near has the lowest u of all, far the
+/// highest u after the first demonstration. `None` when the first step kept none.
+fn near_and_far(run: &AssemblyRun) -> Option<(Choice, Choice)> {
+    run.steps.first().filter(|s| !s.predictions.is_empty())?;
+    let open = |k: usize| {
+        let step = &run.steps[k];
+        (0..step.predictions.len())
+            .filter(move |t| run.steps[..=k].iter().all(|s| s.requested != *t))
+            .map(move |t| ((k, t), step.predictions[t].uncertainty))
+    };
+    let far = open(0).max_by(|a, b| a.1.total_cmp(&b.1))?.0;
+    let near = (0..run.steps.len())
+        .flat_map(open)
+        .min_by(|a, b| a.1.total_cmp(&b.1))?
+        .0;
+    Some((near, far))
+}
+
+/// Writes `fig2_dmp_end` for `run` ([`near_and_far`]). Nothing when its first step
+/// kept no predictions.
 pub fn write(
     dir: &Path,
     assembly: &AssemblyResult,
     run: &AssemblyRun,
 ) -> Result<Vec<PathBuf>, FigureError> {
-    let Some(step) = run.steps.first().filter(|s| !s.predictions.is_empty()) else {
+    let Some((near, far)) = near_and_far(run) else {
         return Ok(Vec::new());
     };
-    let candidates: Vec<usize> = (0..assembly.targets.len())
-        .filter(|&t| t != step.requested && t < step.predictions.len())
-        .collect();
-    let by_u = |t: &&usize| step.predictions[**t].uncertainty;
-    let (Some(&near), Some(&far)) = (
-        candidates.iter().min_by(|a, b| by_u(a).total_cmp(&by_u(b))),
-        candidates.iter().max_by(|a, b| by_u(a).total_cmp(&by_u(b))),
-    ) else {
-        return Ok(Vec::new());
-    };
-    let panel = |t: usize, kind: &str| -> Result<Panel, FigureError> {
+    let panel = |(k, t): Choice, kind: &str| -> Result<Panel, FigureError> {
         let target = &assembly.targets[t];
-        let mean = step.predictions[t].mean.clone();
+        let prediction = &run.steps[k].predictions[t];
+        let mean = prediction.mean.clone();
         let dmp = dmp_of(&mean, target.position).map_err(|e| FigureError::Draw {
             stem: "fig2_dmp_end".into(),
             source: draw_error(e),
         })?;
         Ok(Panel {
             title: format!(
-                "{kind}: {} (u = {:.3} m)",
-                target.name, step.predictions[t].uncertainty
+                "{kind}: {} after {} demonstration{} (u = {:.3} m)",
+                target.name,
+                k + 1,
+                if k == 0 { "" } else { "s" },
+                prediction.uncertainty
             ),
             mean,
             dmp,
@@ -172,5 +191,61 @@ impl Figure for DmpEndFigure {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::data::{ExperimentPolicy, Prediction, RequestStep};
+
+    fn step(requested: usize, uncertainties: &[f64], keep: bool) -> RequestStep {
+        let prediction = |u: f64| Prediction {
+            mean: vec![[0.0; 3]; 2],
+            std: vec![[0.0; 3]; 2],
+            uncertainty: u,
+            interval_half_widths: [1.0, 2.0],
+        };
+        RequestStep {
+            requested,
+            uncertainty: uncertainties.to_vec(),
+            predictions: if keep {
+                uncertainties.iter().map(|u| prediction(*u)).collect()
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    fn run(steps: Vec<RequestStep>) -> AssemblyRun {
+        AssemblyRun {
+            policy: ExperimentPolicy::MostUncertain,
+            run: 0,
+            first: steps[0].requested,
+            steps,
+            all_confident: true,
+            demonstrations: Vec::new(),
+            executions: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn near_is_the_lowest_u_not_yet_demonstrated_and_far_the_highest_after_one() {
+        let run = run(vec![
+            step(0, &[0.01, 0.30, 0.50, 0.20], true),
+            step(2, &[0.01, 0.20, 0.02, 0.15], false),
+            // Target 0 and 2 are demonstrated by now: the lowest u of the rest is 3.
+            step(1, &[0.001, 0.002, 0.003, 0.05], true),
+        ]);
+        assert_eq!(near_and_far(&run), Some(((2, 3), (0, 2))));
+    }
+
+    #[test]
+    fn nothing_without_the_first_steps_predictions() {
+        let run = run(vec![
+            step(0, &[0.01, 0.3], false),
+            step(1, &[0.0, 0.0], true),
+        ]);
+        assert_eq!(near_and_far(&run), None);
     }
 }

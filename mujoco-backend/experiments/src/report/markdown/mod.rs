@@ -80,7 +80,7 @@ pub fn render(
             &mut md,
             figures,
             "fig2_dmp_end",
-            "Fig. 2: the GP mean (Eq. 3) and the DMP trained on it with the goal set exactly (Eq. 6), for the nearest and the farthest object after the first demonstration of most uncertain run 0",
+            "Fig. 2: the GP mean (Eq. 3) and the DMP trained on it with the goal set exactly (Eq. 6) in most uncertain run 0, near: the not yet demonstrated object of lowest u after one, two or the final number of demonstrations; far: the object of highest u after the first",
         );
     }
     if let Some(contextual) = &data.contextual {
