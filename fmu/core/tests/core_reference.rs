@@ -108,6 +108,34 @@ fn compare_predictions(gp: &TrajectoryGp, reference: &Value) -> f64 {
     worst
 }
 
+/// The reference's case for a GP fitted with `settings` on `demos`: its kernel, the
+/// floors and prior at its task scale, the treatment and the noise sharing.
+fn fitted_case(gp: &TrajectoryGp, demos: &[Demonstration], settings: &GpSettings) -> Value {
+    let kernel = gp.kernel();
+    let scale = gp.task_scale();
+    let centre = settings.prior_kernel(scale);
+    let mut case = json!({
+        "mode": "fitted",
+        "demos": demos.iter().map(|d| as_json(d.positions())).collect::<Vec<_>>(),
+        "queries": as_json(&queries()),
+        "length_scales": kernel.length_scales,
+        "noise_ratio": kernel.noise_ratio,
+        "amplitude_floor": AMPLITUDE_FLOOR * scale,
+        "prior_log_std": PRIOR_LOG_STD,
+        "prior_centre": centre.length_scales.iter().map(|l| l.ln())
+            .chain([centre.noise_ratio.ln()]).collect::<Vec<_>>(),
+    });
+    if settings.treatment == AmplitudeTreatment::Marginalised {
+        case["treatment"] = json!("marginalised");
+        case["marginal_prior_dof"] = json!(MARGINAL_PRIOR_DOF);
+        case["marginal_prior_std"] = json!(MARGINAL_PRIOR_STD * scale);
+    }
+    if settings.noise == NoiseSharing::PerStep {
+        case["noise"] = json!("per_step");
+    }
+    case
+}
+
 #[test]
 fn fixed_hyperparameters_match_numpy() {
     let demos = demonstrations(6, 25);
@@ -153,23 +181,8 @@ fn fitted_hyperparameters_match_numpy_and_are_its_optimum() {
     };
     let gp = TrajectoryGp::fit(&demos, settings).unwrap();
     let kernel = gp.kernel();
-    let scale = gp.task_scale();
-    let centre = settings.prior_kernel(scale);
-    let reference = run_reference(&json!({
-        "mode": "fitted",
-        "demos": demos.iter().map(|d| as_json(d.positions())).collect::<Vec<_>>(),
-        "queries": as_json(&queries()),
-        "length_scales": kernel.length_scales,
-        "noise_ratio": kernel.noise_ratio,
-        "amplitude_floor": AMPLITUDE_FLOOR * scale,
-        "prior_log_std": PRIOR_LOG_STD,
-        "prior_centre": [
-            centre.length_scales[0].ln(),
-            centre.length_scales[1].ln(),
-            centre.length_scales[2].ln(),
-            centre.noise_ratio.ln(),
-        ],
-    }));
+    let centre = settings.prior_kernel(gp.task_scale());
+    let reference = run_reference(&fitted_case(&gp, &demos, &settings));
     let worst = compare_predictions(&gp, &reference);
     assert!(worst < TOLERANCE, "largest difference {worst}");
     let gradient: Vec<f64> = reference["objective_gradient"]
@@ -202,32 +215,16 @@ fn marginalised_amplitudes_match_numpy() {
         ..GpSettings::default()
     };
     let gp = TrajectoryGp::fit(&demos, settings).unwrap();
-    let kernel = gp.kernel();
-    let scale = gp.task_scale();
-    let centre = settings.prior_kernel(scale);
-    let reference = run_reference(&json!({
-        "mode": "fitted",
-        "treatment": "marginalised",
-        "demos": demos.iter().map(|d| as_json(d.positions())).collect::<Vec<_>>(),
-        "queries": as_json(&queries()),
-        "length_scales": kernel.length_scales,
-        "noise_ratio": kernel.noise_ratio,
-        "amplitude_floor": AMPLITUDE_FLOOR * scale,
-        "marginal_prior_dof": MARGINAL_PRIOR_DOF,
-        "marginal_prior_std": MARGINAL_PRIOR_STD * scale,
-        "prior_log_std": PRIOR_LOG_STD,
-        "prior_centre": centre.length_scales.iter().map(|l| l.ln())
-            .chain([centre.noise_ratio.ln()]).collect::<Vec<_>>(),
-    }));
+    let reference = run_reference(&fitted_case(&gp, &demos, &settings));
     let worst = compare_predictions(&gp, &reference);
     assert!(worst < TOLERANCE, "largest difference {worst}");
 }
 
 #[test]
 fn a_noise_per_step_matches_numpy_with_both_treatments() {
-    // The reference solves each output's GP densely and iterates amplitudes and
-    // ratios to their fixed point itself; the expected totals re-condition by brute
-    // force.
+    // The reference solves each output's GP densely and finds each step's joint
+    // maximum itself (Newton on the dense gradient); the expected totals re-condition
+    // by brute force.
     let demos = demonstrations(5, 20);
     for treatment in [
         AmplitudeTreatment::MaximumLikelihood,
@@ -239,25 +236,7 @@ fn a_noise_per_step_matches_numpy_with_both_treatments() {
             ..GpSettings::default()
         };
         let gp = TrajectoryGp::fit(&demos, settings).unwrap();
-        let kernel = gp.kernel();
-        let scale = gp.task_scale();
-        let mut case = json!({
-            "mode": "fitted",
-            "noise": "per_step",
-            "demos": demos.iter().map(|d| as_json(d.positions())).collect::<Vec<_>>(),
-            "queries": as_json(&queries()),
-            "length_scales": kernel.length_scales,
-            "noise_ratio": kernel.noise_ratio,
-            "amplitude_floor": AMPLITUDE_FLOOR * scale,
-            "prior_log_std": PRIOR_LOG_STD,
-            "prior_centre": [0.0, 0.0, 0.0, 0.0],
-        });
-        if treatment == AmplitudeTreatment::Marginalised {
-            case["treatment"] = json!("marginalised");
-            case["marginal_prior_dof"] = json!(MARGINAL_PRIOR_DOF);
-            case["marginal_prior_std"] = json!(MARGINAL_PRIOR_STD * scale);
-        }
-        let reference = run_reference(&case);
+        let reference = run_reference(&fitted_case(&gp, &demos, &settings));
         let worst = compare_predictions(&gp, &reference);
         assert!(
             worst < TOLERANCE,
