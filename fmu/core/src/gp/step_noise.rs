@@ -286,6 +286,9 @@ struct StepLikelihood<'a> {
 /// Newton's method stops when no ln v moves by more than this, or after
 /// [`MAX_NEWTON_ITERATIONS`].
 const NEWTON_TOLERANCE: f64 = 1e-10;
+/// A Newton step on a concave region shorter than this (in ln v) is taken without a
+/// line search.
+const TRUSTED_STEP: f64 = 0.1;
 const MAX_NEWTON_ITERATIONS: usize = 100;
 
 impl StepLikelihood<'_> {
@@ -352,21 +355,34 @@ impl StepLikelihood<'_> {
     /// definite, halved until the likelihood does not fall.
     fn maximise(&self, start: [f64; 3]) -> [f64; 3] {
         let mut u = start.map(f64::ln);
-        let mut value = self.value(&start);
+        // The likelihood at u, evaluated only when a line search needs it.
+        let mut value = None;
         for _ in 0..MAX_NEWTON_ITERATIONS {
             let v = u.map(f64::exp);
             let (gradient, hessian) = self.derivatives(&v);
-            let mut step = newton_step(&gradient, &hessian);
+            let (mut step, concave) = newton_step(&gradient, &hessian);
             let longest = step.amax();
+            if concave && longest < TRUSTED_STEP {
+                // Close to the maximum of a concave region Newton converges
+                // quadratically: the step needs no line search, and once it is below
+                // the tolerance's square root the next would be below the tolerance.
+                u = std::array::from_fn(|a| u[a] + step[a]);
+                value = None;
+                if longest < NEWTON_TOLERANCE.sqrt() {
+                    break;
+                }
+                continue;
+            }
             if longest > 2.0 {
                 step *= 2.0 / longest;
             }
+            let current = value.unwrap_or_else(|| self.value(&v));
             let mut accepted = None;
             let mut length = 1.0;
             for _ in 0..40 {
                 let candidate: [f64; 3] = std::array::from_fn(|a| u[a] + length * step[a]);
                 let candidate_value = self.value(&candidate.map(f64::exp));
-                if candidate_value >= value - 1e-14 * value.abs() {
+                if candidate_value >= current - 1e-14 * current.abs() {
                     accepted = Some((candidate, candidate_value));
                     break;
                 }
@@ -377,7 +393,7 @@ impl StepLikelihood<'_> {
             };
             let moved = (0..3).fold(0.0f64, |m, a| m.max((next[a] - u[a]).abs()));
             u = next;
-            value = next_value;
+            value = Some(next_value);
             if moved < NEWTON_TOLERANCE {
                 break;
             }
@@ -389,15 +405,16 @@ impl StepLikelihood<'_> {
 /// The Newton step `−H⁻¹g` where the Hessian is negative definite (a Cholesky factor
 /// of −H exists), else the saddle-free step that gives every eigendirection the
 /// magnitude of its curvature, so that a direction of positive curvature is climbed.
-fn newton_step(gradient: &Vector3<f64>, hessian: &Matrix3<f64>) -> Vector3<f64> {
+/// Also whether the Hessian was negative definite.
+fn newton_step(gradient: &Vector3<f64>, hessian: &Matrix3<f64>) -> (Vector3<f64>, bool) {
     if let Some(factor) = (-hessian).cholesky() {
-        return factor.solve(gradient);
+        return (factor.solve(gradient), true);
     }
     let eigen = hessian.symmetric_eigen();
     let floor = 1e-10 * eigen.eigenvalues.amax() + 1e-300;
     let along = (eigen.eigenvectors.transpose() * gradient)
         .component_div(&eigen.eigenvalues.map(|w| w.abs().max(floor)));
-    eigen.eigenvectors * along
+    (eigen.eigenvectors * along, false)
 }
 
 /// The hyperparameter fit's data term with a noise per step (decision 2 in [`super`]):
