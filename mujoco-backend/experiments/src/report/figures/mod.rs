@@ -40,12 +40,14 @@ const DEMONSTRATION: RGBColor = RGBColor(60, 60, 60);
 const EXECUTED: RGBColor = RGBColor(20, 150, 60);
 const OBSTACLE: RGBColor = RGBColor(170, 170, 170);
 const LIGHT_GRID: RGBColor = RGBColor(245, 245, 245);
-/// Colours of series that carry no confident/uncertain meaning.
-const SERIES: [RGBColor; 4] = [
+/// Colours of series that carry no confident/uncertain meaning: at least one per model
+/// variant, which the calibration plot draws side by side.
+const SERIES: [RGBColor; 5] = [
     RGBColor(230, 120, 0),
     RGBColor(120, 60, 170),
     RGBColor(0, 140, 140),
     RGBColor(90, 90, 90),
+    RGBColor(150, 150, 20),
 ];
 /// Ellipses are drawn every this many time steps along a trajectory.
 const ELLIPSE_STRIDE: usize = 10;
@@ -233,7 +235,12 @@ pub fn write_figures(
 
 #[cfg(test)]
 mod tests {
-    use super::rasterise;
+    use super::{SERIES, rasterise};
+
+    #[test]
+    fn every_model_variant_has_a_colour_of_its_own() {
+        assert!(SERIES.len() >= crate::protocol::model_variants().len());
+    }
 
     fn inked(text: &str) -> usize {
         let svg = format!(
