@@ -601,12 +601,13 @@ fn marginalised_amplitudes_match_the_student_t_closed_form() {
 }
 
 #[test]
-fn settings_without_a_treatment_or_sharing_are_the_first_recipe() {
+fn settings_without_a_treatment_or_sharings_are_the_first_recipe() {
     let json = r#"{"optimize": true, "initial": {"length_scales": [0.3, 0.3, 0.3],
         "signal_std": 0.1, "noise_std": 0.005}, "max_fit_steps": 100}"#;
     let settings: GpSettings = serde_json::from_str(json).unwrap();
     assert_eq!(settings.treatment, AmplitudeTreatment::MaximumLikelihood);
     assert_eq!(settings.sharing, AmplitudeSharing::PerAxis);
+    assert_eq!(settings.noise, NoiseSharing::PerOutput);
 }
 
 #[test]
@@ -813,11 +814,7 @@ fn above_its_bound_the_noise_is_per_output() {
 }
 
 #[test]
-fn a_file_without_a_noise_sharing_has_a_noise_per_output() {
-    let json = r#"{"optimize": true, "initial": {"length_scales": [0.3, 0.3, 0.3],
-        "signal_std": 0.1, "noise_std": 0.005}, "max_fit_steps": 100}"#;
-    let settings: GpSettings = serde_json::from_str(json).unwrap();
-    assert_eq!(settings.noise, NoiseSharing::PerOutput);
+fn a_noise_per_output_is_left_out_of_a_saved_file_and_the_default_kept() {
     let per_output = GpSettings {
         noise: NoiseSharing::PerOutput,
         ..GpSettings::default()
