@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use gpdmp_sim::artefacts::{self, GPDMP_FMU};
 
@@ -30,6 +30,18 @@ pub fn parse_param(s: &str) -> Result<(String, String)> {
     Ok((name.trim().to_owned(), value.trim().to_owned()))
 }
 
+/// A length in metres: finite and not negative.
+pub fn parse_length(s: &str) -> Result<f64> {
+    let value: f64 = s
+        .trim()
+        .parse()
+        .with_context(|| format!("`{s}` is not a number"))?;
+    if !(value.is_finite() && value >= 0.0) {
+        bail!("`{s}` is not a length of at least 0 m");
+    }
+    Ok(value)
+}
+
 /// `WIDTHxHEIGHT` in pixels.
 pub fn parse_size(s: &str) -> Result<(u32, u32)> {
     let (w, h) = s
@@ -53,5 +65,14 @@ mod tests {
         assert_eq!(parse_size("640x480").unwrap(), (640, 480));
         assert!(parse_size("640").is_err());
         assert!(parse_size("640xabc").is_err());
+    }
+
+    #[test]
+    fn lengths_are_finite_and_not_negative() {
+        assert_eq!(parse_length(" 0.025").unwrap(), 0.025);
+        assert_eq!(parse_length("0").unwrap(), 0.0);
+        for bad in ["-0.01", "inf", "NaN", "2 cm"] {
+            assert!(parse_length(bad).is_err(), "{bad}");
+        }
     }
 }

@@ -26,13 +26,14 @@ use gpdmp_experiments::report::data::{
 use gpdmp_experiments::report::{ReportOptions, coverage_volumes, write_report};
 use gpdmp_models::scenes::{TABLE_FAR_TEST, TABLE_TRAINING};
 use gpdmp_sim::artefacts::workspace_dir;
+use gpdmp_sim::learner::GpDmpInstance;
 use gpdmp_sim::render::render_png;
 use gpdmp_sim::scene;
 use gpdmp_sim::session::SessionConfig;
 use gpdmp_sim::teacher::TeacherSettings;
 use time::OffsetDateTime;
 
-use crate::args::LearnerFmu;
+use crate::args::{LearnerFmu, parse_length, parse_param};
 use crate::draw;
 use crate::progress::{Running, bar};
 
@@ -120,6 +121,41 @@ pub struct ReportArgs {
     /// Skip the MuJoCo renders of the scenes.
     #[arg(long)]
     pub no_renders: bool,
+    /// Standard deviation (m) of the first teacher style's sideways bow, in every run
+    /// it teaches (the scaled conditions scale it): another teacher's variability, to
+    /// check on the tuning seeds that a setting holds for it too [default: the style's
+    /// own, 0.015].
+    #[arg(long, value_parser = parse_length, allow_negative_numbers = true)]
+    pub teacher_bow: Option<f64>,
+    /// A start value of the learner FMU in every run, NAME=VALUE, repeatable (for
+    /// example `gp.noise_std=0.01`, the teacher's repeatability). The report sets
+    /// `u_trig`, `policy`, `seed`, `library_path` and `duration` itself, and the
+    /// sensitivity table's model variants their own parameters over these.
+    #[arg(long = "param", value_parser = parse_param)]
+    pub params: Vec<(String, String)>,
+}
+
+/// The learner's parameters that the report sets in every run itself.
+const REPORT_PARAMETERS: [&str; 5] = ["u_trig", "policy", "seed", "library_path", "duration"];
+
+impl ReportArgs {
+    /// The first `--param` that the report sets itself ([`REPORT_PARAMETERS`]).
+    fn reserved_parameter(&self) -> Option<&str> {
+        self.params
+            .iter()
+            .map(|(name, _)| name.as_str())
+            .find(|name| REPORT_PARAMETERS.contains(name))
+    }
+
+    /// The first teacher style of this report: `--duration`, and `--teacher-bow` if given.
+    fn first_teacher(&self) -> TeacherSettings {
+        let style = TeacherSettings::default();
+        TeacherSettings {
+            duration: self.duration,
+            bow_std: self.teacher_bow.unwrap_or(style.bow_std),
+            ..style
+        }
+    }
 }
 
 /// `YYYYmmdd-HHMMSS` in UTC, the name of a report folder.
@@ -354,10 +390,13 @@ fn coverage_outcome(seed: u64, coverage: &CoverageResult) -> Result<SeedOutcome>
 /// u_trig with it, taught by the first or the second teacher style (docs/design.md §4).
 fn condition_runner<'a>(main: &Runner<'a>, scale: f64, second_style: bool) -> Runner<'a> {
     let args = main.args;
-    let style = if second_style {
-        TeacherSettings::second_style()
+    let teacher = if second_style {
+        TeacherSettings {
+            duration: args.duration,
+            ..TeacherSettings::second_style()
+        }
     } else {
-        TeacherSettings::default()
+        args.first_teacher()
     };
     Runner {
         args,
@@ -365,10 +404,7 @@ fn condition_runner<'a>(main: &Runner<'a>, scale: f64, second_style: bool) -> Ru
         work: main.work.clone(),
         session: SessionConfig {
             scene_scale: scale,
-            teacher: TeacherSettings {
-                duration: args.duration,
-                ..style
-            },
+            teacher,
             ..main.session.clone()
         },
         u_trig: args.u_trig * scale,
@@ -683,6 +719,12 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     if args.seeds == 0 {
         bail!("--seeds must be at least 1");
     }
+    if let Some(name) = args.reserved_parameter() {
+        bail!("--param {name}: the report sets it in every run (see --help)");
+    }
+    // The FMU itself checks the names and values before anything is written.
+    GpDmpInstance::load(&fmu, "gpdmp-report-check", &args.params, 0.0)
+        .context("the learner FMU refuses --param")?;
     // The global pool can be built once per process; a second report in the same
     // process keeps the first one's thread count.
     let _ = rayon::ThreadPoolBuilder::new()
@@ -706,11 +748,10 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         work,
         session: SessionConfig {
             seed: args.seed,
-            teacher: TeacherSettings {
-                duration: args.duration,
-                ..TeacherSettings::default()
-            },
-            parameters: vec![("duration".into(), args.duration.to_string())],
+            teacher: args.first_teacher(),
+            parameters: std::iter::once(("duration".into(), args.duration.to_string()))
+                .chain(args.params.iter().cloned())
+                .collect(),
             ..SessionConfig::default()
         },
         u_trig: args.u_trig,
@@ -789,6 +830,23 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             Setting {
                 name: "movement duration (s)".into(),
                 value: args.duration.to_string(),
+            },
+            Setting {
+                name: "learner parameters set by --param".into(),
+                value: if args.params.is_empty() {
+                    "none".into()
+                } else {
+                    let set: Vec<String> = args
+                        .params
+                        .iter()
+                        .map(|(n, v)| format!("{n}={v}"))
+                        .collect();
+                    set.join(", ")
+                },
+            },
+            Setting {
+                name: "first teacher style's bow (m)".into(),
+                value: context.session.teacher.bow_std.to_string(),
             },
             Setting {
                 name: "control period (s)".into(),
@@ -962,6 +1020,49 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        report: ReportArgs,
+    }
+
+    fn parsed(args: &[&str]) -> Result<ReportArgs, clap::Error> {
+        use clap::Parser;
+        Cli::try_parse_from(std::iter::once("report").chain(args.iter().copied()))
+            .map(|cli| cli.report)
+    }
+
+    #[test]
+    fn the_teacher_bow_sets_the_first_style_and_must_be_a_length() {
+        let own = TeacherSettings::default();
+        let default = parsed(&["--duration", "3"]).unwrap().first_teacher();
+        assert_eq!((default.bow_std, default.duration), (own.bow_std, 3.0));
+        let wider = parsed(&["--teacher-bow", "0.025"]).unwrap().first_teacher();
+        assert_eq!(wider.bow_std, 0.025);
+        assert_eq!(wider.lift, own.lift);
+        for bad in ["-0.01", "nan"] {
+            let error = parsed(&["--teacher-bow", bad]).unwrap_err().to_string();
+            assert!(error.contains("--teacher-bow"), "{error}");
+        }
+    }
+
+    #[test]
+    fn parameters_the_report_sets_itself_are_refused() {
+        let ours = parsed(&["--param", "gp.noise_std=0.01", "--param", "gp.treatment=1"]).unwrap();
+        assert_eq!(ours.params[0], ("gp.noise_std".into(), "0.01".into()));
+        assert_eq!(ours.reserved_parameter(), None);
+        for name in REPORT_PARAMETERS {
+            let args = parsed(&[
+                "--param",
+                "gp.noise_std=0.01",
+                "--param",
+                &format!("{name}=1"),
+            ]);
+            assert_eq!(args.unwrap().reserved_parameter(), Some(name));
+        }
+        assert!(parsed(&["--param", "gp.noise_std"]).is_err());
+    }
 
     #[test]
     fn utc_stamps_name_the_utc_time() {
