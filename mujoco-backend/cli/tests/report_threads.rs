@@ -2,7 +2,8 @@
 //! report (E3 with its render, and the other conditions: E1, E2 and E3 each at two task
 //! sizes and with the second teacher style, so jobs of every kind run side by side) run
 //! with `--threads 1` and `--threads 3` gives the same data.json apart from the run's
-//! wall time and command line. Needs `target/fmu/GpDmp.fmu` (the packaging step).
+//! wall time and command line; `--param` and `--teacher-bow` reach the runs. Needs
+//! `target/fmu/GpDmp.fmu` (the packaging step).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -62,4 +63,69 @@ fn one_thread_and_three_threads_write_the_same_data() {
         serial == parallel,
         "data.json differs between 1 and 3 threads"
     );
+}
+
+/// `--param` reaches the learner of every run and `--teacher-bow` the teacher, both
+/// are listed in data.json, and a value the FMU refuses stops the report before it
+/// writes anything.
+#[test]
+fn learner_parameters_and_the_teacher_bow_reach_the_runs() {
+    let out = tempfile::tempdir().unwrap();
+    let gpdmp = |param: &str| {
+        Command::new(env!("CARGO_BIN_EXE_gpdmp"))
+            .args([
+                "report", "--only", "coverage", "--seed", "1", "--seeds", "1",
+            ])
+            .args([
+                "--initial",
+                "2",
+                "--goals",
+                "1",
+                "--no-renders",
+                "--threads",
+                "1",
+            ])
+            .args(["--teacher-bow", "0", "--param", param])
+            .arg("--out")
+            .arg(out.path())
+            .output()
+            .expect("gpdmp runs")
+    };
+    let refused = gpdmp("gp.noise_std=-1");
+    assert!(!refused.status.success());
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(stderr.contains("--param"), "{stderr}");
+    assert_eq!(std::fs::read_dir(out.path()).unwrap().count(), 0);
+
+    let run = gpdmp("gp.noise_std=0.0123");
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let folder = std::fs::read_dir(out.path())
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let read = |path: PathBuf| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    };
+    let library = read(folder.join("libraries/library-E3-most_uncertain-seed1-run0.json"));
+    assert_eq!(library["gp"]["initial"]["noise_std"], 0.0123);
+    let data = read(folder.join("data.json"));
+    let setting = |name: &str| {
+        data["settings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["name"] == name)
+            .map(|s| s["value"].clone())
+    };
+    assert_eq!(
+        setting("learner parameters set by --param"),
+        Some("gp.noise_std=0.0123".into())
+    );
+    assert_eq!(setting("first teacher style's bow (m)"), Some("0".into()));
 }
