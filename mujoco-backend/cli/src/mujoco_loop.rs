@@ -21,6 +21,10 @@ use gpdmp_sim::scene::{self, Goal};
 use gpdmp_sim::session::{ExecutionRecord, Session, SessionConfig, SessionError};
 use gpdmp_sim::teacher::TeacherSettings;
 
+/// The learner parameters every run sets over its session's own: the run's threshold,
+/// policy, seed and library file.
+pub const LOOP_PARAMETERS: [&str; 4] = ["u_trig", "policy", "seed", "library_path"];
+
 #[derive(Debug, thiserror::Error)]
 pub enum MujocoLoopError {
     #[error(transparent)]
@@ -140,12 +144,13 @@ impl MujocoLoop {
         ));
         let _ = std::fs::remove_file(&library);
         let mut parameters = base.parameters.clone();
-        parameters.extend([
-            ("u_trig".to_owned(), request.u_trig.to_string()),
-            ("policy".to_owned(), request.policy.fmu_code().to_string()),
-            ("seed".to_owned(), request.seed.to_string()),
-            ("library_path".to_owned(), library.display().to_string()),
-        ]);
+        let values = [
+            request.u_trig.to_string(),
+            request.policy.fmu_code().to_string(),
+            request.seed.to_string(),
+            library.display().to_string(),
+        ];
+        parameters.extend(LOOP_PARAMETERS.map(str::to_owned).into_iter().zip(values));
         parameters.extend(request.model.parameters.iter().cloned());
         let config = SessionConfig {
             seed: request.seed,

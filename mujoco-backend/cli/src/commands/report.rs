@@ -11,7 +11,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use gpdmp_cli::demonstrable::demonstrable_goals;
-use gpdmp_cli::mujoco_loop::{MujocoLoop, scene_obstacles, scene_targets};
+use gpdmp_cli::mujoco_loop::{LOOP_PARAMETERS, MujocoLoop, scene_obstacles, scene_targets};
 use gpdmp_cli::schedule;
 use gpdmp_experiments::goal_region::GoalRegion;
 use gpdmp_experiments::protocol::{
@@ -135,24 +135,33 @@ pub struct ReportArgs {
     pub params: Vec<(String, String)>,
 }
 
-/// The learner's parameters that the report sets in every run itself.
-const REPORT_PARAMETERS: [&str; 5] = ["u_trig", "policy", "seed", "library_path", "duration"];
+/// The learner parameter the report sets in every session, beside the loop's own
+/// ([`LOOP_PARAMETERS`]).
+const DURATION: &str = "duration";
 
 impl ReportArgs {
-    /// The first `--param` that the report sets itself ([`REPORT_PARAMETERS`]).
+    /// The first `--param` that the report or its loop sets itself.
     fn reserved_parameter(&self) -> Option<&str> {
         self.params
             .iter()
             .map(|(name, _)| name.as_str())
-            .find(|name| REPORT_PARAMETERS.contains(name))
+            .find(|name| *name == DURATION || LOOP_PARAMETERS.contains(name))
     }
 
-    /// The first teacher style of this report: `--duration`, and `--teacher-bow` if given.
-    fn first_teacher(&self) -> TeacherSettings {
-        let style = TeacherSettings::default();
+    /// The teacher of this report's runs, the first or the second style, with
+    /// `--duration`; the first style with `--teacher-bow` if given.
+    fn teacher(&self, second_style: bool) -> TeacherSettings {
+        let style = if second_style {
+            TeacherSettings::second_style()
+        } else {
+            TeacherSettings::default()
+        };
         TeacherSettings {
             duration: self.duration,
-            bow_std: self.teacher_bow.unwrap_or(style.bow_std),
+            bow_std: match self.teacher_bow {
+                Some(bow) if !second_style => bow,
+                _ => style.bow_std,
+            },
             ..style
         }
     }
@@ -390,21 +399,13 @@ fn coverage_outcome(seed: u64, coverage: &CoverageResult) -> Result<SeedOutcome>
 /// u_trig with it, taught by the first or the second teacher style (docs/design.md §4).
 fn condition_runner<'a>(main: &Runner<'a>, scale: f64, second_style: bool) -> Runner<'a> {
     let args = main.args;
-    let teacher = if second_style {
-        TeacherSettings {
-            duration: args.duration,
-            ..TeacherSettings::second_style()
-        }
-    } else {
-        args.first_teacher()
-    };
     Runner {
         args,
         fmu: main.fmu.clone(),
         work: main.work.clone(),
         session: SessionConfig {
             scene_scale: scale,
-            teacher,
+            teacher: args.teacher(second_style),
             ..main.session.clone()
         },
         u_trig: args.u_trig * scale,
@@ -722,9 +723,11 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
     if let Some(name) = args.reserved_parameter() {
         bail!("--param {name}: the report sets it in every run (see --help)");
     }
-    // The FMU itself checks the names and values before anything is written.
-    GpDmpInstance::load(&fmu, "gpdmp-report-check", &args.params, 0.0)
-        .context("the learner FMU refuses --param")?;
+    if !args.params.is_empty() {
+        // The FMU itself checks the names and values before anything is written.
+        GpDmpInstance::load(&fmu, "gpdmp-report-check", &args.params, 0.0)
+            .context("the learner FMU refuses --param")?;
+    }
     // The global pool can be built once per process; a second report in the same
     // process keeps the first one's thread count.
     let _ = rayon::ThreadPoolBuilder::new()
@@ -748,8 +751,8 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
         work,
         session: SessionConfig {
             seed: args.seed,
-            teacher: args.first_teacher(),
-            parameters: std::iter::once(("duration".into(), args.duration.to_string()))
+            teacher: args.teacher(false),
+            parameters: std::iter::once((DURATION.into(), args.duration.to_string()))
                 .chain(args.params.iter().cloned())
                 .collect(),
             ..SessionConfig::default()
@@ -1036,11 +1039,15 @@ mod tests {
     #[test]
     fn the_teacher_bow_sets_the_first_style_and_must_be_a_length() {
         let own = TeacherSettings::default();
-        let default = parsed(&["--duration", "3"]).unwrap().first_teacher();
+        let default = parsed(&["--duration", "3"]).unwrap().teacher(false);
         assert_eq!((default.bow_std, default.duration), (own.bow_std, 3.0));
-        let wider = parsed(&["--teacher-bow", "0.025"]).unwrap().first_teacher();
+        let args = parsed(&["--teacher-bow", "0.025", "--duration", "3"]).unwrap();
+        let wider = args.teacher(false);
         assert_eq!(wider.bow_std, 0.025);
         assert_eq!(wider.lift, own.lift);
+        let second = args.teacher(true);
+        let second_own = TeacherSettings::second_style();
+        assert_eq!((second.bow_std, second.duration), (second_own.bow_std, 3.0));
         for bad in ["-0.01", "nan"] {
             let error = parsed(&["--teacher-bow", bad]).unwrap_err().to_string();
             assert!(error.contains("--teacher-bow"), "{error}");
@@ -1052,7 +1059,7 @@ mod tests {
         let ours = parsed(&["--param", "gp.noise_std=0.01", "--param", "gp.treatment=1"]).unwrap();
         assert_eq!(ours.params[0], ("gp.noise_std".into(), "0.01".into()));
         assert_eq!(ours.reserved_parameter(), None);
-        for name in REPORT_PARAMETERS {
+        for name in LOOP_PARAMETERS.into_iter().chain([DURATION]) {
             let args = parsed(&[
                 "--param",
                 "gp.noise_std=0.01",
