@@ -496,27 +496,25 @@ impl SmoothCurve {
             table: Vec::with_capacity(TABLE_SAMPLES + 1),
             vertices: Vec::new(),
         };
+        // The samples once: the nearest-vertex search below compares them many times.
+        let samples: Vec<Vector3<f64>> = (0..=TABLE_SAMPLES)
+            .map(|k| curve.eval(k as f64 / TABLE_SAMPLES as f64))
+            .collect();
         let mut length = 0.0;
-        let mut last = curve.eval(0.0);
-        for k in 0..=TABLE_SAMPLES {
-            let u = k as f64 / TABLE_SAMPLES as f64;
-            let p = curve.eval(u);
+        let mut last = samples[0];
+        for (k, p) in samples.iter().enumerate() {
             length += (p - last).norm();
-            last = p;
-            curve.table.push((u, length));
+            last = *p;
+            curve.table.push((k as f64 / TABLE_SAMPLES as f64, length));
         }
         let total = length.max(1e-12);
         curve.vertices = polyline
             .iter()
             .map(|v| {
-                let nearest = curve
-                    .table
+                let (_, nearest) = samples
                     .iter()
-                    .min_by(|a, b| {
-                        (curve.eval(a.0) - v)
-                            .norm()
-                            .total_cmp(&(curve.eval(b.0) - v).norm())
-                    })
+                    .zip(&curve.table)
+                    .min_by(|a, b| (a.0 - v).norm().total_cmp(&(b.0 - v).norm()))
                     .expect("the table has samples");
                 (*v, nearest.1 / total)
             })
@@ -537,7 +535,7 @@ impl SmoothCurve {
         // Clamped uniform knots: 0,0,0,0,1,2,...,spans,spans,spans,spans.
         let knot = |i: isize| -> f64 { (i - 3).clamp(0, spans as isize) as f64 };
         let k = span as isize + 3;
-        let mut d: Vec<Vector3<f64>> = (0..4).map(|j| self.control[span + j]).collect();
+        let mut d: [Vector3<f64>; 4] = std::array::from_fn(|j| self.control[span + j]);
         for r in 1..=3 {
             for j in (r..=3).rev() {
                 let i = k - 3 + j as isize;
