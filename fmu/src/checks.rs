@@ -27,6 +27,8 @@ pub fn check_parameters(p: &Parameters) -> Result<(), LimitError> {
     }
     check_real("gp.signal_std", h.signal_std, MIN_GP_SCALE, MAX_GP_SCALE)?;
     check_real("gp.noise_std", h.noise_std, MIN_GP_SCALE, MAX_GP_SCALE)?;
+    // Beyond 100 the squared exponential hardly shapes the kernel any more.
+    check_real("gp.linear_weight", p.gp.linear_weight, 0.0, 100.0)?;
     check_range("gp.max_fit_steps", p.gp.max_fit_steps, 2, MAX_N_SAMPLES)?;
     check_path("library_path", &p.library_path)?;
     check_path("robot_description", &p.robot_description)?;

@@ -35,6 +35,7 @@ pub enum Var {
     GpLengthScale(usize),
     GpSignalStd,
     GpNoiseStd,
+    GpLinearWeight,
     LibraryPath,
     RobotDescription,
     Policy,

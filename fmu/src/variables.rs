@@ -361,6 +361,15 @@ pub fn table() -> Vec<Variable> {
         None,
         "Every demonstration in memory is saved in library_path (true when library_path is empty); false from a new demonstration until the save in the background has written it (reported at a later step), and after a failed save until the next successful one",
     );
+    // Last, so that the value references of the variables before it stay as they were.
+    t.parameter(
+        Var::GpLinearWeight,
+        "gp.linear_weight",
+        Variability::Fixed,
+        Real(p.gp.linear_weight),
+        None,
+        "Weight w of the GP kernel's term linear in the goal, w (a - s).(b - s) / R^2 with s the demonstrations' mean start and R their mean reach: the prior variance of a path's slope in its goal, relative to the squared exponential's; 0 is the squared exponential alone (Eq. 1)",
+    );
     t.finish()
 }
 
@@ -377,7 +386,7 @@ fn event_description() -> String {
 }
 
 /// The parameters a session is built from: the library, its GP settings and N.
-const LIBRARY_KNOWNS: [Var; 11] = [
+const LIBRARY_KNOWNS: [Var; 12] = [
     Var::NSamples,
     Var::GpOptimize,
     Var::GpTreatment,
@@ -388,6 +397,7 @@ const LIBRARY_KNOWNS: [Var; 11] = [
     Var::GpLengthScale(2),
     Var::GpSignalStd,
     Var::GpNoiseStd,
+    Var::GpLinearWeight,
     Var::LibraryPath,
 ];
 

@@ -5,8 +5,9 @@ dense `numpy.linalg.solve` instead of a shared Cholesky factor, and brute-force
 re-conditioning for the expected-reduction policy.
 
 Model (gpdmp/fmu/core/src/gp/mod.rs module doc): the prior mean is the mean start position of the
-demonstrations, constant over time; k(a, b) = s_f^2 exp(-1/2 sum_j (a_j - b_j)^2 / l_j^2);
-observations carry noise s_n^2.
+demonstrations, constant over time; k(a, b) = s_f^2 [exp(-1/2 sum_j (a_j - b_j)^2 / l_j^2)
++ w (a - o).(b - o) / R^2], the second term only when the case gives "linear" (weight w,
+origin o, reach R); observations carry noise s_n^2.
 
 - "fixed" mode: s_f = signal_std and s_n = noise_std for every step and axis.
 - "fitted" mode: shared l and rho = noise ratio; per step and axis the amplitude is
@@ -30,13 +31,18 @@ import sys
 import numpy as np
 
 
-def unit_kernel(a, b, length_scales):
-    """exp(-1/2 (a-b)^T W (a-b)), W = diag(1/l^2); a: (P,3), b: (Q,3) -> (P,Q)."""
+def unit_kernel(a, b, length_scales, linear=None):
+    """exp(-1/2 (a-b)^T W (a-b)), W = diag(1/l^2), plus the linear term if given;
+    a: (P,3), b: (Q,3) -> (P,Q)."""
     d = (a[:, None, :] - b[None, :, :]) / np.asarray(length_scales)[None, None, :]
-    return np.exp(-0.5 * np.sum(d * d, axis=2))
+    k = np.exp(-0.5 * np.sum(d * d, axis=2))
+    if linear is not None:
+        origin = np.asarray(linear["origin"], dtype=float)
+        k = k + linear["weight"] * (a - origin) @ (b - origin).T / linear["reach"] ** 2
+    return k
 
 
-def predict(demos, queries, length_scales, amplitudes, noise_stds):
+def predict(demos, queries, length_scales, amplitudes, noise_stds, linear=None):
     """Mean (Eq. 3) and latent std (sqrt of Eq. 4) per query, step and axis.
 
     demos: (D, N, 3); queries: (C, 3); amplitudes, noise_stds: (N, 3) or scalars.
@@ -49,8 +55,9 @@ def predict(demos, queries, length_scales, amplitudes, noise_stds):
     prior = demos[:, 0, :].mean(axis=0)
     amplitudes = np.broadcast_to(np.asarray(amplitudes, dtype=float), (n_steps, 3))
     noise_stds = np.broadcast_to(np.asarray(noise_stds, dtype=float), (n_steps, 3))
-    kxx = unit_kernel(contexts, contexts, length_scales)
-    kqx = unit_kernel(queries, contexts, length_scales)
+    kxx = unit_kernel(contexts, contexts, length_scales, linear)
+    kqx = unit_kernel(queries, contexts, length_scales, linear)
+    kqq = np.diag(unit_kernel(queries, queries, length_scales, linear))
     mean = np.empty((len(queries), n_steps, 3))
     std = np.empty((len(queries), n_steps, 3))
     for n in range(n_steps):
@@ -60,7 +67,7 @@ def predict(demos, queries, length_scales, amplitudes, noise_stds):
             k_star = sf2 * kqx
             residual = demos[:, n, a] - prior[a]
             mean[:, n, a] = prior[a] + k_star @ np.linalg.solve(big_k, residual)
-            var = sf2 - np.sum(k_star * np.linalg.solve(big_k, k_star.T).T, axis=1)
+            var = sf2 * kqq - np.sum(k_star * np.linalg.solve(big_k, k_star.T).T, axis=1)
             std[:, n, a] = np.sqrt(np.maximum(var, 0.0))
     return mean, std
 
@@ -70,13 +77,13 @@ def trajectory_uncertainty(std):
     return np.mean(np.abs(std.sum(axis=-1)), axis=-1)
 
 
-def fitted_amplitudes(demos, length_scales, noise_ratio, floor):
+def fitted_amplitudes(demos, length_scales, noise_ratio, floor, linear=None):
     """Closed-form per-step, per-axis signal std given the shared parameters."""
     demos = np.asarray(demos, dtype=float)
     n_demos = demos.shape[0]
     contexts = demos[:, -1, :]
     prior = demos[:, 0, :].mean(axis=0)
-    kt = unit_kernel(contexts, contexts, length_scales) + noise_ratio**2 * np.eye(n_demos)
+    kt = unit_kernel(contexts, contexts, length_scales, linear) + noise_ratio**2 * np.eye(n_demos)
     residuals = demos - prior[None, None, :]
     amp = np.empty(demos.shape[1:])
     for n in range(demos.shape[1]):
@@ -86,7 +93,7 @@ def fitted_amplitudes(demos, length_scales, noise_ratio, floor):
     return amp
 
 
-def marginalised_amplitudes(demos, length_scales, noise_ratio, prior_dof, prior_std):
+def marginalised_amplitudes(demos, length_scales, noise_ratio, prior_dof, prior_std, linear=None):
     """Amplitudes integrated out under a scaled-inverse-chi^2(prior_dof, prior_std^2) prior:
     the Student-t prediction with nu = prior_dof + D degrees of freedom and scale^2
     (prior_dof prior_std^2 + r^T K^-1 r) / nu, as the Gaussian std of equal E|e|."""
@@ -94,7 +101,7 @@ def marginalised_amplitudes(demos, length_scales, noise_ratio, prior_dof, prior_
     n_demos = demos.shape[0]
     contexts = demos[:, -1, :]
     prior = demos[:, 0, :].mean(axis=0)
-    kt = unit_kernel(contexts, contexts, length_scales) + noise_ratio**2 * np.eye(n_demos)
+    kt = unit_kernel(contexts, contexts, length_scales, linear) + noise_ratio**2 * np.eye(n_demos)
     residuals = demos - prior[None, None, :]
     nu = prior_dof + n_demos
     mean_abs_t = 2 * math.sqrt(nu) * math.exp(math.lgamma((nu + 1) / 2) - math.lgamma(nu / 2))
@@ -108,18 +115,18 @@ def marginalised_amplitudes(demos, length_scales, noise_ratio, prior_dof, prior_
     return amp
 
 
-def log_posterior(theta, demos, floor, prior_centre, prior_log_std):
+def log_posterior(theta, demos, floor, prior_centre, prior_log_std, linear=None):
     """The MAP objective over theta = (ln l1, ln l2, ln l3, ln rho): per output the log
     marginal likelihood plus the amplitude prior at the maximising amplitude, summed over
     steps and axes, divided by the number of steps, plus log-normal priors on theta
-    (constants dropped)."""
+    (constants dropped); the linear term, if given, is held."""
     demos = np.asarray(demos, dtype=float)
     n_demos, n_steps, _ = demos.shape
     length_scales = np.exp(theta[:3])
     rho = np.exp(theta[3])
     contexts = demos[:, -1, :]
     prior = demos[:, 0, :].mean(axis=0)
-    kt = unit_kernel(contexts, contexts, length_scales) + rho**2 * np.eye(n_demos)
+    kt = unit_kernel(contexts, contexts, length_scales, linear) + rho**2 * np.eye(n_demos)
     _, logdet = np.linalg.slogdet(kt)
     total = 0.0
     for n in range(n_steps):
@@ -135,7 +142,7 @@ def log_posterior(theta, demos, floor, prior_centre, prior_log_std):
     return total / n_steps - np.sum(dev * dev) / (2.0 * prior_log_std**2)
 
 
-def step_noise_amplitudes(demos, length_scales, noise_ratio, floor, prior_dof=None, prior_std=None):
+def step_noise_amplitudes(demos, length_scales, noise_ratio, floor, prior_dof=None, prior_std=None, linear=None):
     """Amplitudes (N, 3) and noise stds (N, 3) with a noise per step shared by the axes: per
     step the three variances v maximise sum_a [log N(r_a; 0, v_a K + s_n^2 I) - D eps^2/(2 v_a)]
     with s_n^2 = rho^2 mean(v), by Newton's method in ln v on the dense gradient (the GP
@@ -144,7 +151,7 @@ def step_noise_amplitudes(demos, length_scales, noise_ratio, floor, prior_dof=No
     n_demos, n_steps, _ = demos.shape
     contexts = demos[:, -1, :]
     prior = demos[:, 0, :].mean(axis=0)
-    kxx = unit_kernel(contexts, contexts, length_scales)
+    kxx = unit_kernel(contexts, contexts, length_scales, linear)
     eye = np.eye(n_demos)
     residuals = demos - prior[None, None, :]
     rho2 = noise_ratio**2
@@ -193,7 +200,7 @@ def step_noise_amplitudes(demos, length_scales, noise_ratio, floor, prior_dof=No
     return amp, noise
 
 
-def expected_totals(demos, candidates, length_scales, signal_std, noise_std):
+def expected_totals(demos, candidates, length_scales, signal_std, noise_std, linear=None):
     """For each candidate c: sum of Eq. 5 over all candidates after adding a
     demonstration at c, by brute force (the positions do not matter for the variance)."""
     demos = np.asarray(demos, dtype=float)
@@ -202,7 +209,7 @@ def expected_totals(demos, candidates, length_scales, signal_std, noise_std):
     for c in candidates:
         # Any trajectory ending at c will do; shift the first demonstration's shape.
         extra = demos[0] - demos[0, -1] + c
-        _, std = predict(np.concatenate([demos, extra[None]]), candidates, length_scales, signal_std, noise_std)
+        _, std = predict(np.concatenate([demos, extra[None]]), candidates, length_scales, signal_std, noise_std, linear)
         totals.append(float(np.sum(trajectory_uncertainty(std))))
     return totals
 
@@ -210,27 +217,30 @@ def expected_totals(demos, candidates, length_scales, signal_std, noise_std):
 def run(case):
     demos = np.asarray(case["demos"], dtype=float)
     queries = np.asarray(case["queries"], dtype=float)
+    linear = case.get("linear")
     out = {}
     if case["mode"] == "fixed":
         ls, sf, sn = case["length_scales"], case["signal_std"], case["noise_std"]
-        mean, std = predict(demos, queries, ls, sf, sn)
-        out["expected_totals"] = expected_totals(demos, queries, ls, sf, sn)
+        mean, std = predict(demos, queries, ls, sf, sn, linear)
+        out["expected_totals"] = expected_totals(demos, queries, ls, sf, sn, linear)
     else:
         ls, rho, floor = case["length_scales"], case["noise_ratio"], case["amplitude_floor"]
         marginalised = case.get("treatment") == "marginalised"
         if case.get("noise") == "per_step":
-            prior = (case["marginal_prior_dof"], case["marginal_prior_std"]) if marginalised else ()
-            amp, noise = step_noise_amplitudes(demos, ls, rho, floor, *prior)
-            out["expected_totals"] = expected_totals(demos, queries, ls, amp, noise)
+            prior = (case["marginal_prior_dof"], case["marginal_prior_std"]) if marginalised else (None, None)
+            amp, noise = step_noise_amplitudes(demos, ls, rho, floor, *prior, linear=linear)
+            out["expected_totals"] = expected_totals(demos, queries, ls, amp, noise, linear)
         elif marginalised:
-            amp = marginalised_amplitudes(demos, ls, rho, case["marginal_prior_dof"], case["marginal_prior_std"])
+            amp = marginalised_amplitudes(
+                demos, ls, rho, case["marginal_prior_dof"], case["marginal_prior_std"], linear
+            )
             noise = rho * amp
         else:
-            amp = fitted_amplitudes(demos, ls, rho, floor)
+            amp = fitted_amplitudes(demos, ls, rho, floor, linear)
             noise = rho * amp
-        mean, std = predict(demos, queries, ls, amp, noise)
+        mean, std = predict(demos, queries, ls, amp, noise, linear)
         theta = np.log(np.append(np.asarray(ls, dtype=float), rho))
-        args = (demos, floor, case["prior_centre"], case["prior_log_std"])
+        args = (demos, floor, case["prior_centre"], case["prior_log_std"], linear)
         h = 1e-5
         grad = []
         for j in range(4):

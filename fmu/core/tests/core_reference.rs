@@ -120,6 +120,7 @@ fn fitted_case(gp: &TrajectoryGp, demos: &[Demonstration], settings: &GpSettings
         "queries": as_json(&queries()),
         "length_scales": kernel.length_scales,
         "noise_ratio": kernel.noise_ratio,
+        "linear": kernel.linear,
         "amplitude_floor": AMPLITUDE_FLOOR * scale,
         "prior_log_std": PRIOR_LOG_STD,
         "prior_centre": centre.length_scales.iter().map(|l| l.ln())
@@ -155,6 +156,7 @@ fn fixed_hyperparameters_match_numpy() {
         "demos": demos.iter().map(|d| as_json(d.positions())).collect::<Vec<_>>(),
         "queries": as_json(&queries()),
         "length_scales": settings.initial.length_scales,
+        "linear": gp.kernel().linear,
         "signal_std": settings.initial.signal_std,
         "noise_std": settings.initial.noise_std,
     }));

@@ -292,6 +292,7 @@ impl Model for Learner {
             Var::GpLengthScale(a) => p.gp.initial.length_scales[a],
             Var::GpSignalStd => p.gp.initial.signal_std,
             Var::GpNoiseStd => p.gp.initial.noise_std,
+            Var::GpLinearWeight => p.gp.linear_weight,
             Var::Candidate(k, a) => p.candidates[k][a],
             Var::GoalPosition(a) => i.goal_position[a],
             Var::GoalOrientation(c) => i.goal_orientation[c],
@@ -362,6 +363,7 @@ impl Model for Learner {
             Var::GpLengthScale(a) => p.gp.initial.length_scales[a] = value,
             Var::GpSignalStd => p.gp.initial.signal_std = value,
             Var::GpNoiseStd => p.gp.initial.noise_std = value,
+            Var::GpLinearWeight => p.gp.linear_weight = value,
             Var::Candidate(k, a) => p.candidates[k][a] = value,
             Var::GoalPosition(a) => i.goal_position[a] = value,
             Var::GoalOrientation(c) => i.goal_orientation[c] = value,
@@ -380,7 +382,7 @@ impl Model for Learner {
         self.state.request_stale |= matches!(id, Var::Candidate(..) | Var::UTrig);
         self.state.session_stale |= matches!(
             id,
-            Var::GpLengthScale(_) | Var::GpSignalStd | Var::GpNoiseStd
+            Var::GpLengthScale(_) | Var::GpSignalStd | Var::GpNoiseStd | Var::GpLinearWeight
         );
         Ok(())
     }

@@ -178,6 +178,13 @@ fn invalid_values_are_refused_and_not_stored() {
         learner.get_integer(Var::GpNoiseSharing),
         noise_sharing_code(Parameters::default().gp.noise)
     );
+    for w in [-0.1, f64::NAN, 101.0] {
+        assert!(learner.set_real(Var::GpLinearWeight, w).is_err(), "{w}");
+    }
+    assert_eq!(
+        learner.get_real(Var::GpLinearWeight),
+        Parameters::default().gp.linear_weight
+    );
     assert!(learner.set_integer(Var::CandidatesN, -1).is_err());
     assert_eq!(
         learner.get_real(Var::GoalPosition(0)),

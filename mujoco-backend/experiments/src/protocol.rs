@@ -738,9 +738,11 @@ pub fn run_coverage<L: ClosedLoop>(
 /// plug-in maximum-likelihood amplitudes (the treatment before calibration,
 /// `gp.treatment = 1`), the fixed initial hyperparameters (docs/design.md §2,
 /// `gp.optimize`), the default with one amplitude shared by the three axes of a step
-/// (`gp.amplitude_sharing = 2`), and the default with a noise per step and axis rather
-/// than per step (`gp.noise_sharing = 1`, the model before the noise was shared).
-pub fn model_variants() -> [ModelVariant; 5] {
+/// (`gp.amplitude_sharing = 2`), the default with a noise per step and axis rather
+/// than per step (`gp.noise_sharing = 1`, the model before the noise was shared), and
+/// the default without the kernel's linear term (`gp.linear_weight = 0`, Eq. 1's
+/// squared exponential alone, the model before the term).
+pub fn model_variants() -> [ModelVariant; 6] {
     [
         ModelVariant {
             name: "fitted, marginalised amplitudes".into(),
@@ -774,6 +776,14 @@ pub fn model_variants() -> [ModelVariant; 5] {
                 ("gp.optimize".into(), "true".into()),
                 ("gp.treatment".into(), "2".into()),
                 ("gp.noise_sharing".into(), "1".into()),
+            ],
+        },
+        ModelVariant {
+            name: "fitted, squared exponential alone".into(),
+            parameters: vec![
+                ("gp.optimize".into(), "true".into()),
+                ("gp.treatment".into(), "2".into()),
+                ("gp.linear_weight".into(), "0".into()),
             ],
         },
     ]

@@ -9,7 +9,7 @@ use faer::{Accum, Mat};
 use nalgebra::Vector3;
 
 use super::amplitude::AMPLITUDE_FLOOR;
-use super::kernel::{GpSettings, UnitKernel, kernel_matrix};
+use super::kernel::{GpSettings, LinearTerm, UnitKernel, kernel_matrix};
 use super::step_noise::{STEP_NOISE_MAX_DEMOS, profile_objective};
 use super::trajectory::{mean_start, task_scale};
 use super::{GpError, linalg};
@@ -35,6 +35,8 @@ pub(crate) struct FitProblem {
     residuals: Mat<f64>,
     n_fit_steps: usize,
     prior_centre: [f64; 4],
+    /// The kernel's linear term, held while ℓ and ρ are fitted (decision 6).
+    linear: Option<LinearTerm>,
     /// ε at the task's scale (decision 5).
     amplitude_floor: f64,
     /// Outputs (adjacent columns) that share an amplitude.
@@ -63,6 +65,7 @@ impl FitProblem {
             }),
             n_fit_steps: n_fit,
             prior_centre: settings.prior_kernel(scale).to_log(),
+            linear: settings.linear_term(demos),
             amplitude_floor: AMPLITUDE_FLOOR * scale,
             group_size: settings.sharing.group_size(),
             noise_per_step: settings.noise_per_step() && demos.len() <= STEP_NOISE_MAX_DEMOS,
@@ -80,10 +83,11 @@ impl FitProblem {
     /// and without constants: `J = −(3/2) ln|K̃| − (g D / 2N_fit) Σ_groups ln(S + c)`,
     /// and `∂J/∂θ_j = ½ tr(B ∂K̃/∂θ_j)` with
     /// `B = L⁻ᵀ [(g D/N_fit) β diag(1/(S+c)) βᵀ − 3I] L⁻¹` (each column weighted by its
-    /// group's S), β = L⁻¹ R. `∂K̃/∂ln ℓ_j = k̃ ⊙ (Δ_j/ℓ_j)²`, `∂K̃/∂ln ρ = 2ρ² I`.
+    /// group's S), β = L⁻¹ R. `∂K̃/∂ln ℓ_j = k_SE ⊙ (Δ_j/ℓ_j)²` (the linear term has no
+    /// ℓ), `∂K̃/∂ln ρ = 2ρ² I`.
     /// With a noise per step the data term is [`profile_objective`].
     pub(crate) fn negative_log_posterior(&self, theta: &[f64; 4]) -> Option<(f64, [f64; 4])> {
-        let kernel = UnitKernel::from_log(theta);
+        let kernel = UnitKernel::from_log(theta, self.linear);
         let (j_data, mut grad) = if self.noise_per_step {
             let mut warm = self.warm_variances.borrow_mut();
             let start = (!warm.is_empty()).then_some(warm.as_slice());
@@ -160,12 +164,7 @@ impl FitProblem {
         for i in 0..d {
             for jj in 0..d {
                 let bij = 0.5 * b[(i, jj)];
-                let corr = k[(i, jj)]
-                    - if i == jj {
-                        kernel.noise_ratio.powi(2)
-                    } else {
-                        0.0
-                    };
+                let corr = kernel.squared_exponential(&self.contexts[i], &self.contexts[jj]);
                 for (axis, g) in grad.iter_mut().take(3).enumerate() {
                     let delta = (self.contexts[i][axis] - self.contexts[jj][axis])
                         / kernel.length_scales[axis];
@@ -187,7 +186,7 @@ pub(super) fn fit_kernel(
     let theta = maximise_posterior(&problem, start).ok_or(GpError::NotPositiveDefinite {
         index: demos.len() - 1,
     })?;
-    Ok(UnitKernel::from_log(&theta))
+    Ok(UnitKernel::from_log(&theta, problem.linear))
 }
 
 fn bounds(i: usize) -> (f64, f64) {

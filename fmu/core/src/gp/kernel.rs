@@ -6,6 +6,8 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use super::GpError;
+use super::trajectory::{REFERENCE_TASK_LENGTH, mean_start, task_scale};
+use crate::demonstration::Demonstration;
 
 /// The hyperparameters of Eq. 1 plus the noise of the joint distribution in Sec. 3.1.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -67,6 +69,16 @@ pub struct GpSettings {
         skip_serializing_if = "NoiseSharing::is_per_output"
     )]
     pub noise: NoiseSharing,
+    /// The weight w of the kernel term linear in the context (decision 6 in
+    /// [`super`]), relative to the task's reach; 0 is the squared exponential alone.
+    /// A library file without the field was written before the term existed, or
+    /// with w = 0, which is left out so that earlier versions still read the file.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub linear_weight: f64,
+}
+
+fn is_zero(w: &f64) -> bool {
+    *w == 0.0
 }
 
 impl Default for GpSettings {
@@ -78,9 +90,13 @@ impl Default for GpSettings {
             treatment: AmplitudeTreatment::default(),
             sharing: AmplitudeSharing::default(),
             noise: NoiseSharing::default(),
+            linear_weight: LINEAR_WEIGHT,
         }
     }
 }
+
+/// The default weight of the kernel term linear in the context ([`LinearTerm`]).
+pub const LINEAR_WEIGHT: f64 = 0.2;
 
 /// How the per-output signal amplitudes σ²_{n,a} enter the predictions when they are
 /// fitted (decision 4 in the module doc).
@@ -169,7 +185,8 @@ impl GpSettings {
             && self.noise == NoiseSharing::PerStep
     }
 
-    /// Checks that the hyperparameters are finite and positive and `max_fit_steps ≥ 2`.
+    /// Checks that the hyperparameters are finite and positive, the linear weight finite
+    /// and at least 0, and `max_fit_steps ≥ 2`.
     pub fn validate(&self) -> Result<(), GpError> {
         let h = &self.initial;
         if !h.length_scales.iter().all(|l| l.is_finite() && *l > 0.0) {
@@ -190,6 +207,12 @@ impl GpSettings {
                 h.noise_std
             )));
         }
+        if !(self.linear_weight.is_finite() && self.linear_weight >= 0.0) {
+            return Err(GpError::InvalidSettings(format!(
+                "linear_weight must be finite and at least 0, got {}",
+                self.linear_weight
+            )));
+        }
         if self.max_fit_steps < 2 {
             return Err(GpError::InvalidSettings(format!(
                 "max_fit_steps must be at least 2, got {}",
@@ -204,7 +227,18 @@ impl GpSettings {
         UnitKernel {
             length_scales: self.initial.length_scales,
             noise_ratio: self.initial.noise_std / self.initial.signal_std,
+            linear: None,
         }
+    }
+
+    /// The linear term of a kernel for `demos` ([`LinearTerm`]): `None` with a weight
+    /// of 0 or without demonstrations.
+    pub fn linear_term(&self, demos: &[Demonstration]) -> Option<LinearTerm> {
+        (self.linear_weight > 0.0 && !demos.is_empty()).then(|| LinearTerm {
+            weight: self.linear_weight,
+            origin: mean_start(demos).into(),
+            reach: task_scale(demos) * REFERENCE_TASK_LENGTH,
+        })
     }
 
     /// The prior medians of the fitted hyperparameters for a task of `scale`
@@ -214,7 +248,7 @@ impl GpSettings {
         let initial = self.initial_kernel();
         UnitKernel {
             length_scales: initial.length_scales.map(|l| l * scale),
-            noise_ratio: initial.noise_ratio,
+            ..initial
         }
     }
 }
@@ -227,11 +261,54 @@ pub struct UnitKernel {
     pub length_scales: [f64; 3],
     /// Noise-to-signal ratio ρ = σ_s / σ_f.
     pub noise_ratio: f64,
+    /// The term linear in the context (decision 6 in [`super`]); `None` is the
+    /// squared exponential alone, as in a library file written before the term existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub linear: Option<LinearTerm>,
+}
+
+/// `w (a − s)ᵀ(b − s) / R²` added to the squared exponential (decision 6 in [`super`]):
+/// a slope of the path in the goal, uncertain until demonstrations pin it. s is the
+/// demonstrations' mean start and R their mean reach, fixed when the kernel is fitted so
+/// that adding a demonstration keeps the kernel; dividing by R² keeps the model
+/// equivariant under scaling the task (decision 5).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearTerm {
+    /// w: the prior variance of the linear part at one reach from the start, relative
+    /// to the squared exponential's 1.
+    pub weight: f64,
+    /// s (metres).
+    pub origin: [f64; 3],
+    /// R (metres).
+    pub reach: f64,
+}
+
+impl LinearTerm {
+    fn is_valid(&self) -> bool {
+        self.weight.is_finite()
+            && self.weight >= 0.0
+            && self.origin.iter().all(|v| v.is_finite())
+            && self.reach.is_finite()
+            && self.reach > 0.0
+    }
+
+    fn covariance(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+        let s = Vector3::from(self.origin);
+        self.weight * (a - s).dot(&(b - s)) / (self.reach * self.reach)
+    }
 }
 
 impl UnitKernel {
-    /// `exp(-½ (a - b)ᵀ W (a - b))`, Eq. 1 with σ_f = 1.
+    /// `k̃(a, b)`: the squared exponential (Eq. 1 with σ_f = 1) plus the linear term.
     pub fn correlation(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+        let linear = self.linear.map_or(0.0, |term| term.covariance(a, b));
+        self.squared_exponential(a, b) + linear
+    }
+
+    /// `exp(-½ (a - b)ᵀ W (a - b))`, Eq. 1 with σ_f = 1: the part of `k̃` that the
+    /// length scales shape.
+    pub fn squared_exponential(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
         let mut q = 0.0;
         for j in 0..3 {
             let d = (a[j] - b[j]) / self.length_scales[j];
@@ -240,18 +317,26 @@ impl UnitKernel {
         (-0.5 * q).exp()
     }
 
-    /// Length scales and noise ratio finite and positive.
+    /// `k̃(a, a)`, the unit prior variance at `a`: 1 plus the linear term's.
+    pub fn variance(&self, a: &Vector3<f64>) -> f64 {
+        self.correlation(a, a)
+    }
+
+    /// Length scales and noise ratio finite and positive, the linear term valid.
     pub fn is_valid(&self) -> bool {
         self.length_scales.iter().all(|l| l.is_finite() && *l > 0.0)
             && self.noise_ratio.is_finite()
             && self.noise_ratio > 0.0
+            && self.linear.is_none_or(|term| term.is_valid())
     }
 
-    /// The kernel of θ = (ln ℓ₁, ln ℓ₂, ln ℓ₃, ln ρ), the fit's parameters.
-    pub(super) fn from_log(theta: &[f64; 4]) -> UnitKernel {
+    /// The kernel of θ = (ln ℓ₁, ln ℓ₂, ln ℓ₃, ln ρ), the fit's parameters, with
+    /// `linear` held.
+    pub(super) fn from_log(theta: &[f64; 4], linear: Option<LinearTerm>) -> UnitKernel {
         UnitKernel {
             length_scales: [theta[0].exp(), theta[1].exp(), theta[2].exp()],
             noise_ratio: theta[3].exp(),
+            linear,
         }
     }
 
@@ -281,7 +366,7 @@ pub(super) fn kernel_matrix(kernel: &UnitKernel, contexts: &[Vector3<f64>]) -> M
     let mut k = Mat::with_capacity(capacity_for(d), capacity_for(d));
     k.resize_with(d, d, |_, _| 0.0);
     for j in 0..d {
-        k[(j, j)] = 1.0 + kernel.noise_ratio * kernel.noise_ratio;
+        k[(j, j)] = kernel.variance(&contexts[j]) + kernel.noise_ratio * kernel.noise_ratio;
         for i in j + 1..d {
             let c = kernel.correlation(&contexts[i], &contexts[j]);
             k[(i, j)] = c;

@@ -95,6 +95,20 @@
 //! GP's prior (no demonstration, no task size yet), and the noise-to-signal ratio,
 //! which is dimensionless.
 //!
+//! **Decision 6 — a kernel term linear in the context** ([`GpSettings::linear_weight`],
+//! FMU parameter `gp.linear_weight`): `k̃(a, b) = exp(−½ (a − b)ᵀW(a − b)) + w (a − s)ᵀ(b − s) / R²`
+//! with s the demonstrations' mean start and R their mean reach ([`LinearTerm`]). A
+//! reach is largely a movement towards its goal, which a path linear in the goal
+//! describes; the squared exponential about a constant prior mean (decision 3) has to
+//! learn that slope goal by goal. With the term, the slope is a random variable of
+//! prior variance σ²_{n,a} w / R² per output that the demonstrations pin, so it still
+//! leaves a large σ far from every demonstration (unlike a prior mean that heads for
+//! the goal, which was measured to make the robot overconfident; docs/design.md §5).
+//! Dividing by R² keeps decision 5's equivariance, and s and R are fixed when the
+//! kernel is fitted, so that adding a demonstration keeps the kernel. The prior
+//! variance of a query is then `k̃(x, x) = 1 + w |x − s|²/R²`, not 1. ℓ and ρ are fitted
+//! with w held; w = 0 is the squared exponential of Eq. 1 alone.
+//!
 //! **Fixed hyperparameters** (`optimize = false`): a plain GP per step and axis, with
 //! `signal_std` and `noise_std` absolute for every output (ρ = noise/signal). This is
 //! the case the independent numpy implementation in `tests/reference/` checks.
@@ -129,7 +143,8 @@ pub use amplitude::{
 };
 pub use fit::PRIOR_LOG_STD;
 pub use kernel::{
-    AmplitudeSharing, AmplitudeTreatment, GpSettings, Hyperparameters, NoiseSharing, UnitKernel,
+    AmplitudeSharing, AmplitudeTreatment, GpSettings, Hyperparameters, LINEAR_WEIGHT, LinearTerm,
+    NoiseSharing, UnitKernel,
 };
 pub use step_noise::STEP_NOISE_MAX_DEMOS;
 pub use trajectory::{REFERENCE_TASK_LENGTH, TrajectoryGp, TrajectoryPrediction, task_scale};

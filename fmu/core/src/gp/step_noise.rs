@@ -8,7 +8,8 @@
 //! them all, since `(k̃ + r I)⁻¹ = U diag(1/(λ + r)) Uᵀ` for every r: with
 //! `z_m = Uᵀ(t_m − μ₀ 1)` and `w = Uᵀ k̃(X, x*)`, Eq. 3-4 become
 //! `μ_m(x*) = μ₀ + Σ_i w_i z_{m,i}/(λ_i + r_m)` and
-//! `σ²_m(x*) = σ²_m (1 − Σ_i w_i²/(λ_i + r_m))`, O(D) per output once w is known.
+//! `σ²_m(x*) = σ²_m (k̃(x*, x*) − Σ_i w_i²/(λ_i + r_m))`, O(D) per output once w is
+//! known.
 //!
 //! The variances `v_m = σ²_m` of a step maximise, jointly, its three outputs' log
 //! likelihood times the amplitude prior of decision 1 (`exp(−D ε²/(2v))`), with
@@ -145,8 +146,9 @@ impl StepNoisePosterior {
 
     /// The posterior mean minus the prior mean (C × 3N) and the unit posterior
     /// variances, clamped at 0 against rounding (C × 3N), of the queries whose
-    /// [`StepNoisePosterior::projected_cross`] is `w`.
-    pub(super) fn moments(&self, w: &Mat<f64>) -> (Mat<f64>, Mat<f64>) {
+    /// [`StepNoisePosterior::projected_cross`] is `w` and whose unit prior variances
+    /// `k̃(x*, x*)` are `prior` (C).
+    pub(super) fn moments(&self, w: &Mat<f64>, prior: &[f64]) -> (Mat<f64>, Mat<f64>) {
         let (c, m) = (w.ncols(), self.mean_weights.ncols());
         let mut means = Mat::zeros(c, m);
         linalg::multiply(
@@ -157,7 +159,7 @@ impl StepNoisePosterior {
             1.0,
         );
         let squared = Mat::from_fn(w.nrows(), c, |i, j| w[(i, j)] * w[(i, j)]);
-        let mut variances = Mat::from_fn(c, m, |_, _| 1.0);
+        let mut variances = Mat::from_fn(c, m, |row, _| prior[row]);
         linalg::multiply(
             variances.as_mut(),
             Accum::Add,
@@ -199,7 +201,6 @@ impl StepNoisePosterior {
 /// The noise-free unit kernel `k̃(X, X) = U diag(λ) Uᵀ` of the contexts and the
 /// residuals `r` (D × 3N) in its basis: `z = Uᵀ r` and `z²`.
 struct Eigenbasis {
-    unit: Mat<f64>,
     /// λ, clamped at 0: the matrix is positive semi-definite, and rounding may leave
     /// its zero eigenvalues slightly negative.
     lambda: Vec<f64>,
@@ -224,7 +225,6 @@ impl Eigenbasis {
         );
         let squares = Mat::from_fn(d, m, |i, col| projected[(i, col)].powi(2));
         Some(Eigenbasis {
-            unit,
             lambda: values.iter().map(|v| v.max(0.0)).collect(),
             basis,
             projected,
@@ -423,7 +423,7 @@ fn newton_step(gradient: &Vector3<f64>, hessian: &Matrix3<f64>) -> (Vector3<f64>
 /// θ = (ln ℓ₁, ln ℓ₂, ln ℓ₃, ln ρ). The variances maximise the objective, so its
 /// gradient is the partial one at fixed variances (envelope theorem): with
 /// `C_m = v_m k̃ + τ²_n I`, `α_m = C_m⁻¹ r_m`,
-/// `∂/∂ln ℓ_j = ½ tr(B ∂k̃/∂ln ℓ_j)`, `B = Σ_m v_m (α_m α_mᵀ − C_m⁻¹)
+/// `∂/∂ln ℓ_j = ½ tr(B ∂k̃/∂ln ℓ_j)` (`∂k̃/∂ln ℓ_j = k_SE ⊙ (Δ_j/ℓ_j)²`), `B = Σ_m v_m (α_m α_mᵀ − C_m⁻¹)
 /// = U [Σ_m v_m (z̃_m z̃_mᵀ − diag(1/c_m))] Uᵀ` (`c_m = v_m λ + τ²_n`, `z̃_m = z_m / c_m`),
 /// and `∂/∂ln ρ = Σ_m τ²_n Σ_i (z̃²_{m,i} − 1/c_{m,i})`. Newton's method starts from
 /// `start`, the variances of a nearby θ (as the optimiser's previous evaluation), if
@@ -439,7 +439,6 @@ pub(super) fn profile_objective(
     let (d, m) = (residuals.nrows(), residuals.ncols());
     let n_fit = (m / 3) as f64;
     let Eigenbasis {
-        unit,
         lambda,
         basis,
         projected,
@@ -498,7 +497,8 @@ pub(super) fn profile_objective(
     let mut gradient = [0.0; 4];
     for i in 0..d {
         for j in 0..d {
-            let weight = 0.5 * b[(i, j)] * unit[(i, j)];
+            // The linear term has no ℓ (decision 6).
+            let weight = 0.5 * b[(i, j)] * kernel.squared_exponential(&contexts[i], &contexts[j]);
             for (axis, g) in gradient.iter_mut().take(3).enumerate() {
                 let delta = (contexts[i][axis] - contexts[j][axis]) / kernel.length_scales[axis];
                 *g += weight * delta * delta;

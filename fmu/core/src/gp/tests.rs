@@ -32,6 +32,8 @@ fn fixed(length: f64, signal: f64, noise: f64) -> GpSettings {
             noise_std: noise,
         },
         max_fit_steps: 100,
+        // The closed forms below are of the squared exponential alone.
+        linear_weight: 0.0,
         ..GpSettings::default()
     }
 }
@@ -713,7 +715,7 @@ fn a_noise_per_step_matches_dense_gps_at_the_joint_maximum() {
             for (q, prediction) in queries.iter().zip(&predictions) {
                 let k = nalgebra::DVector::from_fn(d, |i, _| kernel.correlation(&contexts[i], q));
                 let mean = mu[a] + (k.transpose() * &inverse * &r)[0];
-                let variance = v[a] * (1.0 - (k.transpose() * &inverse * &k)[0]);
+                let variance = v[a] * (kernel.variance(q) - (k.transpose() * &inverse * &k)[0]);
                 assert_relative_eq!(prediction.mean[n][a], mean, epsilon = 1e-10);
                 assert_relative_eq!(prediction.std[n][a], variance.sqrt(), epsilon = 1e-10);
             }
@@ -827,4 +829,65 @@ fn a_noise_per_output_is_left_out_of_a_saved_file_and_the_default_kept() {
         serde_json::from_str::<GpSettings>(&json).unwrap(),
         GpSettings::default()
     );
+}
+
+#[test]
+fn the_linear_term_is_set_by_the_fit_and_kept_by_add() {
+    let demos = some_demos(12);
+    let settings = GpSettings::default();
+    let mut gp = TrajectoryGp::fit(&demos[..3], settings).unwrap();
+    let term = gp.kernel().linear.expect("the default has a linear term");
+    assert_eq!(term.weight, LINEAR_WEIGHT);
+    assert_vec_close(
+        Vector3::from(term.origin),
+        trajectory::mean_start(&demos[..3]),
+        1e-15,
+    );
+    let reach: f64 = demos[..3]
+        .iter()
+        .map(|d| (d.context() - d.start()).norm())
+        .sum::<f64>()
+        / 3.0;
+    assert_relative_eq!(term.reach, reach, epsilon = 1e-15);
+    // A query's prior variance is 1 plus the term's: w at one reach from the origin.
+    let at_one_reach = Vector3::from(term.origin) + Vector3::new(0.0, term.reach, 0.0);
+    assert_relative_eq!(
+        gp.kernel().variance(&at_one_reach),
+        1.0 + LINEAR_WEIGHT,
+        epsilon = 1e-12
+    );
+    gp.add(&demos[3]).unwrap();
+    assert_eq!(gp.kernel().linear, Some(term), "adding keeps the kernel");
+    gp.refit().unwrap();
+    let refitted = gp.kernel().linear.unwrap();
+    assert_vec_close(
+        Vector3::from(refitted.origin),
+        trajectory::mean_start(&demos[..4]),
+        1e-15,
+    );
+    let without = GpSettings {
+        linear_weight: 0.0,
+        ..settings
+    };
+    assert_eq!(
+        TrajectoryGp::fit(&demos[..3], without)
+            .unwrap()
+            .kernel()
+            .linear,
+        None
+    );
+}
+
+#[test]
+fn a_negative_or_non_finite_linear_weight_is_refused() {
+    for w in [-0.1, f64::NAN, f64::INFINITY] {
+        let settings = GpSettings {
+            linear_weight: w,
+            ..GpSettings::default()
+        };
+        assert!(
+            matches!(settings.validate(), Err(GpError::InvalidSettings(_))),
+            "{w}"
+        );
+    }
 }

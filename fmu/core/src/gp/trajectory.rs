@@ -76,7 +76,10 @@ impl TrajectoryGp {
         let kernel = if settings.optimize {
             fit_kernel(demos, &settings)?
         } else {
-            settings.initial_kernel()
+            UnitKernel {
+                linear: settings.linear_term(demos),
+                ..settings.initial_kernel()
+            }
         };
         Self::build(n_samples, settings, kernel, demos.to_vec())
     }
@@ -198,7 +201,8 @@ impl TrajectoryGp {
         let mut l = Mat::from_fn(d, 1, |i, _| self.kernel.correlation(&self.contexts[i], &x));
         linalg::solve_lower_in_place(self.chol.as_ref(), l.as_mut());
         let l = l.col_as_slice(0).to_vec();
-        let pivot_sq = 1.0 + self.kernel.noise_ratio.powi(2) - l.iter().map(|v| v * v).sum::<f64>();
+        let pivot_sq = self.kernel.variance(&x) + self.kernel.noise_ratio.powi(2)
+            - l.iter().map(|v| v * v).sum::<f64>();
         if pivot_sq.is_nan() || pivot_sq <= f64::EPSILON {
             return Err(GpError::NotPositiveDefinite { index: d });
         }
@@ -248,12 +252,16 @@ impl TrajectoryGp {
 
     /// Rebuilds from all demonstrations: re-fits the shared hyperparameters when
     /// `optimize` (from the prior medians, so the result equals [`TrajectoryGp::fit`]),
-    /// otherwise refactorises with the fixed ones.
+    /// otherwise refactorises with the fixed ones; either way the linear term's origin
+    /// and reach follow the demonstrations (decision 6).
     pub fn refit(&mut self) -> Result<(), GpError> {
         let kernel = if self.settings.optimize && !self.demos.is_empty() {
             fit_kernel(&self.demos, &self.settings)?
         } else {
-            self.kernel
+            UnitKernel {
+                linear: self.settings.linear_term(&self.demos),
+                ..self.kernel
+            }
         };
         *self = Self::build(
             self.n_samples,
@@ -337,6 +345,7 @@ impl TrajectoryGp {
             let rho = self.kernel.noise_ratio;
             let weights = Mat::from_fn(r.nrows(), r.ncols(), |i, j| r[(i, j)] / rho);
             return Cross {
+                prior: self.prior_variances(contexts),
                 reduce: p,
                 restore: Some(r),
                 weights: Some(weights),
@@ -347,10 +356,16 @@ impl TrajectoryGp {
         });
         linalg::solve_lower_in_place(self.chol.as_ref(), v.as_mut());
         Cross {
+            prior: self.prior_variances(contexts),
             reduce: v,
             restore: None,
             weights: None,
         }
+    }
+
+    /// `k̃(x*, x*)` of every context: 1 plus the linear term's variance.
+    fn prior_variances(&self, contexts: &[Vector3<f64>]) -> Vec<f64> {
+        contexts.iter().map(|c| self.kernel.variance(c)).collect()
     }
 
     /// Mean (Eq. 3) and standard deviation (√Eq. 4) of the trajectory for every
@@ -359,7 +374,7 @@ impl TrajectoryGp {
     pub fn predict(&self, contexts: &[Vector3<f64>]) -> Vec<TrajectoryPrediction> {
         if let Some(posterior) = &self.step_noise {
             let w = posterior.projected_cross(&self.kernel, &self.contexts, contexts);
-            let (means, variances) = posterior.moments(&w);
+            let (means, variances) = posterior.moments(&w, &self.prior_variances(contexts));
             return (0..contexts.len())
                 .map(|c| TrajectoryPrediction {
                     mean: (0..self.n_samples)
@@ -413,7 +428,7 @@ impl TrajectoryGp {
     pub fn uncertainties(&self, contexts: &[Vector3<f64>]) -> Vec<f64> {
         if let Some(posterior) = &self.step_noise {
             let w = posterior.projected_cross(&self.kernel, &self.contexts, contexts);
-            let (_, variances) = posterior.moments(&w);
+            let (_, variances) = posterior.moments(&w, &self.prior_variances(contexts));
             return (0..contexts.len())
                 .map(|c| self.eq5(|m| variances[(c, m)]))
                 .collect();
@@ -572,8 +587,9 @@ impl TrajectoryGp {
 /// `V = L⁻¹ k̃(X, X*)` (D × C), which also weighs the whitened targets, and the unit
 /// posterior covariance is `k̃(X*, X*) − VᵀV`. Sparse posterior: `reduce` is `P`,
 /// `restore` is `R` and `weights` is `R/ρ` ([`crate::sparse`]); the covariance is
-/// `k̃(X*, X*) − PᵀP + RᵀR`.
+/// `k̃(X*, X*) − PᵀP + RᵀR`. `prior` is the diagonal of `k̃(X*, X*)`.
 struct Cross {
+    prior: Vec<f64>,
     reduce: Mat<f64>,
     restore: Option<Mat<f64>>,
     weights: Option<Mat<f64>>,
@@ -588,7 +604,7 @@ impl Cross {
     /// Unit posterior variance of context `c` (Eq. 4 / σ²), clamped at 0 against
     /// rounding.
     fn unit_variance(&self, c: usize) -> f64 {
-        let reduced = 1.0
+        let reduced = self.prior[c]
             - self
                 .reduce
                 .col_as_slice(c)

@@ -88,14 +88,27 @@ fn an_empty_library_builds_the_prior() {
 #[test]
 fn a_library_without_kernel_is_fitted() {
     let lib = library();
-    let text = String::from_utf8(lib.to_bytes()).unwrap();
-    let start = text.find("\"kernel\"").unwrap();
-    let end = start + text[start..].find('}').unwrap() + 1;
-    let without = format!("{}\"kernel\": null{}", &text[..start], &text[end..]);
-    let loaded = Library::from_bytes(without.as_bytes()).unwrap();
+    let mut file: serde_json::Value = serde_json::from_slice(&lib.to_bytes()).unwrap();
+    file["kernel"] = serde_json::Value::Null;
+    let loaded = Library::from_bytes(&serde_json::to_vec(&file).unwrap()).unwrap();
     assert_eq!(loaded.kernel(), None);
     let refit = TrajectoryGp::fit(lib.demonstrations(), *lib.gp_settings()).unwrap();
     assert_eq!(loaded.to_gp().unwrap().kernel(), refit.kernel());
+}
+
+#[test]
+fn a_library_written_before_the_linear_term_is_the_squared_exponential_alone() {
+    let mut file: serde_json::Value = serde_json::from_slice(&library().to_bytes()).unwrap();
+    let gp = file["gp"].as_object_mut().unwrap();
+    assert!(gp.remove("linear_weight").is_some());
+    let kernel = file["kernel"].as_object_mut().unwrap();
+    assert!(kernel.remove("linear").is_some());
+    let loaded = Library::from_bytes(&serde_json::to_vec(&file).unwrap()).unwrap();
+    assert_eq!(loaded.gp_settings().linear_weight, 0.0);
+    assert_eq!(loaded.kernel().unwrap().linear, None);
+    // ... and writing it again leaves both fields out, so earlier versions read it.
+    let text = String::from_utf8(loaded.to_bytes()).unwrap();
+    assert!(!text.contains("linear"), "{text}");
 }
 
 #[test]
@@ -203,6 +216,11 @@ fn non_finite_and_invalid_values_are_rejected() {
         &edited("\"noise_ratio\": ", "\"noise_ratio\": -"),
         "kernel:",
     );
+    assert_rejected(
+        &edited("\"linear_weight\": ", "\"linear_weight\": -"),
+        "gp: invalid GP settings",
+    );
+    assert_rejected(&edited("\"reach\": ", "\"reach\": -"), "kernel:");
     assert_rejected(
         &edited("\"optimize\": true", "\"optimise\": true"),
         "unknown field `optimise`",
