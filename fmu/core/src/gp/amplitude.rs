@@ -43,7 +43,7 @@ pub(super) fn group_amplitude(
 /// the prior σ² ~ scaled-inv-χ²(ν₀, σ₀²) and `s = Σ rᵀK̃⁻¹r` of `observations`
 /// residuals, the posterior is scaled-inv-χ²(ν, (ν₀σ₀² + s)/ν), ν = ν₀ + observations,
 /// and the prediction is Student-t with ν degrees of freedom and scale²
-/// `(ν₀σ₀² + s)/ν · (1 − vᵀv)`. The returned σ makes a Gaussian's E|e| = σ√(2/π) equal
+/// `(ν₀σ₀² + s)/ν · (k̃(x*, x*) − vᵀv)`. The returned σ makes a Gaussian's E|e| = σ√(2/π) equal
 /// the Student-t's E|e|, so Eq. 5 keeps measuring expected absolute error.
 /// `prior_std` is σ₀ at the task's scale.
 pub(super) fn marginal_amplitude(s: f64, observations: usize, prior_std: f64) -> f64 {

@@ -6,12 +6,13 @@
 //!
 //! `cov(t_{n,a}(x_i), t_{n,a}(x_j)) = σ²_{n,a} · K̃_ij`, with the unit-amplitude kernel
 //! `K̃_ij = exp(-½ (x_i - x_j)ᵀ W (x_i - x_j)) + ρ² δ_ij` (Eq. 1 with σ_f = 1),
-//! `W = diag(1/ℓ²)` (ARD length scales) and ρ the noise-to-signal ratio.
+//! `W = diag(1/ℓ²)` (ARD length scales) and ρ the noise-to-signal ratio, plus the
+//! term linear in the context of decision 6 (below), which `k̃` stands for throughout.
 //!
 //! **Decision 1 — shared hyperparameters, per-output amplitudes.** The length scales ℓ
 //! and the ratio ρ are shared by all steps and axes, so ONE Cholesky factor `L` of the
 //! D×D matrix `K̃` serves all 3·N outputs, and the posterior variance of every output
-//! is its amplitude times one number per context: `σ²_{n,a}(x*) = σ²_{n,a} (1 - vᵀv)`,
+//! is its amplitude times one number per context: `σ²_{n,a}(x*) = σ²_{n,a} (k̃(x*, x*) - vᵀv)`,
 //! `v = L⁻¹ k̃(X, x*)` (Eq. 4). Only the amplitudes differ between outputs. Sharing ℓ
 //! and ρ across time steps is what keeps the mean trajectories smooth: per-step
 //! hyperparameters were measured to give jagged means (docs/design.md §5). The

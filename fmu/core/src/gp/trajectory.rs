@@ -423,7 +423,7 @@ impl TrajectoryGp {
     }
 
     /// Eq. 5 for every context without computing the means: when the outputs share
-    /// `K̃`, `u(x*) = √(1 − vᵀv) · (1/N) Σ_n Σ_a σ_{n,a}`, O(D²) per context; with a
+    /// `K̃`, `u(x*) = √(k̃(x*, x*) − vᵀv) · (1/N) Σ_n Σ_a σ_{n,a}`, O(D²) per context; with a
     /// noise per step O(D² + D·N).
     pub fn uncertainties(&self, contexts: &[Vector3<f64>]) -> Vec<f64> {
         if let Some(posterior) = &self.step_noise {
