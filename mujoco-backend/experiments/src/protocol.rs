@@ -743,49 +743,42 @@ pub fn run_coverage<L: ClosedLoop>(
 /// the default without the kernel's linear term (`gp.linear_weight = 0`, Eq. 1's
 /// squared exponential alone, the model before the term).
 pub fn model_variants() -> [ModelVariant; 6] {
+    let variant = |name: &str, parameters: &[(&str, &str)]| ModelVariant {
+        name: name.into(),
+        parameters: parameters
+            .iter()
+            .map(|(k, v)| ((*k).into(), (*v).into()))
+            .collect(),
+    };
+    // The default's fit and treatment, and one more parameter.
+    let fitted = |name: &str, changed: (&str, &str)| {
+        variant(
+            name,
+            &[("gp.optimize", "true"), ("gp.treatment", "2"), changed],
+        )
+    };
     [
-        ModelVariant {
-            name: "fitted, marginalised amplitudes".into(),
-            parameters: vec![
-                ("gp.optimize".into(), "true".into()),
-                ("gp.treatment".into(), "2".into()),
-            ],
-        },
-        ModelVariant {
-            name: "fitted, plug-in amplitudes".into(),
-            parameters: vec![
-                ("gp.optimize".into(), "true".into()),
-                ("gp.treatment".into(), "1".into()),
-            ],
-        },
-        ModelVariant {
-            name: "fixed hyperparameters".into(),
-            parameters: vec![("gp.optimize".into(), "false".into())],
-        },
-        ModelVariant {
-            name: "fitted, amplitude shared by a step's axes".into(),
-            parameters: vec![
-                ("gp.optimize".into(), "true".into()),
-                ("gp.treatment".into(), "2".into()),
-                ("gp.amplitude_sharing".into(), "2".into()),
-            ],
-        },
-        ModelVariant {
-            name: "fitted, a noise per step and axis".into(),
-            parameters: vec![
-                ("gp.optimize".into(), "true".into()),
-                ("gp.treatment".into(), "2".into()),
-                ("gp.noise_sharing".into(), "1".into()),
-            ],
-        },
-        ModelVariant {
-            name: "fitted, squared exponential alone".into(),
-            parameters: vec![
-                ("gp.optimize".into(), "true".into()),
-                ("gp.treatment".into(), "2".into()),
-                ("gp.linear_weight".into(), "0".into()),
-            ],
-        },
+        variant(
+            "fitted, marginalised amplitudes",
+            &[("gp.optimize", "true"), ("gp.treatment", "2")],
+        ),
+        variant(
+            "fitted, plug-in amplitudes",
+            &[("gp.optimize", "true"), ("gp.treatment", "1")],
+        ),
+        variant("fixed hyperparameters", &[("gp.optimize", "false")]),
+        fitted(
+            "fitted, amplitude shared by a step's axes",
+            ("gp.amplitude_sharing", "2"),
+        ),
+        fitted(
+            "fitted, a noise per step and axis",
+            ("gp.noise_sharing", "1"),
+        ),
+        fitted(
+            "fitted, squared exponential alone",
+            ("gp.linear_weight", "0"),
+        ),
     ]
 }
 
