@@ -4,8 +4,8 @@
 
 use gpdmp_core::limits::{
     LimitError, MAX_DEMONSTRATIONS, MAX_DMP_GAIN, MAX_DURATION, MAX_GP_SCALE, MAX_JOINT_ANGLE,
-    MAX_N_BASIS, MAX_N_SAMPLES, MAX_PHASE_DECAY, MIN_DURATION, MIN_GP_SCALE, MIN_N_SAMPLES,
-    check_coordinates, check_path, check_positive, check_range, check_real,
+    MAX_LINEAR_WEIGHT, MAX_N_BASIS, MAX_N_SAMPLES, MAX_PHASE_DECAY, MIN_DURATION, MIN_GP_SCALE,
+    MIN_N_SAMPLES, check_coordinates, check_path, check_positive, check_range, check_real,
 };
 
 use crate::interface::{Inputs, MAX_CANDIDATES, Outputs, Parameters};
@@ -27,8 +27,12 @@ pub fn check_parameters(p: &Parameters) -> Result<(), LimitError> {
     }
     check_real("gp.signal_std", h.signal_std, MIN_GP_SCALE, MAX_GP_SCALE)?;
     check_real("gp.noise_std", h.noise_std, MIN_GP_SCALE, MAX_GP_SCALE)?;
-    // Beyond 100 the squared exponential hardly shapes the kernel any more.
-    check_real("gp.linear_weight", p.gp.linear_weight, 0.0, 100.0)?;
+    check_real(
+        "gp.linear_weight",
+        p.gp.linear_weight,
+        0.0,
+        MAX_LINEAR_WEIGHT,
+    )?;
     check_range("gp.max_fit_steps", p.gp.max_fit_steps, 2, MAX_N_SAMPLES)?;
     check_path("library_path", &p.library_path)?;
     check_path("robot_description", &p.robot_description)?;

@@ -11,9 +11,15 @@
 //!   "gp": {
 //!     "optimize": true,
 //!     "initial": { "length_scales": [0.3, 0.3, 0.3], "signal_std": 0.1, "noise_std": 0.005 },
-//!     "max_fit_steps": 100
+//!     "max_fit_steps": 100,
+//!     "treatment": "Marginalised",
+//!     "noise": "PerStep",
+//!     "linear_weight": 0.2
 //!   },
-//!   "kernel": { "length_scales": [0.34, 0.27, 0.52], "noise_ratio": 0.05 },
+//!   "kernel": {
+//!     "length_scales": [0.34, 0.27, 0.52], "noise_ratio": 0.05,
+//!     "linear": { "weight": 0.2, "origin": [0.3, 0.0, 0.4], "reach": 0.45 }
+//!   },
 //!   "demonstrations": [
 //!     { "final_orientation": [1.0, 0.0, 0.0, 0.0], "positions": [[0.3, 0.0, 0.4], "…"] }
 //!   ]
@@ -26,10 +32,16 @@
 //!   ([`crate::limits::MIN_N_SAMPLES`] to [`crate::limits::MAX_N_SAMPLES`]).
 //! - `gp`: the [`GpSettings`]: `optimize` (fit the shared hyperparameters or use
 //!   `initial` as they are), `initial` (length scales ℓ in m, `signal_std` σ_f in m,
-//!   `noise_std` σ_s in m — the fixed values, or the prior medians of the fit) and
-//!   `max_fit_steps` (time steps in the fit objective).
+//!   `noise_std` σ_s in m — the fixed values, or the prior medians of the fit),
+//!   `max_fit_steps` (time steps in the fit objective), `treatment`
+//!   (`"MaximumLikelihood"` or `"Marginalised"`; without it, the first), `sharing`
+//!   (`"PerAxis"`, left out, or `"PerStep"`: which fitted amplitudes are shared),
+//!   `noise` (`"PerOutput"`, left out, or `"PerStep"`: which outputs share a noise) and
+//!   `linear_weight` (w of the kernel's linear term; 0, left out, is none). A field
+//!   left out at its old value keeps the file readable by earlier versions.
 //! - `kernel`: the shared hyperparameters in use when the file was written (ARD
-//!   length scales in m and the noise-to-signal ratio ρ), or `null`. When present,
+//!   length scales in m, the noise-to-signal ratio ρ and, with w > 0, the linear term:
+//!   its weight, its origin s and its reach R in m), or `null`. When present,
 //!   loading rebuilds the GP with exactly these (no re-fit), so a library written
 //!   after incremental additions predicts exactly what it predicted before saving.
 //! - `demonstrations`: in the order they were given; each has `positions`, exactly
@@ -78,7 +90,9 @@ use thiserror::Error;
 
 use crate::demonstration::Demonstration;
 use crate::gp::{GpError, GpSettings, TrajectoryGp, UnitKernel};
-use crate::limits::{self, FileError, KERNEL_RANGE, LimitError, MAX_COORDINATE, MAX_LIBRARY_BYTES};
+use crate::limits::{
+    self, FileError, KERNEL_RANGE, LimitError, MAX_COORDINATE, MAX_LIBRARY_BYTES, MAX_LINEAR_WEIGHT,
+};
 
 /// The value of the `format` field.
 pub const FORMAT_NAME: &str = "gpdmp-library";
@@ -315,13 +329,21 @@ impl Library {
         if let Some(kernel) = record.kernel {
             let (lo, hi) = KERNEL_RANGE;
             let in_range = |v: f64| (lo..=hi).contains(&v);
+            let linear_in_range = kernel.linear.is_none_or(|term| {
+                term.weight <= MAX_LINEAR_WEIGHT
+                    && term.origin.iter().all(|v| v.abs() <= MAX_COORDINATE)
+                    && in_range(term.reach)
+            });
             if !(kernel.is_valid()
                 && kernel.length_scales.iter().all(|l| in_range(*l))
-                && in_range(kernel.noise_ratio))
+                && in_range(kernel.noise_ratio)
+                && linear_in_range)
             {
                 return Err(invalid(
                     "kernel",
-                    format!("{kernel:?} must be finite and within [{lo}, {hi}]"),
+                    format!(
+                        "{kernel:?} must be finite and within [{lo}, {hi}], a linear term's weight at most {MAX_LINEAR_WEIGHT} and its origin within ±{MAX_COORDINATE} m"
+                    ),
                 ));
             }
         }

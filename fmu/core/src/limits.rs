@@ -84,7 +84,10 @@ pub const MAX_PHASE_DECAY: f64 = 100.0;
 pub const MIN_GP_SCALE: f64 = 1e-6;
 /// Largest GP length scale, signal and noise standard deviation (m).
 pub const MAX_GP_SCALE: f64 = 100.0;
-/// Bounds on a stored kernel's length scales (m) and noise ratio: wider than the
+/// Largest weight of the kernel's linear term (decision 6 of [`crate::gp`]): beyond it
+/// the squared exponential hardly shapes the kernel any more.
+pub const MAX_LINEAR_WEIGHT: f64 = 100.0;
+/// Bounds on a stored kernel's length scales (m), noise ratio and linear term's reach (m): wider than the
 /// fit's own bounds (1 mm to 100 m, ratio 1e-3 to 10) and the parameters'.
 pub const KERNEL_RANGE: (f64, f64) = (1e-6, 1e3);
 /// Goals and candidates farther than this from the arm's base (m, per coordinate) are

@@ -221,6 +221,8 @@ fn non_finite_and_invalid_values_are_rejected() {
         "gp: invalid GP settings",
     );
     assert_rejected(&edited("\"reach\": ", "\"reach\": -"), "kernel:");
+    // 0.2 becomes 2000.2, beyond MAX_LINEAR_WEIGHT.
+    assert_rejected(&edited("\"weight\": ", "\"weight\": 200"), "kernel:");
     assert_rejected(
         &edited("\"optimize\": true", "\"optimise\": true"),
         "unknown field `optimise`",
