@@ -114,11 +114,11 @@ impl SparsePosterior {
         let inducing = choose_inducing(kernel, contexts);
         let m = inducing.len();
         let kzz = Mat::from_fn(m, m, |i, j| {
-            kernel.correlation(&inducing[i], &inducing[j]) + if i == j { JITTER } else { 0.0 }
+            kernel.covariance(&inducing[i], &inducing[j]) + if i == j { JITTER } else { 0.0 }
         });
         let chol_inducing = cholesky(kzz)?;
         let mut phi = Mat::from_fn(m, contexts.len(), |i, d| {
-            kernel.correlation(&inducing[i], &contexts[d])
+            kernel.covariance(&inducing[i], &contexts[d])
         });
         solve_lower_in_place(chol_inducing.as_ref(), phi.as_mut());
         let rho2 = kernel.noise_ratio * kernel.noise_ratio;
@@ -189,7 +189,7 @@ impl SparsePosterior {
     ) -> Result<(), GpError> {
         let before = self.clone();
         let mut phi = Mat::from_fn(self.inducing.len(), 1, |i, _| {
-            kernel.correlation(&self.inducing[i], context)
+            kernel.covariance(&self.inducing[i], context)
         });
         solve_lower_in_place(self.chol_inducing.as_ref(), phi.as_mut());
         let phi = phi.col_as_slice(0);
@@ -223,7 +223,7 @@ impl SparsePosterior {
         contexts: &[Vector3<f64>],
     ) -> (Mat<f64>, Mat<f64>) {
         let mut p = Mat::from_fn(self.inducing.len(), contexts.len(), |i, c| {
-            kernel.correlation(&self.inducing[i], &contexts[c])
+            kernel.covariance(&self.inducing[i], &contexts[c])
         });
         solve_lower_in_place(self.chol_inducing.as_ref(), p.as_mut());
         let mut r = p.clone();

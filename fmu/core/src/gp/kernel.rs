@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::GpError;
 use super::trajectory::{REFERENCE_TASK_LENGTH, mean_start, task_scale};
-use crate::demonstration::Demonstration;
+use crate::demonstration::{Demonstration, MIN_PATH_LENGTH};
 
 /// The hyperparameters of Eq. 1 plus the noise of the joint distribution in Sec. 3.1.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -232,12 +232,17 @@ impl GpSettings {
     }
 
     /// The linear term of a kernel for `demos` ([`LinearTerm`]): `None` with a weight
-    /// of 0 or without demonstrations.
+    /// of 0, without demonstrations, or when they reach less than the shortest
+    /// demonstration ([`MIN_PATH_LENGTH`]) from their start on average: movements that
+    /// come back to where they began have no slope in their goal to learn.
     pub fn linear_term(&self, demos: &[Demonstration]) -> Option<LinearTerm> {
-        (self.linear_weight > 0.0 && !demos.is_empty()).then(|| LinearTerm {
-            weight: self.linear_weight,
-            origin: mean_start(demos).into(),
-            reach: task_scale(demos) * REFERENCE_TASK_LENGTH,
+        let reach = task_scale(demos) * REFERENCE_TASK_LENGTH;
+        (self.linear_weight > 0.0 && !demos.is_empty() && reach >= MIN_PATH_LENGTH).then(|| {
+            LinearTerm {
+                weight: self.linear_weight,
+                origin: mean_start(demos).into(),
+                reach,
+            }
         })
     }
 
@@ -301,7 +306,7 @@ impl LinearTerm {
 
 impl UnitKernel {
     /// `k̃(a, b)`: the squared exponential (Eq. 1 with σ_f = 1) plus the linear term.
-    pub fn correlation(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    pub fn covariance(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
         let linear = self.linear.map_or(0.0, |term| term.covariance(a, b));
         self.squared_exponential(a, b) + linear
     }
@@ -319,7 +324,7 @@ impl UnitKernel {
 
     /// `k̃(a, a)`, the unit prior variance at `a`: 1 plus the linear term's.
     pub fn variance(&self, a: &Vector3<f64>) -> f64 {
-        self.correlation(a, a)
+        self.covariance(a, a)
     }
 
     /// Length scales and noise ratio finite and positive, the linear term valid.
@@ -368,7 +373,7 @@ pub(super) fn kernel_matrix(kernel: &UnitKernel, contexts: &[Vector3<f64>]) -> M
     for j in 0..d {
         k[(j, j)] = kernel.variance(&contexts[j]) + kernel.noise_ratio * kernel.noise_ratio;
         for i in j + 1..d {
-            let c = kernel.correlation(&contexts[i], &contexts[j]);
+            let c = kernel.covariance(&contexts[i], &contexts[j]);
             k[(i, j)] = c;
             k[(j, i)] = c;
         }

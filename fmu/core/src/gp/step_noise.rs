@@ -131,7 +131,7 @@ impl StepNoisePosterior {
         queries: &[Vector3<f64>],
     ) -> Mat<f64> {
         let cross = Mat::from_fn(contexts.len(), queries.len(), |i, c| {
-            kernel.correlation(&contexts[i], &queries[c])
+            kernel.covariance(&contexts[i], &queries[c])
         });
         let mut w = Mat::zeros(contexts.len(), queries.len());
         linalg::multiply(
@@ -176,7 +176,7 @@ impl StepNoisePosterior {
     }
 
     /// The unit posterior covariance of output m between the queries,
-    /// `k̃(X*, X*) − Wᵀ diag(1/(λ + r_m)) W` (C × C), given their correlations
+    /// `k̃(X*, X*) − Wᵀ diag(1/(λ + r_m)) W` (C × C), given their prior covariances
     /// `prior` = k̃(X*, X*) and [`StepNoisePosterior::projected_cross`] `w`.
     pub(super) fn unit_covariance(
         &self,
@@ -213,7 +213,7 @@ impl Eigenbasis {
     /// `None` if the eigendecomposition does not converge.
     fn new(kernel: &UnitKernel, contexts: &[Vector3<f64>], residuals: &Mat<f64>) -> Option<Self> {
         let (d, m) = (residuals.nrows(), residuals.ncols());
-        let unit = Mat::from_fn(d, d, |i, j| kernel.correlation(&contexts[i], &contexts[j]));
+        let unit = Mat::from_fn(d, d, |i, j| kernel.covariance(&contexts[i], &contexts[j]));
         let (values, basis) = linalg::symmetric_eigen(&unit)?;
         let mut projected = Mat::zeros(d, m);
         linalg::multiply(

@@ -654,7 +654,7 @@ fn dense_inverse(
 ) -> nalgebra::DMatrix<f64> {
     let d = contexts.len();
     let k = nalgebra::DMatrix::from_fn(d, d, |i, j| {
-        kernel.correlation(&contexts[i], &contexts[j]) + if i == j { ratio } else { 0.0 }
+        kernel.covariance(&contexts[i], &contexts[j]) + if i == j { ratio } else { 0.0 }
     });
     k.cholesky().unwrap().inverse()
 }
@@ -713,7 +713,7 @@ fn a_noise_per_step_matches_dense_gps_at_the_joint_maximum() {
             let inverse = dense_inverse(&kernel, &contexts, noise / v[a]);
             let r = residual(n, a);
             for (q, prediction) in queries.iter().zip(&predictions) {
-                let k = nalgebra::DVector::from_fn(d, |i, _| kernel.correlation(&contexts[i], q));
+                let k = nalgebra::DVector::from_fn(d, |i, _| kernel.covariance(&contexts[i], q));
                 let mean = mu[a] + (k.transpose() * &inverse * &r)[0];
                 let variance = v[a] * (kernel.variance(q) - (k.transpose() * &inverse * &k)[0]);
                 assert_relative_eq!(prediction.mean[n][a], mean, epsilon = 1e-10);
@@ -890,4 +890,20 @@ fn a_negative_or_non_finite_linear_weight_is_refused() {
             "{w}"
         );
     }
+}
+
+#[test]
+fn movements_that_come_back_to_their_start_have_no_linear_term() {
+    // Each goes out 10 cm and back: paths long enough to be demonstrations, but with
+    // no reach there is no slope in the goal to learn.
+    let demos: Vec<_> = [
+        Vector3::new(0.0005, 0.0, 0.0),
+        Vector3::new(0.0, 0.0005, 0.0),
+    ]
+    .iter()
+    .map(|offset| reach(home(), home() + offset, Vector3::new(0.0, 0.0, 0.1), 20))
+    .collect();
+    let gp = TrajectoryGp::fit(&demos, GpSettings::default()).unwrap();
+    assert_eq!(gp.kernel().linear, None);
+    assert!(gp.uncertainties(&[home()])[0].is_finite());
 }

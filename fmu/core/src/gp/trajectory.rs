@@ -198,7 +198,7 @@ impl TrajectoryGp {
             self.update_amplitudes();
             return Ok(());
         }
-        let mut l = Mat::from_fn(d, 1, |i, _| self.kernel.correlation(&self.contexts[i], &x));
+        let mut l = Mat::from_fn(d, 1, |i, _| self.kernel.covariance(&self.contexts[i], &x));
         linalg::solve_lower_in_place(self.chol.as_ref(), l.as_mut());
         let l = l.col_as_slice(0).to_vec();
         let pivot_sq = self.kernel.variance(&x) + self.kernel.noise_ratio.powi(2)
@@ -338,7 +338,7 @@ impl TrajectoryGp {
             self.amplitudes.iter().map(|s| s.sum()).sum::<f64>() / self.n_samples as f64;
     }
 
-    /// The whitened cross-correlations of the contexts ([`Cross`]).
+    /// The whitened cross-covariances of the contexts ([`Cross`]).
     fn whitened_cross(&self, contexts: &[Vector3<f64>]) -> Cross {
         if let Some(sparse) = &self.sparse {
             let (p, r) = sparse.cross(&self.kernel, contexts);
@@ -352,7 +352,7 @@ impl TrajectoryGp {
             };
         }
         let mut v = Mat::from_fn(self.demos.len(), contexts.len(), |i, c| {
-            self.kernel.correlation(&self.contexts[i], &contexts[c])
+            self.kernel.covariance(&self.contexts[i], &contexts[c])
         });
         linalg::solve_lower_in_place(self.chol.as_ref(), v.as_mut());
         Cross {
@@ -464,7 +464,7 @@ impl TrajectoryGp {
     pub fn uncertainties_after_demonstration(&self, contexts: &[Vector3<f64>]) -> Mat<f64> {
         let n = contexts.len();
         let prior = Mat::from_fn(n, n, |i, j| {
-            self.kernel.correlation(&contexts[i], &contexts[j])
+            self.kernel.covariance(&contexts[i], &contexts[j])
         });
         let reduced = |cov: &Mat<f64>, ratio: f64, c: usize, j: usize| {
             cov[(j, j)] - cov[(j, c)] * cov[(j, c)] / (cov[(c, c)].max(0.0) + ratio)
