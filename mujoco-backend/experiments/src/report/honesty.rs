@@ -14,7 +14,9 @@
 //!   with the gap between the two beside them;
 //! - each experiment on its own, and 95 % intervals from a percentile bootstrap over
 //!   seeds (runs of one seed share a teacher and are not independent of each other's
-//!   errors; seeds are).
+//!   errors; seeds are);
+//! - split by part of the path and, where the targets are the scene's, by target, so
+//!   that a pooled number cannot hide one part or one target that is off.
 
 use serde::{Deserialize, Serialize};
 
@@ -46,6 +48,27 @@ pub struct Headline {
     /// Coverage against the recording by part of the path: each quarter of the
     /// steps, then each axis ([`PART_NAMES`]).
     pub parts: Vec<PartCoverage>,
+    /// Coverage against the recording by target, in order of name, for the
+    /// experiments whose targets are the scene's ([`PER_TARGET_EXPERIMENTS`]); empty
+    /// for the others.
+    #[serde(default)]
+    pub targets: Vec<TargetCoverage>,
+}
+
+/// The experiments whose targets are the same places at every seed (E1's objects,
+/// E2's test blocks), so that their coverage per target means something. E3 draws
+/// its goals anew at every seed: its "goal 3" is another place at every seed.
+pub const PER_TARGET_EXPERIMENTS: [&str; 2] = ["E1", "E2"];
+
+/// The coverage of one target's trajectories against the recording.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TargetCoverage {
+    pub target: String,
+    /// Its trajectories, one per (seed, run) in which it was confident and never
+    /// demonstrated.
+    pub trajectories: usize,
+    pub coverage_1sigma: Interval,
+    pub coverage_2sigma: Interval,
 }
 
 /// The parts of [`Headline::parts`], in order.
@@ -193,7 +216,45 @@ fn headline(
             / kept.len() as f64,
         recording_gap_max: kept.iter().map(|p| p.recording_gap_max).fold(0.0, f64::max),
         parts: part_coverages(&clusters),
+        targets: if PER_TARGET_EXPERIMENTS.contains(&experiment) {
+            target_coverages(&clusters)
+        } else {
+            Vec::new()
+        },
     })
+}
+
+/// [`Headline::targets`]: each target's coverage, bootstrapped over the seeds at which
+/// it has a trajectory.
+fn target_coverages(clusters: &[Vec<&CalibrationPair>]) -> Vec<TargetCoverage> {
+    let mut names: Vec<&str> = clusters
+        .iter()
+        .flatten()
+        .map(|p| p.target.as_str())
+        .collect();
+    names.sort_unstable();
+    names.dedup();
+    names
+        .into_iter()
+        .map(|target| {
+            let own: Vec<Vec<&CalibrationPair>> = clusters
+                .iter()
+                .map(|c| c.iter().copied().filter(|p| p.target == target).collect())
+                .filter(|c: &Vec<&CalibrationPair>| !c.is_empty())
+                .collect();
+            let recorded = |p: &&CalibrationPair| p.against(Truth::Recorded);
+            TargetCoverage {
+                target: target.to_owned(),
+                trajectories: own.iter().map(Vec::len).sum(),
+                coverage_1sigma: bootstrap(&own, |s| {
+                    share(s, |p| recorded(p).within_1sigma, |p| p.components)
+                }),
+                coverage_2sigma: bootstrap(&own, |s| {
+                    share(s, |p| recorded(p).within_2sigma, |p| p.components)
+                }),
+            }
+        })
+        .collect()
 }
 
 /// [`Headline::parts`]: per quarter of the path and per axis, bootstrapped over seeds.
@@ -360,6 +421,41 @@ mod tests {
         }
         // The parts add up to the total.
         assert!((h.recorded.coverage_1sigma.estimate - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn targets_split_the_coverage_where_they_are_the_scenes() {
+        let mut off = pair(1, "b", 2, 0.05, 0.02);
+        (off.recorded_within_1sigma, off.recorded_within_2sigma) = (30, 60);
+        let pairs = [
+            pair(2, "a", 1, 0.05, 0.01),
+            pair(1, "a", 1, 0.05, 0.01),
+            off.clone(),
+        ];
+        let h = &headlines(&pairs, 0.09)[0];
+        let rows: Vec<(&str, usize, f64, f64)> = h
+            .targets
+            .iter()
+            .map(|t| {
+                let (c1, c2) = (t.coverage_1sigma, t.coverage_2sigma);
+                (t.target.as_str(), t.trajectories, c1.estimate, c2.estimate)
+            })
+            .collect();
+        assert_eq!(rows, [("a", 2, 0.68, 0.95), ("b", 1, 0.30, 0.60)]);
+        // "b" has one seed: its interval is that seed's share.
+        assert_eq!(h.targets[1].coverage_2sigma.low, 0.60);
+        // The pooled coverage is the targets' together.
+        assert!((h.recorded.coverage_1sigma.estimate - (68.0 * 2.0 + 30.0) / 300.0).abs() < 1e-12);
+        // E3's goals are other places at every seed: no rows.
+        let e3: Vec<_> = pairs
+            .iter()
+            .cloned()
+            .map(|p| CalibrationPair {
+                experiment: "E3".into(),
+                ..p
+            })
+            .collect();
+        assert!(headlines(&e3, 0.09)[0].targets.is_empty());
     }
 
     #[test]

@@ -139,6 +139,77 @@ pub(super) fn headline_section(md: &mut String, headlines: &[Headline], u_trig: 
         .map(|h| (format!("{} (*{}*)", h.experiment, h.model), h))
         .collect();
     parts_section(md, &columns);
+    targets_section(md, headlines);
+}
+
+/// The coverage of each target of the experiments whose targets are the scene's
+/// ([`Headline::targets`]), for each experiment's first model (the main runs'), so
+/// that a calibrated pool cannot hide one target that is off.
+fn targets_section(md: &mut String, headlines: &[Headline]) {
+    let mut seen: Vec<&str> = Vec::new();
+    let main: Vec<&Headline> = headlines
+        .iter()
+        .filter(|h| {
+            let first = !seen.contains(&h.experiment.as_str());
+            seen.push(&h.experiment);
+            first && !h.targets.is_empty()
+        })
+        .collect();
+    if main.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "**Which target.** The same coverage against the recording, 1σ / 2σ, by target, where the targets are \
+         the scene's (E3 draws its goals anew at every seed); brackets: 95% bootstrap intervals over the seeds \
+         at which the target has a trajectory:\n\n\
+         | experiment (model) | target | trajectories | coverage 1σ | coverage 2σ |\n|---|---|---|---|---|"
+    );
+    let mut off: Vec<String> = Vec::new();
+    for h in &main {
+        for t in &h.targets {
+            let _ = writeln!(
+                md,
+                "| {} (*{}*) | {} | {} | {} | {} |",
+                h.experiment,
+                h.model,
+                t.target,
+                t.trajectories,
+                percent(&t.coverage_1sigma),
+                percent(&t.coverage_2sigma)
+            );
+            let readings: Vec<String> = [&t.coverage_1sigma, &t.coverage_2sigma]
+                .iter()
+                .zip(CALIBRATED_COVERAGE)
+                .zip(["1σ", "2σ"])
+                .filter_map(|((c, calibrated), level)| {
+                    let reading = coverage_reading(c.estimate, calibrated, COVERAGE_TOLERANCE);
+                    (reading != "calibrated")
+                        .then(|| format!("{reading} at {level} ({:.0}%)", c.estimate * 100.0))
+                })
+                .collect();
+            if !readings.is_empty() {
+                off.push(format!(
+                    "{} {} ({} {}): {}",
+                    h.experiment,
+                    t.target,
+                    t.trajectories,
+                    if t.trajectories == 1 {
+                        "trajectory"
+                    } else {
+                        "trajectories"
+                    },
+                    readings.join(", ")
+                ));
+            }
+        }
+    }
+    let reading = if off.is_empty() {
+        "every target calibrated at 1σ and 2σ.".to_owned()
+    } else {
+        format!("{}.", off.join("; "))
+    };
+    let _ = writeln!(md, "\n**Reading.** {reading}\n");
 }
 
 /// The coverage of each (label, headline) by part of the path, so that a calibrated
@@ -387,6 +458,8 @@ pub(super) fn executions_section(md: &mut String, data: &ReportData) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::report::data::CalibrationPair;
+    use crate::report::honesty;
 
     #[test]
     fn median_ratios_read_against_a_band_around_the_calibrated_ratio() {
@@ -397,5 +470,46 @@ mod tests {
         assert_eq!(ratio_reading(0.97), "overconfident");
         // The band the old unstated thresholds (0.5, 1.0) called "roughly calibrated".
         assert_eq!(ratio_reading(0.55), "underconfident");
+    }
+
+    #[test]
+    fn each_scene_target_of_the_main_model_gets_a_row_and_a_reading() {
+        let pair =
+            |experiment: &str, model: &str, seed, target: &str, hits: [usize; 2]| CalibrationPair {
+                experiment: experiment.into(),
+                model: model.into(),
+                seed,
+                target: target.into(),
+                demonstrations: 5,
+                uncertainty: 0.03,
+                confident: true,
+                components: 300,
+                recorded_within_1sigma: hits[0],
+                recorded_within_2sigma: hits[1],
+                ..CalibrationPair::default()
+            };
+        let pairs = [
+            pair("E2", "main", 1, "test_pole", [150, 230]),
+            pair("E2", "main", 2, "test_pole", [160, 240]),
+            pair("E2", "main", 1, "test_table", [205, 286]),
+            pair("E2", "variant", 1, "test_table", [10, 20]),
+            pair("E3", "main", 1, "goal 1", [0, 0]),
+        ];
+        let mut md = String::new();
+        headline_section(&mut md, &honesty::headlines(&pairs, 0.09), 0.09);
+        assert!(
+            md.contains("| E2 (*main*) | test_pole | 2 | 52% [50, 53] | 78% [77, 80] |"),
+            "{md}"
+        );
+        assert!(md.contains("| E2 (*main*) | test_table | 1 | 68% [68, 68] | 95% [95, 95] |"));
+        // Only the first model of each experiment, and no E3 goals.
+        assert!(!md.contains("| E2 (*variant*) | test_table"), "{md}");
+        assert!(!md.contains("| goal 1 |"), "{md}");
+        assert!(
+            md.contains(
+                "**Reading.** E2 test_pole (2 trajectories): overconfident at 1σ (52%), overconfident at 2σ (78%).\n"
+            ),
+            "{md}"
+        );
     }
 }
