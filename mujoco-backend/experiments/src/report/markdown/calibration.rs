@@ -139,23 +139,29 @@ pub(super) fn headline_section(md: &mut String, headlines: &[Headline], u_trig: 
         .map(|h| (format!("{} (*{}*)", h.experiment, h.model), h))
         .collect();
     parts_section(md, &columns);
-    targets_section(md, headlines);
+    // By target only each experiment's first model, the main runs': the variants' few
+    // runs would split into rows of one or two trajectories.
+    let mut seen: Vec<&str> = Vec::new();
+    let main: Vec<(String, &Headline)> = columns
+        .into_iter()
+        .filter(|(_, h)| {
+            let first = !seen.contains(&h.experiment.as_str());
+            seen.push(&h.experiment);
+            first
+        })
+        .collect();
+    targets_section(md, &main);
 }
 
 /// The coverage of each target of the experiments whose targets are the scene's
-/// ([`Headline::targets`]), for each experiment's first model (the main runs'), so
-/// that a calibrated pool cannot hide one target that is off.
-fn targets_section(md: &mut String, headlines: &[Headline]) {
-    let mut seen: Vec<&str> = Vec::new();
-    let main: Vec<&Headline> = headlines
+/// ([`Headline::targets`]), one block of rows per (label, headline), so that a
+/// calibrated pool cannot hide one target that is off.
+pub(super) fn targets_section(md: &mut String, columns: &[(String, &Headline)]) {
+    let rows: Vec<&(String, &Headline)> = columns
         .iter()
-        .filter(|h| {
-            let first = !seen.contains(&h.experiment.as_str());
-            seen.push(&h.experiment);
-            first && !h.targets.is_empty()
-        })
+        .filter(|(_, h)| !h.targets.is_empty())
         .collect();
-    if main.is_empty() {
+    if rows.is_empty() {
         return;
     }
     let _ = writeln!(
@@ -163,16 +169,14 @@ fn targets_section(md: &mut String, headlines: &[Headline]) {
         "**Which target.** The same coverage against the recording, 1σ / 2σ, by target, where the targets are \
          the scene's (E3 draws its goals anew at every seed); brackets: 95% bootstrap intervals over the seeds \
          at which the target has a trajectory:\n\n\
-         | experiment (model) | target | trajectories | coverage 1σ | coverage 2σ |\n|---|---|---|---|---|"
+         | experiment | target | trajectories | coverage 1σ | coverage 2σ |\n|---|---|---|---|---|"
     );
     let mut off: Vec<String> = Vec::new();
-    for h in &main {
+    for (label, h) in rows {
         for t in &h.targets {
             let _ = writeln!(
                 md,
-                "| {} (*{}*) | {} | {} | {} | {} |",
-                h.experiment,
-                h.model,
+                "| {label} | {} | {} | {} | {} |",
                 t.target,
                 t.trajectories,
                 percent(&t.coverage_1sigma),
@@ -190,8 +194,7 @@ fn targets_section(md: &mut String, headlines: &[Headline]) {
                 .collect();
             if !readings.is_empty() {
                 off.push(format!(
-                    "{} {} ({} {}): {}",
-                    h.experiment,
+                    "{label} {} ({} {}): {}",
                     t.target,
                     t.trajectories,
                     if t.trajectories == 1 {
@@ -507,7 +510,7 @@ mod tests {
         assert!(!md.contains("| goal 1 |"), "{md}");
         assert!(
             md.contains(
-                "**Reading.** E2 test_pole (2 trajectories): overconfident at 1σ (52%), overconfident at 2σ (78%).\n"
+                "**Reading.** E2 (*main*) test_pole (2 trajectories): overconfident at 1σ (52%), overconfident at 2σ (78%).\n"
             ),
             "{md}"
         );

@@ -151,6 +151,7 @@ pub fn section(md: &mut String, conditions: &[ConditionResult]) {
     let columns: Vec<(String, &Headline)> =
         parts.iter().map(|(label, h)| (label.clone(), h)).collect();
     parts_section(md, &columns);
+    targets_section(md, &columns);
 }
 
 fn has_confident(pairs: &[CalibrationPair], experiment: &str) -> bool {
@@ -222,6 +223,12 @@ mod tests {
             md.contains("| task x0.5 | E2 | 4 | 4 | 68% [68, 68] | 95% [95, 95] | 0 | 0.22 | 0% / 0% | 4 | 22.22 | 2.0 / 4.0 |"),
             "{md}"
         );
+        // Which target: E1 and E2, whose targets are the scene's, not E3.
+        assert!(
+            md.contains("| task x0.5 E2 | t | 4 | 68% [68, 68] | 95% [95, 95] |"),
+            "{md}"
+        );
+        assert!(!md.contains("| task x0.5 E3 | t |"), "{md}");
 
         let mut md = String::new();
         section(&mut md, &[condition(vec![7, 7, 6], [50, 80], 0.05)]);

@@ -21,7 +21,9 @@ mod e1_gap;
 mod fig5;
 
 use assembly::{assembly_section, sensitivity_section};
-use calibration::{calibration_section, executions_section, headline_section, parts_section};
+use calibration::{
+    calibration_section, executions_section, headline_section, parts_section, targets_section,
+};
 use contextual::contextual_section;
 use coverage::{coverage_section, seeds_section};
 
