@@ -173,6 +173,7 @@ pub(super) fn targets_section(md: &mut String, columns: &[(String, &Headline)]) 
     );
     let mut off: Vec<String> = Vec::new();
     for (label, h) in rows {
+        let mut own: Vec<String> = Vec::new();
         for t in &h.targets {
             let _ = writeln!(
                 md,
@@ -193,24 +194,27 @@ pub(super) fn targets_section(md: &mut String, columns: &[(String, &Headline)]) 
                 })
                 .collect();
             if !readings.is_empty() {
-                off.push(format!(
-                    "{label} {} ({} {}): {}",
+                let noun = if t.trajectories == 1 {
+                    "trajectory"
+                } else {
+                    "trajectories"
+                };
+                own.push(format!(
+                    "{} ({} {noun}) {}",
                     t.target,
                     t.trajectories,
-                    if t.trajectories == 1 {
-                        "trajectory"
-                    } else {
-                        "trajectories"
-                    },
                     readings.join(", ")
                 ));
             }
+        }
+        if !own.is_empty() {
+            off.push(format!("{label}: {}", own.join("; ")));
         }
     }
     let reading = if off.is_empty() {
         "every target calibrated at 1σ and 2σ.".to_owned()
     } else {
-        format!("{}.", off.join("; "))
+        format!("{}.", off.join(". "))
     };
     let _ = writeln!(md, "\n**Reading.** {reading}\n");
 }
@@ -504,13 +508,16 @@ mod tests {
             md.contains("| E2 (*main*) | test_pole | 2 | 52% [50, 53] | 78% [77, 80] |"),
             "{md}"
         );
-        assert!(md.contains("| E2 (*main*) | test_table | 1 | 68% [68, 68] | 95% [95, 95] |"));
+        assert!(
+            md.contains("| E2 (*main*) | test_table | 1 | 68% [68, 68] | 95% [95, 95] |"),
+            "{md}"
+        );
         // Only the first model of each experiment, and no E3 goals.
         assert!(!md.contains("| E2 (*variant*) | test_table"), "{md}");
         assert!(!md.contains("| goal 1 |"), "{md}");
         assert!(
             md.contains(
-                "**Reading.** E2 (*main*) test_pole (2 trajectories): overconfident at 1σ (52%), overconfident at 2σ (78%).\n"
+                "**Reading.** E2 (*main*): test_pole (2 trajectories) overconfident at 1σ (52%), overconfident at 2σ (78%).\n"
             ),
             "{md}"
         );
