@@ -3,9 +3,9 @@
 //! state (FMI 2.0 §2.1.8) is checked before it is used.
 
 use gpdmp_core::limits::{
-    LimitError, MAX_DEMONSTRATIONS, MAX_DMP_GAIN, MAX_DURATION, MAX_GP_SCALE, MAX_JOINT_ANGLE,
-    MAX_LINEAR_WEIGHT, MAX_N_BASIS, MAX_N_SAMPLES, MAX_PHASE_DECAY, MIN_DURATION, MIN_GP_SCALE,
-    MIN_N_SAMPLES, check_coordinates, check_path, check_positive, check_range, check_real,
+    LimitError, MAX_DEMONSTRATIONS, MAX_DMP_GAIN, MAX_DURATION, MAX_JOINT_ANGLE, MAX_N_BASIS,
+    MAX_N_SAMPLES, MAX_PHASE_DECAY, MIN_DURATION, MIN_N_SAMPLES, check_coordinates, check_path,
+    check_positive, check_range, check_real,
 };
 
 use crate::interface::{Inputs, MAX_CANDIDATES, Outputs, Parameters};
@@ -21,19 +21,7 @@ pub fn check_parameters(p: &Parameters) -> Result<(), LimitError> {
     check_positive("dmp.alpha_y", p.dmp.alpha_y, MAX_DMP_GAIN)?;
     check_positive("dmp.beta_y", p.dmp.beta_y, MAX_DMP_GAIN)?;
     check_positive("dmp.alpha_z", p.dmp.alpha_z, MAX_PHASE_DECAY)?;
-    let h = &p.gp.initial;
-    for l in h.length_scales {
-        check_real("gp.length_scale", l, MIN_GP_SCALE, MAX_GP_SCALE)?;
-    }
-    check_real("gp.signal_std", h.signal_std, MIN_GP_SCALE, MAX_GP_SCALE)?;
-    check_real("gp.noise_std", h.noise_std, MIN_GP_SCALE, MAX_GP_SCALE)?;
-    check_real(
-        "gp.linear_weight",
-        p.gp.linear_weight,
-        0.0,
-        MAX_LINEAR_WEIGHT,
-    )?;
-    check_range("gp.max_fit_steps", p.gp.max_fit_steps, 2, MAX_N_SAMPLES)?;
+    p.gp.check_bounds()?;
     check_path("library_path", &p.library_path)?;
     check_path("robot_description", &p.robot_description)?;
     check_range("candidates.n", p.candidates_n, 0, MAX_CANDIDATES)?;
@@ -83,6 +71,7 @@ pub fn check_outputs(o: &Outputs) -> Result<(), LimitError> {
 mod tests {
     use super::*;
     use gpdmp_core::dmp::DmpSettings;
+    use gpdmp_core::gp::{GpSettings, Hyperparameters};
     use gpdmp_core::limits::MAX_PATH_BYTES;
 
     #[test]
@@ -162,6 +151,30 @@ mod tests {
                 "library_path",
                 Parameters {
                     library_path: "x".repeat(MAX_PATH_BYTES + 1),
+                    ..p.clone()
+                },
+            ),
+            (
+                "gp.linear_weight",
+                Parameters {
+                    gp: GpSettings {
+                        linear_weight: 1e9,
+                        ..p.gp
+                    },
+                    ..p.clone()
+                },
+            ),
+            // Each within its own bounds, but a noise ratio no stored kernel may hold.
+            (
+                "gp.noise_std / gp.signal_std",
+                Parameters {
+                    gp: GpSettings {
+                        initial: Hyperparameters {
+                            signal_std: 1e-6,
+                            ..p.gp.initial
+                        },
+                        ..p.gp
+                    },
                     ..p.clone()
                 },
             ),

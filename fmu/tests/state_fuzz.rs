@@ -272,6 +272,31 @@ fn exercise(restored: &mut Learner) -> Result<(), CaseFailure> {
         .map_err(CaseFailure::NotRestored)
 }
 
+/// The case the fuzzer found (a stored library's linear weight replaced by 1e9): such a
+/// setting gave kernels no library may hold, so a state that restored once could not
+/// restore its own serialisation. Now the embedded library, and with it the state, is
+/// refused; a weight within the bounds still restores and works.
+#[test]
+fn a_library_setting_whose_kernels_could_not_be_saved_is_refused() {
+    let with_weight = |weight: f64| {
+        let mut doc: Value = serde_json::from_slice(seed_state()).unwrap();
+        let bytes: Vec<u8> = serde_json::from_value(doc["session"]["library"].clone()).unwrap();
+        let mut library: Value = serde_json::from_slice(&bytes).unwrap();
+        library["gp"]["linear_weight"] = Value::from(weight);
+        doc["session"]["library"] =
+            serde_json::to_value(serde_json::to_vec(&library).unwrap()).unwrap();
+        serde_json::to_vec(&doc).unwrap()
+    };
+    match template().restore(&with_weight(1e9)) {
+        Ok(_) => panic!("a library weight of 1e9 was accepted"),
+        Err(err) => assert!(err.to_string().contains("gp.linear_weight"), "{err}"),
+    }
+    let Ok(mut restored) = template().restore(&with_weight(50.0)) else {
+        panic!("a library weight of 50 was refused");
+    };
+    exercise(&mut restored).unwrap();
+}
+
 fn template() -> &'static Learner {
     static TEMPLATE: OnceLock<Learner> = OnceLock::new();
     TEMPLATE.get_or_init(|| Learner::instantiate(Some(&resources())).unwrap())

@@ -326,6 +326,10 @@ impl Library {
             .gp
             .validate()
             .map_err(|e| invalid("gp", e.to_string()))?;
+        record
+            .gp
+            .check_bounds()
+            .map_err(|e| invalid("gp", e.to_string()))?;
         if let Some(kernel) = record.kernel {
             let (lo, hi) = KERNEL_RANGE;
             let in_range = |v: f64| (lo..=hi).contains(&v);

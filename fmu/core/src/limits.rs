@@ -19,6 +19,8 @@
 //! | samples of one recording          | ≤ [`MAX_RECORDING_SAMPLES`]    |
 //! | DMP gains α_y, β_y; α_z           | (0, [`MAX_DMP_GAIN`]]; (0, [`MAX_PHASE_DECAY`]] |
 //! | GP length scales, σ_f, σ_s        | [[`MIN_GP_SCALE`], [`MAX_GP_SCALE`]] m |
+//! | GP noise-to-signal ratio σ_s / σ_f | [`KERNEL_RANGE`]              |
+//! | kernel's linear weight            | [0, [`MAX_LINEAR_WEIGHT`]]     |
 //! | stored kernel ℓ and ρ             | [`KERNEL_RANGE`]               |
 //! | goals and candidates              | within ±[`MAX_COORDINATE`] m per axis |
 //! | joint positions                   | finite, \|q\| ≤ [`MAX_JOINT_ANGLE`] rad |

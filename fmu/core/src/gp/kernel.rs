@@ -8,6 +8,10 @@ use serde::{Deserialize, Serialize};
 use super::GpError;
 use super::trajectory::{REFERENCE_TASK_LENGTH, mean_start, task_scale};
 use crate::demonstration::{Demonstration, MIN_PATH_LENGTH};
+use crate::limits::{
+    KERNEL_RANGE, LimitError, MAX_GP_SCALE, MAX_LINEAR_WEIGHT, MAX_N_SAMPLES, MIN_GP_SCALE,
+    check_range, check_real,
+};
 
 /// The hyperparameters of Eq. 1 plus the noise of the joint distribution in Sec. 3.1.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -220,6 +224,36 @@ impl GpSettings {
             )));
         }
         Ok(())
+    }
+
+    /// Checks the settings against the bounds of [`crate::limits`] that keep every kernel
+    /// they can give storable in a library file: the hyperparameters within
+    /// [[`MIN_GP_SCALE`], [`MAX_GP_SCALE`]] m, their noise-to-signal ratio (the kernel's
+    /// own with `optimize` off) within [`KERNEL_RANGE`], the linear weight within
+    /// [0, [`MAX_LINEAR_WEIGHT`]] and `max_fit_steps` within [2, [`MAX_N_SAMPLES`]].
+    /// The FMU's parameters and a library file's settings both go through it, so
+    /// settings that load also save.
+    pub fn check_bounds(&self) -> Result<(), LimitError> {
+        let h = &self.initial;
+        for l in h.length_scales {
+            check_real("gp.length_scale", l, MIN_GP_SCALE, MAX_GP_SCALE)?;
+        }
+        check_real("gp.signal_std", h.signal_std, MIN_GP_SCALE, MAX_GP_SCALE)?;
+        check_real("gp.noise_std", h.noise_std, MIN_GP_SCALE, MAX_GP_SCALE)?;
+        let (lo, hi) = KERNEL_RANGE;
+        check_real(
+            "gp.noise_std / gp.signal_std",
+            h.noise_std / h.signal_std,
+            lo,
+            hi,
+        )?;
+        check_real(
+            "gp.linear_weight",
+            self.linear_weight,
+            0.0,
+            MAX_LINEAR_WEIGHT,
+        )?;
+        check_range("gp.max_fit_steps", self.max_fit_steps, 2, MAX_N_SAMPLES)
     }
 
     /// The unit kernel the settings describe before any fitting.

@@ -223,6 +223,17 @@ fn non_finite_and_invalid_values_are_rejected() {
     assert_rejected(&edited("\"reach\": ", "\"reach\": -"), "kernel:");
     // 0.2 becomes 2000.2, beyond MAX_LINEAR_WEIGHT.
     assert_rejected(&edited("\"weight\": ", "\"weight\": 200"), "kernel:");
+    // Settings whose kernels could not be saved again: the fit would build a linear
+    // term of weight 2000.2, and with `optimize` off the kernel's noise ratio would be
+    // 0.005 / 1e-6 = 5000, both beyond what a stored kernel may hold.
+    assert_rejected(
+        &edited("\"linear_weight\": ", "\"linear_weight\": 200"),
+        "gp: gp.linear_weight",
+    );
+    assert_rejected(
+        &edited("\"signal_std\": 0.1", "\"signal_std\": 0.000001"),
+        "gp: gp.noise_std / gp.signal_std",
+    );
     assert_rejected(
         &edited("\"optimize\": true", "\"optimise\": true"),
         "unknown field `optimise`",
