@@ -332,18 +332,27 @@ proptest! {
         }
     }
 
+    /// A library that loads must also save: re-fitted with its own settings, it loads again.
     #[test]
     fn mutated_library_files_are_refused_or_load(mutations in prop::collection::vec(mutation(), 1..4)) {
         let mut doc: Value = serde_json::from_slice(seed_state()).unwrap();
         let library: Vec<u8> = serde_json::from_value(doc["session"]["library"].take()).unwrap();
         let bytes = mutate(&library, &mutations);
         let outcome = within(CASE_DEADLINE, move || {
-            if let Ok(library) = Library::from_bytes(&bytes) {
-                let _ = library.to_gp();
+            let Ok(mut gp) = Library::from_bytes(&bytes).and_then(|l| l.to_gp()) else {
+                return Ok(());
+            };
+            if gp.n_demos() > 0 && gp.refit().is_err() {
+                return Ok(());
             }
+            Library::from_bytes(&Library::from_gp(&gp).to_bytes()).map(|_| ())
         });
-        if let Err(failure) = outcome {
-            return Err(TestCaseError::fail(failure.to_string()));
+        match outcome {
+            Err(failure) => return Err(TestCaseError::fail(failure.to_string())),
+            Ok(Err(reload)) => {
+                return Err(TestCaseError::fail(format!("loaded, but its re-fit does not load again: {reload}")));
+            }
+            Ok(Ok(())) => {}
         }
     }
 }
