@@ -20,7 +20,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::data::{CalibrationPair, Truth};
+use super::data::{CalibrationPair, Truth, TruthErrors};
 use crate::stats::{Interval, bootstrap, quantile};
 
 /// The headline calibration of one experiment and model.
@@ -193,12 +193,8 @@ fn headline(
             ratio_median: bootstrap(&clusters, |s| quantile_of(s, ratios, 0.5)),
             ratio_p90: bootstrap(&clusters, |s| quantile_of(s, ratios, 0.9)),
             aligned_ratio_median: bootstrap(&clusters, |s| quantile_of(s, aligned, 0.5)),
-            coverage_1sigma: bootstrap(&clusters, |s| {
-                share(s, |p| errors(p).within_1sigma, |p| p.components)
-            }),
-            coverage_2sigma: bootstrap(&clusters, |s| {
-                share(s, |p| errors(p).within_2sigma, |p| p.components)
-            }),
+            coverage_1sigma: coverage(&clusters, truth, |e| e.within_1sigma),
+            coverage_2sigma: coverage(&clusters, truth, |e| e.within_2sigma),
             beyond_threshold: kept.iter().filter(|p| errors(p).error > u_trig).count(),
             largest_error: errors(largest).error,
             largest_error_u: largest.uncertainty,
@@ -242,19 +238,26 @@ fn target_coverages(clusters: &[Vec<&CalibrationPair>]) -> Vec<TargetCoverage> {
                 .map(|c| c.iter().copied().filter(|p| p.target == target).collect())
                 .filter(|c: &Vec<&CalibrationPair>| !c.is_empty())
                 .collect();
-            let recorded = |p: &&CalibrationPair| p.against(Truth::Recorded);
             TargetCoverage {
                 target: target.to_owned(),
                 trajectories: own.iter().map(Vec::len).sum(),
-                coverage_1sigma: bootstrap(&own, |s| {
-                    share(s, |p| recorded(p).within_1sigma, |p| p.components)
-                }),
-                coverage_2sigma: bootstrap(&own, |s| {
-                    share(s, |p| recorded(p).within_2sigma, |p| p.components)
-                }),
+                coverage_1sigma: coverage(&own, Truth::Recorded, |e| e.within_1sigma),
+                coverage_2sigma: coverage(&own, Truth::Recorded, |e| e.within_2sigma),
             }
         })
         .collect()
+}
+
+/// The share of the (step, axis) errors against `truth` that `within` counts inside a
+/// predictive interval, bootstrapped over the clusters (seeds).
+fn coverage(
+    clusters: &[Vec<&CalibrationPair>],
+    truth: Truth,
+    within: fn(&TruthErrors) -> usize,
+) -> Interval {
+    bootstrap(clusters, |s| {
+        share(s, |p| within(&p.against(truth)), |p| p.components)
+    })
 }
 
 /// [`Headline::parts`]: per quarter of the path and per axis, bootstrapped over seeds.
