@@ -2,7 +2,7 @@
 //! `tests/reference/gp_reference.py` (run with the project venv's Python): same
 //! demonstrations and hyperparameters must give the same means, standard deviations,
 //! Eq. 5 uncertainties and expected totals to 1e-9, and the fitted hyperparameters
-//! must be a stationary point of the reference's own MAP objective.
+//! must be the maximum of the reference's own MAP objective within the fit's bounds.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -10,7 +10,7 @@ use std::process::Command;
 use gpdmp_core::demonstration::Demonstration;
 use gpdmp_core::gp::{
     AMPLITUDE_FLOOR, AmplitudeTreatment, GpSettings, Hyperparameters, MARGINAL_PRIOR_DOF,
-    MARGINAL_PRIOR_STD, NoiseSharing, PRIOR_LOG_STD, TrajectoryGp,
+    MARGINAL_PRIOR_STD, MAX_LENGTH_PER_RANGE, NoiseSharing, PRIOR_LOG_STD, TrajectoryGp,
 };
 use gpdmp_core::policy::expected_totals;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -193,10 +193,23 @@ fn fitted_hyperparameters_match_numpy_and_are_its_optimum() {
         .iter()
         .map(|g| g.as_f64().unwrap())
         .collect();
+    // Karush-Kuhn-Tucker: each log-hyperparameter is stationary or held at its upper
+    // bound (MAX_LENGTH_PER_RANGE times the contexts' range) by an ascent pushing out.
+    let held: Vec<bool> = (0..3)
+        .map(|axis| {
+            let along = demos.iter().map(|d| d.context()[axis]);
+            let range = along.clone().fold(f64::NEG_INFINITY, f64::max)
+                - along.fold(f64::INFINITY, f64::min);
+            (kernel.length_scales[axis] / (MAX_LENGTH_PER_RANGE * range) - 1.0).abs() < 1e-9
+        })
+        .chain([false])
+        .collect();
     assert!(
-        gradient.iter().all(|g| g.abs() < 1e-5),
-        "the fitted hyperparameters {kernel:?} are not a stationary point of the reference objective: gradient {gradient:?}"
+        (0..4).all(|j| gradient[j].abs() < 1e-5 || (held[j] && gradient[j] > 0.0)),
+        "the fitted hyperparameters {kernel:?} are not the reference objective's maximum within the bounds: gradient {gradient:?}, held {held:?}"
     );
+    // Here the bound holds two length scales, and the other two parameters are free.
+    assert_eq!(held, [true, true, false, false]);
     // ... and the fit moved away from the prior median, so the check has teeth.
     assert!(
         (kernel.length_scales[0] / centre.length_scales[0])

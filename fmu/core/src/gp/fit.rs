@@ -26,6 +26,15 @@ pub const PRIOR_LOG_STD: f64 = 1.0;
 const LOG_LENGTH_BOUNDS: (f64, f64) = (-3.0 * LN_10, 2.0 * LN_10);
 const LOG_RATIO_BOUNDS: (f64, f64) = (-3.0 * LN_10, LN_10);
 
+/// The longest length scale the fit may take along an axis, as a multiple of the
+/// demonstrations' contexts' range along it (but never below the prior median):
+/// DiceKriging's default upper bound (Roustant, Ginsbourger & Deville 2012, J. Stat.
+/// Softw. 51(1), `covParametersBounds`). A squared exponential much longer than the
+/// data's extent is a near-polynomial trend the data cannot tell from one, and with
+/// the linear term (decision 6) explaining the trend, the posterior drifts to such
+/// lengths and turns confident everywhere inside the contexts' hull (docs/design.md §5).
+pub const MAX_LENGTH_PER_RANGE: f64 = 2.0;
+
 /// The data of the hyperparameter objective: contexts and the residuals against the
 /// prior mean on the evenly spaced fit steps.
 #[derive(Debug, Clone)]
@@ -35,6 +44,9 @@ pub(crate) struct FitProblem {
     residuals: Mat<f64>,
     n_fit_steps: usize,
     prior_centre: [f64; 4],
+    /// Bounds of θ in log space ([`LOG_LENGTH_BOUNDS`] narrowed by
+    /// [`MAX_LENGTH_PER_RANGE`], [`LOG_RATIO_BOUNDS`]).
+    bounds: [(f64, f64); 4],
     /// The kernel's linear term, held while ℓ and ρ are fitted (decision 6).
     linear: Option<LinearTerm>,
     /// ε at the task's scale (decision 5).
@@ -58,19 +70,44 @@ impl FitProblem {
             .collect();
         let mu = mean_start(demos);
         let scale = task_scale(demos);
+        let contexts: Vec<Vector3<f64>> = demos.iter().map(Demonstration::context).collect();
+        let prior_centre = settings.prior_kernel(scale).to_log();
+        let bounds = std::array::from_fn(|j| match j {
+            3 => LOG_RATIO_BOUNDS,
+            axis => {
+                let (lo, hi) = contexts
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| {
+                        (lo.min(c[axis]), hi.max(c[axis]))
+                    });
+                let longest = (MAX_LENGTH_PER_RANGE * (hi - lo))
+                    .ln()
+                    .max(prior_centre[axis]);
+                (
+                    LOG_LENGTH_BOUNDS.0,
+                    longest.clamp(LOG_LENGTH_BOUNDS.0, LOG_LENGTH_BOUNDS.1),
+                )
+            }
+        });
         FitProblem {
-            contexts: demos.iter().map(Demonstration::context).collect(),
+            contexts,
             residuals: Mat::from_fn(demos.len(), 3 * n_fit, |d, col| {
                 demos[d].positions()[steps[col / 3]][col % 3] - mu[col % 3]
             }),
             n_fit_steps: n_fit,
-            prior_centre: settings.prior_kernel(scale).to_log(),
+            prior_centre,
+            bounds,
             linear: settings.linear_term(demos),
             amplitude_floor: AMPLITUDE_FLOOR * scale,
             group_size: settings.sharing.group_size(),
             noise_per_step: settings.noise_per_step() && demos.len() <= STEP_NOISE_MAX_DEMOS,
             warm_variances: RefCell::new(Vec::new()),
         }
+    }
+
+    /// θ moved into the bounds.
+    fn project(&self, theta: [f64; 4]) -> [f64; 4] {
+        std::array::from_fn(|i| theta[i].clamp(self.bounds[i].0, self.bounds[i].1))
     }
 
     /// The negative log posterior in θ = (ln ℓ₁, ln ℓ₂, ln ℓ₃, ln ρ) and its gradient,
@@ -189,18 +226,6 @@ pub(super) fn fit_kernel(
     Ok(UnitKernel::from_log(&theta, problem.linear))
 }
 
-fn bounds(i: usize) -> (f64, f64) {
-    if i < 3 {
-        LOG_LENGTH_BOUNDS
-    } else {
-        LOG_RATIO_BOUNDS
-    }
-}
-
-fn project(theta: [f64; 4]) -> [f64; 4] {
-    std::array::from_fn(|i| theta[i].clamp(bounds(i).0, bounds(i).1))
-}
-
 /// Projected BFGS on the 4 log-hyperparameters: a parameter sitting on a bound whose
 /// gradient pushes it outward is held (active set), the rest take a quasi-Newton step
 /// with a backtracking (Armijo) line search. Hand-written rather than taken from a
@@ -220,13 +245,13 @@ fn maximise_posterior(problem: &FitProblem, start: [f64; 4]) -> Option<[f64; 4]>
         })
     };
     let dot = |a: &[f64; 4], b: &[f64; 4]| (0..4).map(|i| a[i] * b[i]).sum::<f64>();
-    let mut x = project(start);
+    let mut x = problem.project(start);
     let (mut f, mut g) = problem.negative_log_posterior(&x)?;
     let mut h = identity();
     let mut scaled = false;
     for _ in 0..MAX_ITERATIONS {
         let held: [bool; 4] = std::array::from_fn(|i| {
-            let (lo, hi) = bounds(i);
+            let (lo, hi) = problem.bounds[i];
             (x[i] <= lo && g[i] > 0.0) || (x[i] >= hi && g[i] < 0.0)
         });
         let free_g: [f64; 4] = std::array::from_fn(|i| if held[i] { 0.0 } else { g[i] });
@@ -245,7 +270,7 @@ fn maximise_posterior(problem: &FitProblem, start: [f64; 4]) -> Option<[f64; 4]>
         let mut step = (MAX_STEP / longest).min(1.0);
         let mut accepted = None;
         for _ in 0..40 {
-            let candidate = project(std::array::from_fn(|i| x[i] + step * p[i]));
+            let candidate = problem.project(std::array::from_fn(|i| x[i] + step * p[i]));
             if let Some((fc, gc)) = problem.negative_log_posterior(&candidate)
                 && fc <= f + 1e-4 * step * slope
             {

@@ -57,7 +57,12 @@
 //! prior median). The objective is evaluated on at most [`GpSettings::max_fit_steps`]
 //! time steps evenly spaced along the trajectory — a quadrature of the same per-step
 //! mean — which bounds the cost for large N. The gradient is analytic; the optimiser
-//! is a small projected BFGS in log space (4 parameters, in [`fit`]).
+//! is a small projected BFGS in log space (4 parameters, in [`fit`]). Each length
+//! scale is bounded by [`MAX_LENGTH_PER_RANGE`] = 2 times the contexts' range along
+//! its axis (never below the prior median), DiceKriging's default: longer, the
+//! squared exponential is a trend the data cannot tell from one, and next to the
+//! linear term of decision 6 the fit drifted there and read confident across E3's
+//! whole workspace (docs/design.md §5).
 //!
 //! **Decision 3 — the prior mean** is constant: the mean START position of the
 //! demonstrations (the robot's home hand position). This is the paper's zero mean
@@ -142,7 +147,7 @@ pub use amplitude::{
     AMPLITUDE_FLOOR, MARGINAL_PRIOR_DOF, MARGINAL_PRIOR_STD, PredictiveShape,
     student_t_central_quantile,
 };
-pub use fit::PRIOR_LOG_STD;
+pub use fit::{MAX_LENGTH_PER_RANGE, PRIOR_LOG_STD};
 pub use kernel::{
     AmplitudeSharing, AmplitudeTreatment, GpSettings, Hyperparameters, LINEAR_WEIGHT, LinearTerm,
     NoiseSharing, UnitKernel,

@@ -243,6 +243,39 @@ fn fit_finds_a_stationary_point_of_the_posterior() {
     }
 }
 
+#[test]
+fn a_trend_stops_the_length_scales_at_twice_the_contexts_range() {
+    // Straight reaches: every step is linear in the goal, which the linear term holds,
+    // so the posterior wants a squared exponential longer than the data reach. Along
+    // an axis the goals do not span, the bound is the prior median.
+    let goals = [
+        Vector3::new(0.55, -0.2, 0.1),
+        Vector3::new(0.6, 0.0, 0.1),
+        Vector3::new(0.65, 0.2, 0.1),
+        Vector3::new(0.7, 0.1, 0.1),
+    ];
+    let demos: Vec<_> = goals
+        .iter()
+        .map(|g| reach(home(), *g, Vector3::zeros(), 30))
+        .collect();
+    let settings = GpSettings::default();
+    let gp = TrajectoryGp::fit(&demos, settings).unwrap();
+    let ranges = [0.15, 0.4, 0.0];
+    let prior = settings.prior_kernel(gp.task_scale()).length_scales;
+    let bound: Vec<f64> = (0..3)
+        .map(|a| (MAX_LENGTH_PER_RANGE * ranges[a]).max(prior[a]))
+        .collect();
+    let fitted = gp.kernel().length_scales;
+    for a in 0..3 {
+        assert!(
+            fitted[a] <= bound[a] * (1.0 + 1e-12),
+            "{fitted:?} over {bound:?}"
+        );
+    }
+    assert_relative_eq!(fitted[0], bound[0], max_relative = 1e-9);
+    assert_relative_eq!(fitted[1], bound[1], max_relative = 1e-9);
+}
+
 /// Amplitudes and noises per axis, amplitudes per axis and a noise per step (the
 /// default), both per step.
 const MODELS: [(AmplitudeSharing, NoiseSharing); 3] = [
