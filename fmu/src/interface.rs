@@ -230,11 +230,13 @@ pub fn sharing_from_code(code: i32) -> Option<AmplitudeSharing> {
     }
 }
 
-/// The `gp.noise_sharing` parameter's code: 1 per step and axis, 2 per step.
+/// The `gp.noise_sharing` parameter's code: 1 per step and axis, 2 per step tied to
+/// the amplitudes, 3 per step shaped as a bridge along the path.
 pub fn noise_sharing_code(noise: NoiseSharing) -> i32 {
     match noise {
         NoiseSharing::PerOutput => 1,
         NoiseSharing::PerStep => 2,
+        NoiseSharing::Bridge => 3,
     }
 }
 
@@ -243,6 +245,7 @@ pub fn noise_sharing_from_code(code: i32) -> Option<NoiseSharing> {
     match code {
         1 => Some(NoiseSharing::PerOutput),
         2 => Some(NoiseSharing::PerStep),
+        3 => Some(NoiseSharing::Bridge),
         _ => None,
     }
 }
@@ -303,11 +306,15 @@ mod tests {
 
     #[test]
     fn noise_sharing_codes_round_trip_and_unknown_codes_are_refused() {
-        for g in [NoiseSharing::PerOutput, NoiseSharing::PerStep] {
+        for g in [
+            NoiseSharing::PerOutput,
+            NoiseSharing::PerStep,
+            NoiseSharing::Bridge,
+        ] {
             assert_eq!(noise_sharing_from_code(noise_sharing_code(g)), Some(g));
         }
         assert_eq!(noise_sharing_from_code(0), None);
-        assert_eq!(noise_sharing_from_code(3), None);
+        assert_eq!(noise_sharing_from_code(4), None);
     }
 
     #[test]

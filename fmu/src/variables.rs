@@ -117,7 +117,7 @@ pub fn table() -> Vec<Variable> {
         Variability::Fixed,
         Integer(noise_sharing_code(p.gp.noise)),
         None,
-        "With gp.optimize and amplitudes per axis, which outputs share an observation noise: 1 each step and axis its own (the noise-to-signal ratio times its amplitude); 2 the three axes of a step share one (the ratio times the root mean square of their amplitudes), as a teacher's variability is the same in every direction; per step and axis above 100 demonstrations",
+        "With gp.optimize and amplitudes per axis, which outputs share an observation noise: 1 each step and axis its own (the noise-to-signal ratio times its amplitude); 2 the three axes of a step share one (the ratio times the root mean square of their amplitudes), as a teacher's variability is the same in every direction; 3 the three axes of a step share one shaped as a bridge along the path (the ratio times a third of the mean reach times 4s(1-s), s the share of the path covered, plus 2 % of that peak), not tied to the amplitudes; per step and axis above 100 demonstrations",
     );
     for (i, length_scale) in p.gp.initial.length_scales.iter().enumerate() {
         let name = format!("gp.length_scale[{}]", i + 1);

@@ -20,6 +20,9 @@ origin o, reach R); observations carry noise s_n^2.
   amplitudes, shared by its three axes; the three amplitudes of a step maximise the step's
   likelihood times their priors jointly. The marginalised amplitudes keep each output's
   ratio s_n^2 / s_f^2 and integrate its scale out.
+- "fitted" with "noise": "bridge": the same, but s_n = rho * b_n with the bridge
+  b_n = (mean reach * peak share) * (4 s_n (1 - s_n) + end share), s_n the demonstrations'
+  mean share of their path length covered by step n; it does not depend on the amplitudes.
 
 Usage: gp_reference.py CASE.json  -> prints a JSON result on stdout.
 """
@@ -142,11 +145,23 @@ def log_posterior(theta, demos, floor, prior_centre, prior_log_std, linear=None)
     return total / n_steps - np.sum(dev * dev) / (2.0 * prior_log_std**2)
 
 
-def step_noise_amplitudes(demos, length_scales, noise_ratio, floor, prior_dof=None, prior_std=None, linear=None):
+def bridge_profile(demos, peak_share, end_share):
+    """b_n (N): the mean reach times peak_share, times 4 s (1 - s) + end_share."""
+    demos = np.asarray(demos, dtype=float)
+    lengths = np.linalg.norm(np.diff(demos, axis=1), axis=2)
+    covered = np.concatenate([np.zeros((len(demos), 1)), np.cumsum(lengths, axis=1)], axis=1)
+    s = (covered / covered[:, -1:]).mean(axis=0)
+    reach = np.linalg.norm(demos[:, -1] - demos[:, 0], axis=1).mean()
+    return reach * peak_share * (4 * s * (1 - s) + end_share)
+
+
+def step_noise_amplitudes(demos, length_scales, noise_ratio, floor, prior_dof=None, prior_std=None, linear=None,
+                          bridge=None):
     """Amplitudes (N, 3) and noise stds (N, 3) with a noise per step shared by the axes: per
     step the three variances v maximise sum_a [log N(r_a; 0, v_a K + s_n^2 I) - D eps^2/(2 v_a)]
-    with s_n^2 = rho^2 mean(v), by Newton's method in ln v on the dense gradient (the GP
-    derivative formula tr((a a^T - C^-1) dC) / 2) and its finite-difference Hessian."""
+    with s_n^2 = rho^2 mean(v), or rho^2 bridge[n]^2 if a bridge profile is given, by Newton's
+    method in ln v on the dense gradient (the GP derivative formula tr((a a^T - C^-1) dC) / 2)
+    and its finite-difference Hessian."""
     demos = np.asarray(demos, dtype=float)
     n_demos, n_steps, _ = demos.shape
     contexts = demos[:, -1, :]
@@ -156,9 +171,14 @@ def step_noise_amplitudes(demos, length_scales, noise_ratio, floor, prior_dof=No
     residuals = demos - prior[None, None, :]
     rho2 = noise_ratio**2
 
+    def noise_variance(v, n):
+        return rho2 * v.mean() if bridge is None else rho2 * bridge[n] ** 2
+
+    slope = rho2 / 3 if bridge is None else 0.0
+
     def gradient(u, n):
         v = np.exp(u)
-        noise = rho2 * v.mean()
+        noise = noise_variance(v, n)
         own, shared = np.empty(3), 0.0
         for a in range(3):
             c_inv = np.linalg.inv(v[a] * kxx + noise * eye)
@@ -166,7 +186,7 @@ def step_noise_amplitudes(demos, length_scales, noise_ratio, floor, prior_dof=No
             w = np.outer(alpha, alpha) - c_inv
             own[a] = 0.5 * np.sum(w * kxx) + 0.5 * n_demos * floor**2 / v[a] ** 2
             shared += 0.5 * np.trace(w)
-        return v * (own + rho2 / 3 * shared)
+        return v * (own + slope * shared)
 
     amp = np.empty((n_steps, 3))
     noise = np.empty((n_steps, 3))
@@ -183,7 +203,7 @@ def step_noise_amplitudes(demos, length_scales, noise_ratio, floor, prior_dof=No
             if np.max(np.abs(step)) < 1e-13:
                 break
         v = np.exp(u)
-        noise_var = rho2 * v.mean()
+        noise_var = noise_variance(v, n)
         for a in range(3):
             r = residuals[:, n, a]
             s[n, a] = r @ np.linalg.solve(kxx + noise_var / v[a] * eye, r)
@@ -226,9 +246,12 @@ def run(case):
     else:
         ls, rho, floor = case["length_scales"], case["noise_ratio"], case["amplitude_floor"]
         marginalised = case.get("treatment") == "marginalised"
-        if case.get("noise") == "per_step":
+        if case.get("noise") in ("per_step", "bridge"):
             prior = (case["marginal_prior_dof"], case["marginal_prior_std"]) if marginalised else (None, None)
-            amp, noise = step_noise_amplitudes(demos, ls, rho, floor, *prior, linear=linear)
+            bridge = None
+            if case["noise"] == "bridge":
+                bridge = bridge_profile(demos, case["bridge_peak_share"], case["bridge_end_share"])
+            amp, noise = step_noise_amplitudes(demos, ls, rho, floor, *prior, linear=linear, bridge=bridge)
             out["expected_totals"] = expected_totals(demos, queries, ls, amp, noise, linear)
         elif marginalised:
             amp = marginalised_amplitudes(

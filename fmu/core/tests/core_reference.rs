@@ -9,8 +9,9 @@ use std::process::Command;
 
 use gpdmp_core::demonstration::Demonstration;
 use gpdmp_core::gp::{
-    AMPLITUDE_FLOOR, AmplitudeTreatment, GpSettings, Hyperparameters, MARGINAL_PRIOR_DOF,
-    MARGINAL_PRIOR_STD, MAX_LENGTH_PER_RANGE, NoiseSharing, PRIOR_LOG_STD, TrajectoryGp,
+    AMPLITUDE_FLOOR, AmplitudeTreatment, BRIDGE_END_SHARE, BRIDGE_PEAK_PER_REACH, GpSettings,
+    Hyperparameters, MARGINAL_PRIOR_DOF, MARGINAL_PRIOR_STD, MAX_LENGTH_PER_RANGE, NoiseSharing,
+    PRIOR_LOG_STD, TrajectoryGp,
 };
 use gpdmp_core::policy::expected_totals;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -131,8 +132,14 @@ fn fitted_case(gp: &TrajectoryGp, demos: &[Demonstration], settings: &GpSettings
         case["marginal_prior_dof"] = json!(MARGINAL_PRIOR_DOF);
         case["marginal_prior_std"] = json!(MARGINAL_PRIOR_STD * scale);
     }
-    if settings.noise == NoiseSharing::PerStep {
-        case["noise"] = json!("per_step");
+    match settings.noise {
+        NoiseSharing::PerOutput => {}
+        NoiseSharing::PerStep => case["noise"] = json!("per_step"),
+        NoiseSharing::Bridge => {
+            case["noise"] = json!("bridge");
+            case["bridge_peak_share"] = json!(BRIDGE_PEAK_PER_REACH);
+            case["bridge_end_share"] = json!(BRIDGE_END_SHARE);
+        }
     }
     case
 }
@@ -238,16 +245,22 @@ fn marginalised_amplitudes_match_numpy() {
 #[test]
 fn a_noise_per_step_matches_numpy_with_both_treatments() {
     // The reference solves each output's GP densely and finds each step's joint
-    // maximum itself (Newton on the dense gradient); the expected totals re-condition
-    // by brute force.
+    // maximum itself (Newton on the dense gradient), computes the bridge from the
+    // positions itself; the expected totals re-condition by brute force.
     let demos = demonstrations(5, 20);
-    for treatment in [
-        AmplitudeTreatment::MaximumLikelihood,
-        AmplitudeTreatment::Marginalised,
-    ] {
+    for (noise, treatment) in [NoiseSharing::PerStep, NoiseSharing::Bridge]
+        .into_iter()
+        .flat_map(|noise| {
+            [
+                AmplitudeTreatment::MaximumLikelihood,
+                AmplitudeTreatment::Marginalised,
+            ]
+            .map(|treatment| (noise, treatment))
+        })
+    {
         let settings = GpSettings {
             treatment,
-            noise: NoiseSharing::PerStep,
+            noise,
             ..GpSettings::default()
         };
         let gp = TrajectoryGp::fit(&demos, settings).unwrap();
@@ -255,13 +268,13 @@ fn a_noise_per_step_matches_numpy_with_both_treatments() {
         let worst = compare_predictions(&gp, &reference);
         assert!(
             worst < TOLERANCE,
-            "{treatment:?}: largest difference {worst}"
+            "{noise:?}, {treatment:?}: largest difference {worst}"
         );
         for (c, total) in expected_totals(&gp, &queries()).iter().enumerate() {
             let expected = reference["expected_totals"][c].as_f64().unwrap();
             assert!(
                 (total - expected).abs() < TOLERANCE,
-                "{treatment:?}, candidate {c}: {total} vs {expected}"
+                "{noise:?}, {treatment:?}, candidate {c}: {total} vs {expected}"
             );
         }
     }

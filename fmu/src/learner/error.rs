@@ -21,7 +21,9 @@ pub enum LearnerError {
     UnknownTreatment(i32),
     #[error("gp.amplitude_sharing {0} is unknown: 1 per step and axis, 2 per step")]
     UnknownSharing(i32),
-    #[error("gp.noise_sharing {0} is unknown: 1 per step and axis, 2 per step")]
+    #[error(
+        "gp.noise_sharing {0} is unknown: 1 per step and axis, 2 per step tied to the amplitudes, 3 per step shaped as a bridge along the path"
+    )]
     UnknownNoiseSharing(i32),
     #[error("not a settable {0}")]
     NotSettable(&'static str),

@@ -173,7 +173,7 @@ fn invalid_values_are_refused_and_not_stored() {
         learner.get_integer(Var::GpAmplitudeSharing),
         sharing_code(Parameters::default().gp.sharing)
     );
-    assert!(learner.set_integer(Var::GpNoiseSharing, 3).is_err());
+    assert!(learner.set_integer(Var::GpNoiseSharing, 4).is_err());
     assert_eq!(
         learner.get_integer(Var::GpNoiseSharing),
         noise_sharing_code(Parameters::default().gp.noise)

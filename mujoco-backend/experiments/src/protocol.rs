@@ -734,15 +734,18 @@ pub fn run_coverage<L: ClosedLoop>(
 }
 
 /// The model variants compared: the FMU's default (fitted hyperparameters, per-step
-/// and per-axis amplitudes marginalised: Student-t predictions, a noise per step), the same fit with
+/// and per-axis amplitudes marginalised: Student-t predictions, a bridge-shaped noise
+/// per step), the same fit with
 /// plug-in maximum-likelihood amplitudes (the treatment before calibration,
 /// `gp.treatment = 1`), the fixed initial hyperparameters (docs/design.md §2,
 /// `gp.optimize`), the default with one amplitude shared by the three axes of a step
 /// (`gp.amplitude_sharing = 2`), the default with a noise per step and axis rather
-/// than per step (`gp.noise_sharing = 1`, the model before the noise was shared), and
-/// the default without the kernel's linear term (`gp.linear_weight = 0`, Eq. 1's
-/// squared exponential alone, the model before the term).
-pub fn model_variants() -> [ModelVariant; 6] {
+/// than per step (`gp.noise_sharing = 1`, the model before the noise was shared), the
+/// default with the noise of a step tied to its amplitudes (`gp.noise_sharing = 2`, the
+/// model before the bridge), and the default without the kernel's linear term
+/// (`gp.linear_weight = 0`, Eq. 1's squared exponential alone, the model before the
+/// term).
+pub fn model_variants() -> [ModelVariant; 7] {
     let variant = |name: &str, parameters: &[(&str, &str)]| ModelVariant {
         name: name.into(),
         parameters: parameters
@@ -774,6 +777,10 @@ pub fn model_variants() -> [ModelVariant; 6] {
         fitted(
             "fitted, a noise per step and axis",
             ("gp.noise_sharing", "1"),
+        ),
+        fitted(
+            "fitted, a step's noise tied to its amplitudes",
+            ("gp.noise_sharing", "2"),
         ),
         fitted(
             "fitted, squared exponential alone",

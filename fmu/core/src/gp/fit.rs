@@ -9,8 +9,9 @@ use faer::{Accum, Mat};
 use nalgebra::Vector3;
 
 use super::amplitude::AMPLITUDE_FLOOR;
+use super::kernel::NoiseSharing;
 use super::kernel::{GpSettings, LinearTerm, UnitKernel, kernel_matrix};
-use super::step_noise::{STEP_NOISE_MAX_DEMOS, profile_objective};
+use super::step_noise::{STEP_NOISE_MAX_DEMOS, bridge_profile, profile_objective};
 use super::trajectory::{mean_start, task_scale};
 use super::{GpError, linalg};
 use crate::demonstration::Demonstration;
@@ -18,6 +19,14 @@ use crate::demonstration::Demonstration;
 /// Standard deviation, in natural-log units, of the log-normal priors on the length
 /// scales and on the noise-to-signal ratio: a factor e ≈ 2.7 either way is one σ.
 pub const PRIOR_LOG_STD: f64 = 1.0;
+
+/// The same for ρ when it scales the bridge-shaped noise ([`NoiseSharing::Bridge`]):
+/// a factor e² ≈ 7.4 either way is one σ. Every step's data inform that scale through
+/// a shape the teacher's variability has, so the data may set it: on the tuning seeds
+/// the fitted ρ followed a 1.7 times wider teacher's bow by 1.2-2.1 times with this
+/// prior (docs/design.md §5). Tied to the amplitudes, the noise did not follow it, and
+/// a weaker prior there changed nothing.
+pub const BRIDGE_PRIOR_LOG_STD: f64 = 2.0;
 
 /// Hard bounds in log space that keep the optimiser away from numerically degenerate
 /// kernels: length scales in [1 mm, 100 m], noise ratio in [1e-3, 10] (demonstrations
@@ -56,6 +65,10 @@ pub(crate) struct FitProblem {
     /// A noise per step shared by its axes ([`GpSettings::noise_per_step`]), the
     /// model of the posterior up to [`STEP_NOISE_MAX_DEMOS`] demonstrations.
     noise_per_step: bool,
+    /// With the bridge-shaped noise, its profile on the fit steps (N_fit).
+    bridge: Option<Vec<f64>>,
+    /// The standard deviations of the log-normal priors on θ.
+    prior_log_std: [f64; 4],
     /// With a noise per step, the variances of the last evaluation: the next one's
     /// Newton starts there (the optimiser's θ moves little between evaluations).
     warm_variances: RefCell<Vec<f64>>,
@@ -89,6 +102,16 @@ impl FitProblem {
                 )
             }
         });
+        let noise_per_step = settings.noise_per_step() && demos.len() <= STEP_NOISE_MAX_DEMOS;
+        let bridge = (noise_per_step && settings.noise == NoiseSharing::Bridge).then(|| {
+            let profile = bridge_profile(demos);
+            steps.iter().map(|&step| profile[step]).collect()
+        });
+        let noise_prior = if bridge.is_some() {
+            BRIDGE_PRIOR_LOG_STD
+        } else {
+            PRIOR_LOG_STD
+        };
         FitProblem {
             contexts,
             residuals: Mat::from_fn(demos.len(), 3 * n_fit, |d, col| {
@@ -100,7 +123,9 @@ impl FitProblem {
             linear: settings.linear_term(demos),
             amplitude_floor: AMPLITUDE_FLOOR * scale,
             group_size: settings.sharing.group_size(),
-            noise_per_step: settings.noise_per_step() && demos.len() <= STEP_NOISE_MAX_DEMOS,
+            noise_per_step,
+            bridge,
+            prior_log_std: [PRIOR_LOG_STD, PRIOR_LOG_STD, PRIOR_LOG_STD, noise_prior],
             warm_variances: RefCell::new(Vec::new()),
         }
     }
@@ -134,15 +159,16 @@ impl FitProblem {
                 &self.residuals,
                 self.amplitude_floor,
                 start,
+                self.bridge.as_deref(),
             )?;
             *warm = variances;
             (value, gradient)
         } else {
             self.per_output_objective(&kernel)?
         };
-        let var = PRIOR_LOG_STD * PRIOR_LOG_STD;
         let mut log_prior = 0.0;
         for j in 0..4 {
+            let var = self.prior_log_std[j] * self.prior_log_std[j];
             let dev = theta[j] - self.prior_centre[j];
             log_prior -= dev * dev / (2.0 * var);
             grad[j] -= dev / var;

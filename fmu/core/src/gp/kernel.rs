@@ -166,8 +166,14 @@ pub enum NoiseSharing {
     /// variability is the same in every direction, while the latent amplitudes
     /// still differ per axis. Each output then has its own ratio τ_n²/σ²_{n,a}
     /// ([`super::step_noise`]).
-    #[default]
     PerStep,
+    /// τ_n = ρ b_n, shared by the three axes of step n, with b a bridge along the
+    /// path ([`super::step_noise::bridge_profile`]): zero but for a floor at start and
+    /// goal, which every demonstration of a context shares, largest midway, and not
+    /// tied to how much the path varies with the context, as a teacher's variability
+    /// is not. Each output has its own ratio, as with [`NoiseSharing::PerStep`].
+    #[default]
+    Bridge,
 }
 
 impl NoiseSharing {
@@ -186,7 +192,7 @@ impl GpSettings {
     pub fn noise_per_step(&self) -> bool {
         self.optimize
             && self.sharing == AmplitudeSharing::PerAxis
-            && self.noise == NoiseSharing::PerStep
+            && matches!(self.noise, NoiseSharing::PerStep | NoiseSharing::Bridge)
     }
 
     /// Checks that the hyperparameters are finite and positive, the linear weight finite

@@ -147,12 +147,14 @@ pub use amplitude::{
     AMPLITUDE_FLOOR, MARGINAL_PRIOR_DOF, MARGINAL_PRIOR_STD, PredictiveShape,
     student_t_central_quantile,
 };
-pub use fit::{MAX_LENGTH_PER_RANGE, PRIOR_LOG_STD};
+pub use fit::{BRIDGE_PRIOR_LOG_STD, MAX_LENGTH_PER_RANGE, PRIOR_LOG_STD};
 pub use kernel::{
     AmplitudeSharing, AmplitudeTreatment, GpSettings, Hyperparameters, LINEAR_WEIGHT, LinearTerm,
     NoiseSharing, UnitKernel,
 };
-pub use step_noise::STEP_NOISE_MAX_DEMOS;
+pub use step_noise::{
+    BRIDGE_END_SHARE, BRIDGE_PEAK_PER_REACH, STEP_NOISE_MAX_DEMOS, bridge_profile,
+};
 pub use trajectory::{REFERENCE_TASK_LENGTH, TrajectoryGp, TrajectoryPrediction, task_scale};
 
 /// Why a GP cannot be built or updated.

@@ -1,9 +1,17 @@
 //! The exact posterior with a noise per time step shared by its three axes
-//! ([`super::NoiseSharing::PerStep`], decision 1 in [`super`]).
+//! ([`super::NoiseSharing::Bridge`] and [`super::NoiseSharing::PerStep`], decision 1
+//! in [`super`]).
 //!
 //! Output m = (n, a) has the covariance `σ²_m k̃(X, X) + τ²_n I`, with the step's noise
-//! `τ_n = ρ · rms_a σ_{n,a}`: written per output, `σ²_m (k̃ + r_m I)` with the ratio
-//! `r_m = τ²_n / σ²_m`, which now differs between the axes of a step. One
+//! - `τ_n = ρ b_n` for the bridge: `b_n = (R/3)(4ŝ_n(1 − ŝ_n) + f₀)` ([`bridge_profile`]),
+//!   ŝ_n the demonstrations' mean arc-length progress at step n and R their mean reach.
+//!   Start and goal are the same for every demonstration of a context, so a teacher's
+//!   variability is a bridge along the path, largest midway, and not tied to how much
+//!   the path varies with the context;
+//! - `τ_n = ρ · rms_a σ_{n,a}` for a noise tied to the amplitudes (the model before).
+//!
+//! Written per output, `σ²_m (k̃ + r_m I)` with the ratio `r_m = τ²_n / σ²_m`, which
+//! differs between the axes of a step. One
 //! eigendecomposition `k̃(X, X) = U diag(λ) Uᵀ` of the noise-free unit kernel serves
 //! them all, since `(k̃ + r I)⁻¹ = U diag(1/(λ + r)) Uᵀ` for every r: with
 //! `z_m = Uᵀ(t_m − μ₀ 1)` and `w = Uᵀ k̃(X, x*)`, Eq. 3-4 become
@@ -12,15 +20,17 @@
 //! known.
 //!
 //! The variances `v_m = σ²_m` of a step maximise, jointly, its three outputs' log
-//! likelihood times the amplitude prior of decision 1 (`exp(−D ε²/(2v))`), with
-//! `τ²_n = ρ² mean_a v_{n,a}` ([`joint_variances`], Newton's method on three numbers).
+//! likelihood times the amplitude prior of decision 1 (`exp(−D ε²/(2v))`)
+//! ([`joint_variances`], Newton's method on three numbers; with the bridge the three
+//! are independent, since τ_n does not depend on them).
 //! The plug-in amplitude is `√v_m`; the marginalised one (decision 4) integrates each
 //! output's scale out with its ratio `r_m` held, from `s_m = Σ_i z²_{m,i}/(λ_i + r_m)`.
 //!
 //! The hyperparameters ℓ and ρ maximise this model's profile posterior
 //! ([`profile_objective`]); because the variances sit at their maximum, its gradient is
-//! the partial one (envelope theorem) and analytic. On the tuning seeds this model,
-//! unlike a noise per output, calibrates E2 (docs/design.md §5). Adding a
+//! the partial one (envelope theorem) and analytic. On the tuning seeds the noise per
+//! step, unlike a noise per output, calibrates E2, and the bridge also the first
+//! quarter of the path and a teacher with a wider bow (docs/design.md §5). Adding a
 //! demonstration computes the decomposition anew (O(D³)), so the model is used up to
 //! [`STEP_NOISE_MAX_DEMOS`] demonstrations and a noise per output above.
 
@@ -29,7 +39,51 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::amplitude::AMPLITUDE_FLOOR;
 use super::kernel::UnitKernel;
+use super::trajectory::REFERENCE_TASK_LENGTH;
 use super::{GpError, linalg};
+use crate::demonstration::Demonstration;
+
+/// The bridge's scale `b` at its peak, as a share of the demonstrations' mean reach R:
+/// with ρ at its prior median (0.05) the teacher's variability midway is R/60, 7.5 mm
+/// at the assembly's 0.45 m (chosen on the tuning seeds among R/4.5, R/3 and R/2.25;
+/// docs/design.md §5).
+pub const BRIDGE_PEAK_PER_REACH: f64 = 1.0 / 3.0;
+
+/// The bridge's noise at the path's start and goal, as a share of its peak: greater than
+/// zero, so that `v λ + τ²` stays positive where λ is 0.
+pub const BRIDGE_END_SHARE: f64 = 0.02;
+
+/// `b_n` of [`super::NoiseSharing::Bridge`] for every step (N), in metres:
+/// `(R · BRIDGE_PEAK_PER_REACH)(4ŝ_n(1 − ŝ_n) + BRIDGE_END_SHARE)`, with ŝ_n the
+/// demonstrations' mean share of their path length covered by step n (a demonstration
+/// that does not move counts as moving evenly) and R their mean reach (decision 5).
+pub fn bridge_profile(demos: &[Demonstration]) -> Vec<f64> {
+    let n = demos[0].n_samples();
+    let mut progress = vec![0.0; n];
+    for demo in demos {
+        let positions = demo.positions();
+        let mut covered = vec![0.0; n];
+        for k in 1..n {
+            covered[k] = covered[k - 1] + (positions[k] - positions[k - 1]).norm();
+        }
+        let length = covered[n - 1];
+        for (k, p) in progress.iter_mut().enumerate() {
+            *p += if length > 0.0 {
+                covered[k] / length
+            } else {
+                k as f64 / (n - 1) as f64
+            };
+        }
+    }
+    let peak = BRIDGE_PEAK_PER_REACH * REFERENCE_TASK_LENGTH * super::trajectory::task_scale(demos);
+    progress
+        .iter()
+        .map(|p| {
+            let s = p / demos.len() as f64;
+            peak * (4.0 * s * (1.0 - s) + BRIDGE_END_SHARE)
+        })
+        .collect()
+}
 
 /// Up to this many demonstrations an exact GP shares a noise per step; above it the
 /// noise is per output, whose additions are O(D²) rather than O(D³).
@@ -53,13 +107,15 @@ pub(super) struct StepNoisePosterior {
 
 impl StepNoisePosterior {
     /// The posterior of D ≥ 1 demonstrations: `targets` is D × 3N (column `3n + a`),
-    /// `prior_mean` the constant prior mean, `scale` the task's scale (decision 5).
+    /// `prior_mean` the constant prior mean, `scale` the task's scale (decision 5),
+    /// `bridge` the [`bridge_profile`] (N) or `None` for a noise tied to the amplitudes.
     pub(super) fn new(
         kernel: &UnitKernel,
         contexts: &[Vector3<f64>],
         targets: &Mat<f64>,
         prior_mean: &Vector3<f64>,
         scale: f64,
+        bridge: Option<&[f64]>,
     ) -> Result<StepNoisePosterior, GpError> {
         let d = contexts.len();
         let m = targets.ncols();
@@ -72,19 +128,14 @@ impl StepNoisePosterior {
             ..
         } = Eigenbasis::new(kernel, contexts, &residuals)
             .ok_or(GpError::NotPositiveDefinite { index: d - 1 })?;
-        let variances = joint_variances(
-            &lambda,
-            &squares,
-            kernel.noise_ratio,
-            AMPLITUDE_FLOOR * scale,
-            None,
-        );
-        let rho2 = kernel.noise_ratio.powi(2);
+        let noise = StepNoise::new(kernel.noise_ratio, bridge);
+        let variances = joint_variances(&lambda, &squares, noise, AMPLITUDE_FLOOR * scale, None);
         let ratios: Vec<f64> = variances
             .chunks(3)
-            .flat_map(|v| {
-                let noise = rho2 * (v[0] + v[1] + v[2]) / 3.0;
-                v.iter().map(move |v| noise / v)
+            .enumerate()
+            .flat_map(|(step, v)| {
+                let tau2 = noise.variance(step, [v[0], v[1], v[2]]);
+                v.iter().map(move |v| tau2 / v)
             })
             .collect();
         let variance_weights = Mat::from_fn(d, m, |i, col| 1.0 / (lambda[i] + ratios[col]));
@@ -233,33 +284,68 @@ impl Eigenbasis {
     }
 }
 
+/// The noise variance τ²_n of a step (module doc).
+#[derive(Debug, Clone, Copy)]
+struct StepNoise<'a> {
+    rho2: f64,
+    /// The bridge profile b (N), or `None` for `τ²_n = ρ² mean_a v_{n,a}`.
+    bridge: Option<&'a [f64]>,
+}
+
+impl<'a> StepNoise<'a> {
+    fn new(rho: f64, bridge: Option<&'a [f64]>) -> Self {
+        StepNoise {
+            rho2: rho * rho,
+            bridge,
+        }
+    }
+
+    /// τ²_n given the step's three variances.
+    fn variance(&self, step: usize, v: [f64; 3]) -> f64 {
+        match self.bridge {
+            Some(b) => self.rho2 * b[step] * b[step],
+            None => self.rho2 * (v[0] + v[1] + v[2]) / 3.0,
+        }
+    }
+
+    /// ∂τ²_n/∂v_{n,a}, the same for the three axes.
+    fn slope(&self) -> f64 {
+        match self.bridge {
+            Some(_) => 0.0,
+            None => self.rho2 / 3.0,
+        }
+    }
+}
+
 /// The joint maximum, step by step, of the outputs' log likelihood plus the
-/// amplitude prior in the variances `v_m = σ²_m` (3N) with `τ²_n = ρ² mean_a v_{n,a}`:
+/// amplitude prior in the variances `v_m = σ²_m` (3N) with the step noise `noise`:
 /// Newton's method in ln v on the three variances of a step, from `start` (3N) or
 /// else the per-output closed form (ratio ρ²). `squares` are `z²` (D × 3N), `floor`
 /// is ε.
-pub(super) fn joint_variances(
+fn joint_variances(
     lambda: &[f64],
     squares: &Mat<f64>,
-    rho: f64,
+    noise: StepNoise,
     floor: f64,
     start: Option<&[f64]>,
 ) -> Vec<f64> {
     let d = squares.nrows();
+    let rho2 = noise.rho2;
     let mut variances = Vec::with_capacity(squares.ncols());
     for step in 0..squares.ncols() / 3 {
         let columns = [0, 1, 2].map(|a| squares.col_as_slice(3 * step + a));
         let likelihood = StepLikelihood {
             lambda,
             squares: columns,
-            rho2: rho * rho,
+            noise,
+            step,
             prior: d as f64 * floor * floor,
         };
         let closed_form = |a: usize| {
             let s: f64 = columns[a]
                 .iter()
                 .zip(lambda)
-                .map(|(z, l)| z / (l + rho * rho))
+                .map(|(z, l)| z / (l + rho2))
                 .sum();
             s / d as f64 + floor * floor
         };
@@ -278,7 +364,8 @@ struct StepLikelihood<'a> {
     lambda: &'a [f64],
     /// `z²` of the three axes (D each).
     squares: [&'a [f64]; 3],
-    rho2: f64,
+    noise: StepNoise<'a>,
+    step: usize,
     /// `D ε²`: the amplitude prior is `exp(−D ε² / (2 v))` (decision 1).
     prior: f64,
 }
@@ -293,7 +380,7 @@ const MAX_NEWTON_ITERATIONS: usize = 100;
 
 impl StepLikelihood<'_> {
     fn noise(&self, v: &[f64; 3]) -> f64 {
-        self.rho2 * (v[0] + v[1] + v[2]) / 3.0
+        self.noise.variance(self.step, *v)
     }
 
     fn value(&self, v: &[f64; 3]) -> f64 {
@@ -316,7 +403,7 @@ impl StepLikelihood<'_> {
     /// The gradient and Hessian in u = ln v.
     fn derivatives(&self, v: &[f64; 3]) -> (Vector3<f64>, Matrix3<f64>) {
         let t = self.noise(v);
-        let k = self.rho2 / 3.0;
+        let k = self.noise.slope();
         // Per axis: Σ g λ, Σ g, Σ h λ², Σ h λ and Σ h, with g = ∂/∂c and h = ∂²/∂c² of
         // the per-eigenvalue terms −½(ln c + z²/c), c = v_a λ + τ².
         let mut sums = [[0.0; 5]; 3];
@@ -332,7 +419,7 @@ impl StepLikelihood<'_> {
                 sum[4] += h;
             }
         }
-        // ∂c_{a,i}/∂v_b = δ_ab λ_i + k with k = ρ²/3.
+        // ∂c_{a,i}/∂v_b = δ_ab λ_i + k with k = ∂τ²/∂v (ρ²/3, or 0 for the bridge).
         let g_total: f64 = sums.iter().map(|s| s[1]).sum();
         let h_total: f64 = sums.iter().map(|s| s[4]).sum();
         let dv =
@@ -425,16 +512,19 @@ fn newton_step(gradient: &Vector3<f64>, hessian: &Matrix3<f64>) -> (Vector3<f64>
 /// `C_m = v_m k̃ + τ²_n I`, `α_m = C_m⁻¹ r_m`,
 /// `∂/∂ln ℓ_j = ½ tr(B ∂k̃/∂ln ℓ_j)` (`∂k̃/∂ln ℓ_j = k_SE ⊙ (Δ_j/ℓ_j)²`), `B = Σ_m v_m (α_m α_mᵀ − C_m⁻¹)
 /// = U [Σ_m v_m (z̃_m z̃_mᵀ − diag(1/c_m))] Uᵀ` (`c_m = v_m λ + τ²_n`, `z̃_m = z_m / c_m`),
-/// and `∂/∂ln ρ = Σ_m τ²_n Σ_i (z̃²_{m,i} − 1/c_{m,i})`. Newton's method starts from
+/// and `∂/∂ln ρ = Σ_m τ²_n Σ_i (z̃²_{m,i} − 1/c_{m,i})` (τ²_n is ρ² times a number
+/// that the variances hold in both noise models). Newton's method starts from
 /// `start`, the variances of a nearby θ (as the optimiser's previous evaluation), if
-/// given; the maximising variances are returned with the value. `None` if the
-/// eigendecomposition fails.
+/// given; the maximising variances are returned with the value. `bridge` is the
+/// [`bridge_profile`] on the fit steps (N_fit), or `None` for a noise tied to the
+/// amplitudes. `None` if the eigendecomposition fails.
 pub(super) fn profile_objective(
     kernel: &UnitKernel,
     contexts: &[Vector3<f64>],
     residuals: &Mat<f64>,
     floor: f64,
     start: Option<&[f64]>,
+    bridge: Option<&[f64]>,
 ) -> Option<(f64, [f64; 4], Vec<f64>)> {
     let (d, m) = (residuals.nrows(), residuals.ncols());
     let n_fit = (m / 3) as f64;
@@ -444,8 +534,8 @@ pub(super) fn profile_objective(
         projected,
         squares,
     } = Eigenbasis::new(kernel, contexts, residuals)?;
-    let rho2 = kernel.noise_ratio.powi(2);
-    let variances = joint_variances(&lambda, &squares, kernel.noise_ratio, floor, start);
+    let noise = StepNoise::new(kernel.noise_ratio, bridge);
+    let variances = joint_variances(&lambda, &squares, noise, floor, start);
     let prior = d as f64 * floor * floor;
     let mut value = 0.0;
     let mut rho_gradient = 0.0;
@@ -453,7 +543,7 @@ pub(super) fn profile_objective(
     // Columns √v_m z̃_m, so that their outer products sum to Σ_m v_m z̃_m z̃_mᵀ.
     let mut scaled = Mat::zeros(d, m);
     for (step, v) in variances.chunks(3).enumerate() {
-        let noise = rho2 * (v[0] + v[1] + v[2]) / 3.0;
+        let noise = noise.variance(step, [v[0], v[1], v[2]]);
         for (a, &variance) in v.iter().enumerate() {
             let col = 3 * step + a;
             value -= 0.5 * prior / variance;

@@ -276,11 +276,12 @@ fn a_trend_stops_the_length_scales_at_twice_the_contexts_range() {
     assert_relative_eq!(fitted[1], bound[1], max_relative = 1e-9);
 }
 
-/// Amplitudes and noises per axis, amplitudes per axis and a noise per step (the
-/// default), both per step.
-const MODELS: [(AmplitudeSharing, NoiseSharing); 3] = [
+/// Amplitudes and noises per axis, amplitudes per axis and a noise per step (tied to
+/// the amplitudes, or a bridge: the default), both per step.
+const MODELS: [(AmplitudeSharing, NoiseSharing); 4] = [
     (AmplitudeSharing::PerAxis, NoiseSharing::PerOutput),
     (AmplitudeSharing::PerAxis, NoiseSharing::PerStep),
+    (AmplitudeSharing::PerAxis, NoiseSharing::Bridge),
     (AmplitudeSharing::PerStep, NoiseSharing::PerOutput),
 ];
 
@@ -692,17 +693,75 @@ fn dense_inverse(
     k.cholesky().unwrap().inverse()
 }
 
+/// The bridge of [`NoiseSharing::Bridge`] written from its definition: a third of the
+/// mean reach times 4ŝ(1 − ŝ) + 2 %, ŝ the mean share of the path covered.
+fn bridge_by_hand(demos: &[Demonstration]) -> Vec<f64> {
+    let n = demos[0].n_samples();
+    let reach = demos
+        .iter()
+        .map(|d| (d.context() - d.start()).norm())
+        .sum::<f64>()
+        / demos.len() as f64;
+    (0..n)
+        .map(|k| {
+            let s = demos
+                .iter()
+                .map(|d| {
+                    let p = d.positions();
+                    let length =
+                        |to: usize| (1..=to).map(|i| (p[i] - p[i - 1]).norm()).sum::<f64>();
+                    length(k) / length(n - 1)
+                })
+                .sum::<f64>()
+                / demos.len() as f64;
+            reach / 3.0 * (4.0 * s * (1.0 - s) + 0.02)
+        })
+        .collect()
+}
+
+#[test]
+fn the_bridge_follows_the_path_not_the_clock() {
+    let demos = some_demos(41);
+    let by_hand = bridge_by_hand(&demos);
+    for (a, b) in bridge_profile(&demos).iter().zip(&by_hand) {
+        assert_relative_eq!(*a, *b, max_relative = 1e-12);
+    }
+    // A floor of 2 % at start and goal, and about a third of the reach where half the
+    // path is covered.
+    let third = task_scale(&demos) * REFERENCE_TASK_LENGTH / 3.0;
+    assert_relative_eq!(by_hand[0], 0.02 * third, max_relative = 1e-9);
+    assert_relative_eq!(by_hand[40], 0.02 * third, max_relative = 1e-9);
+    let peak = by_hand.iter().copied().fold(0.0, f64::max);
+    assert!((1.0..=1.02).contains(&(peak / third)), "{}", peak / third);
+    let at_a_quarter_of_the_time = by_hand[10] / peak;
+    assert!(
+        at_a_quarter_of_the_time < 0.75,
+        "{at_a_quarter_of_the_time}: a quarter of the time is less than a quarter of the path"
+    );
+}
+
 #[test]
 fn a_noise_per_step_matches_dense_gps_at_the_joint_maximum() {
     // Every output m = (n, a) is a plain GP with covariance v_m k̃ + τ²_n I, where
-    // τ²_n = ρ² mean_a v_{n,a} and the three v of a step maximise the step's log
-    // likelihood plus amplitude priors (ML plug-in: v = σ²): checked with dense
-    // solves per output and finite differences of that likelihood.
+    // τ²_n = ρ² mean_a v_{n,a} (or ρ² b²_n, the bridge) and the three v of a step
+    // maximise the step's log likelihood plus amplitude priors (ML plug-in: v = σ²):
+    // checked with dense solves per output and finite differences of that likelihood.
+    for noise in [NoiseSharing::PerStep, NoiseSharing::Bridge] {
+        matches_dense_gps_at_the_joint_maximum(noise);
+    }
+}
+
+fn matches_dense_gps_at_the_joint_maximum(noise: NoiseSharing) {
     let demos = some_demos(12);
     let used = &demos[..4];
     let d = used.len();
-    let settings = noise_sharing(NoiseSharing::PerStep, AmplitudeTreatment::MaximumLikelihood);
+    let settings = noise_sharing(noise, AmplitudeTreatment::MaximumLikelihood);
     let gp = TrajectoryGp::fit(used, settings).unwrap();
+    let bridge = bridge_by_hand(used);
+    let step_noise = |n: usize, v: Vector3<f64>, rho2: f64| match noise {
+        NoiseSharing::Bridge => rho2 * bridge[n] * bridge[n],
+        _ => rho2 * v.sum() / 3.0,
+    };
     let kernel = gp.kernel();
     let rho2 = kernel.noise_ratio.powi(2);
     let prior = d as f64 * (AMPLITUDE_FLOOR * gp.task_scale()).powi(2);
@@ -715,7 +774,7 @@ fn a_noise_per_step_matches_dense_gps_at_the_joint_maximum() {
         nalgebra::DVector::from_fn(d, |i, _| used[i].positions()[n][a] - mu[a])
     };
     let step_likelihood = |n: usize, v: Vector3<f64>| -> f64 {
-        let noise = rho2 * v.sum() / 3.0;
+        let noise = step_noise(n, v, rho2);
         (0..3)
             .map(|a| {
                 let c = &unit * v[a] + nalgebra::DMatrix::identity(d, d) * noise;
@@ -738,9 +797,12 @@ fn a_noise_per_step_matches_dense_gps_at_the_joint_maximum() {
             let mut down = v;
             down[a] /= h.exp();
             let slope = (step_likelihood(n, up) - step_likelihood(n, down)) / (2.0 * h);
-            assert!(slope.abs() < 1e-6, "step {n}, axis {a}: ∂/∂ln v = {slope}");
+            assert!(
+                slope.abs() < 1e-6,
+                "{noise:?}, step {n}, axis {a}: ∂/∂ln v = {slope}"
+            );
         }
-        let noise = rho2 * v.sum() / 3.0;
+        let noise = step_noise(n, v, rho2);
         largest_ratio_spread = largest_ratio_spread.max(v.max() / v.min());
         for a in 0..3 {
             let inverse = dense_inverse(&kernel, &contexts, noise / v[a]);
@@ -800,22 +862,28 @@ fn the_noise_per_step_changes_the_model_only_where_it_applies() {
     };
     let per_output = noise_sharing(NoiseSharing::PerOutput, AmplitudeTreatment::Marginalised);
     let per_step = noise_sharing(NoiseSharing::PerStep, AmplitudeTreatment::Marginalised);
+    let bridge = noise_sharing(NoiseSharing::Bridge, AmplitudeTreatment::Marginalised);
     assert_ne!(predict(per_output, 3), predict(per_step, 3));
-    // Amplitudes shared by a step's axes: its noise is per step either way.
+    assert_ne!(predict(per_step, 3), predict(bridge, 3));
+    // Amplitudes shared by a step's axes: its noise is ρ times the step's amplitude.
     let shared = |noise| GpSettings {
         sharing: AmplitudeSharing::PerStep,
         ..noise_sharing(noise, AmplitudeTreatment::Marginalised)
     };
-    assert_eq!(
-        predict(shared(NoiseSharing::PerOutput), 3),
-        predict(shared(NoiseSharing::PerStep), 3)
-    );
+    for noise in [NoiseSharing::PerStep, NoiseSharing::Bridge] {
+        assert_eq!(
+            predict(shared(NoiseSharing::PerOutput), 3),
+            predict(shared(noise), 3)
+        );
+    }
     // Fixed hyperparameters: plain GPs.
-    let fixed_step = GpSettings {
-        noise: NoiseSharing::PerStep,
-        ..fixed(0.3, 0.1, 0.005)
-    };
-    assert_eq!(predict(fixed(0.3, 0.1, 0.005), 3), predict(fixed_step, 3));
+    for noise in [NoiseSharing::PerStep, NoiseSharing::Bridge] {
+        let fixed_step = GpSettings {
+            noise,
+            ..fixed(0.3, 0.1, 0.005)
+        };
+        assert_eq!(predict(fixed(0.3, 0.1, 0.005), 3), predict(fixed_step, 3));
+    }
 }
 
 #[test]
@@ -857,10 +925,16 @@ fn a_noise_per_output_is_left_out_of_a_saved_file_and_the_default_kept() {
     let value = serde_json::to_value(per_output).unwrap();
     assert!(value.get("noise").is_none(), "{value}");
     let json = serde_json::to_string(&GpSettings::default()).unwrap();
-    assert!(json.contains(r#""noise":"PerStep""#), "{json}");
+    assert!(json.contains(r#""noise":"Bridge""#), "{json}");
     assert_eq!(
         serde_json::from_str::<GpSettings>(&json).unwrap(),
         GpSettings::default()
+    );
+    // A file of the model before keeps it.
+    let before = json.replace(r#""noise":"Bridge""#, r#""noise":"PerStep""#);
+    assert_eq!(
+        serde_json::from_str::<GpSettings>(&before).unwrap().noise,
+        NoiseSharing::PerStep
     );
 }
 

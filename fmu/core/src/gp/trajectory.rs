@@ -10,9 +10,12 @@ use nalgebra::Vector3;
 use super::amplitude::{MARGINAL_PRIOR_DOF, PredictiveShape, group_amplitude};
 use super::fit::fit_kernel;
 use super::kernel::{
-    AmplitudeTreatment, GpSettings, Hyperparameters, UnitKernel, capacity_for, kernel_matrix,
+    AmplitudeTreatment, GpSettings, Hyperparameters, NoiseSharing, UnitKernel, capacity_for,
+    kernel_matrix,
 };
-use super::step_noise::{STEP_NOISE_MAX_DEMOS, StepNoisePosterior};
+use super::step_noise::{
+    BRIDGE_PEAK_PER_REACH, STEP_NOISE_MAX_DEMOS, StepNoisePosterior, bridge_profile,
+};
 use super::{GpError, linalg};
 use crate::demonstration::Demonstration;
 use crate::sparse::{EXACT_MAX_DEMOS, SparsePosterior};
@@ -126,8 +129,15 @@ impl TrajectoryGp {
             exact && settings.noise_per_step() && (1..=STEP_NOISE_MAX_DEMOS).contains(&demos.len());
         let empty = || Mat::zeros(0, 0);
         let (chol, whitened_targets, whitened_ones, sparse, step_noise) = if per_step {
-            let posterior =
-                StepNoisePosterior::new(&kernel, &contexts, &targets, &prior_mean, scale)?;
+            let bridge = (settings.noise == NoiseSharing::Bridge).then(|| bridge_profile(&demos));
+            let posterior = StepNoisePosterior::new(
+                &kernel,
+                &contexts,
+                &targets,
+                &prior_mean,
+                scale,
+                bridge.as_deref(),
+            )?;
             (empty(), empty(), empty(), None, Some(posterior))
         } else if exact {
             let chol = linalg::cholesky(kernel_matrix(&kernel, &contexts))?;
@@ -567,7 +577,7 @@ impl TrajectoryGp {
 
     /// The hyperparameters in the paper's terms. With `optimize` the amplitudes differ
     /// per step and axis; `signal_std` is then their root mean square and `noise_std`
-    /// is `ρ` times it.
+    /// is `ρ` times it, or with the bridge-shaped noise its peak's scale, ρ R/3.
     pub fn hyperparameters(&self) -> Hyperparameters {
         let signal_std = if self.settings.optimize && !self.demos.is_empty() {
             let sq: f64 = self.amplitudes.iter().map(|a| a.norm_squared()).sum();
@@ -575,10 +585,16 @@ impl TrajectoryGp {
         } else {
             self.settings.initial.signal_std
         };
+        let noise_scale =
+            if self.step_noise.is_some() && self.settings.noise == NoiseSharing::Bridge {
+                BRIDGE_PEAK_PER_REACH * REFERENCE_TASK_LENGTH * self.task_scale
+            } else {
+                signal_std
+            };
         Hyperparameters {
             length_scales: self.kernel.length_scales,
             signal_std,
-            noise_std: self.kernel.noise_ratio * signal_std,
+            noise_std: self.kernel.noise_ratio * noise_scale,
         }
     }
 }

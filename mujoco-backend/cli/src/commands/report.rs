@@ -43,7 +43,7 @@ const RENDER_SIZE: (u32, u32) = (960, 720);
 /// E1 seeds 1-10 and E2/E3 seeds 1-6 (the weight also on E2/E3 seeds 7-10 and
 /// 101-120), the length-scale bound taken from the Kriging literature and checked on
 /// the same seeds; the trim threshold from the minimum-jerk profile, not from data.
-pub const TUNING_SEEDS: &str = "amplitude treatment, noise model, priors and the kernel's linear weight chosen on E1 seeds 1-10 and E2/E3 seeds 1-6 (the weight also on E2/E3 seeds 7-10 and 101-120), first teacher style, scale 1; the length scales at most twice the contexts' range (DiceKriging's default), checked on the same seeds; the priors scale with the demonstrations' reach (reference 0.45 m, the assembly objects' mean reach); demo.trim_speed = 0.02 from the minimum-jerk speed profile, not fitted; the second teacher style and the scales 0.3 and 0.5 only evaluate";
+pub const TUNING_SEEDS: &str = "amplitude treatment, noise model, priors and the kernel's linear weight chosen on E1 seeds 1-10 and E2/E3 seeds 1-6 (the weight also on E2/E3 seeds 7-10 and 101-120), first teacher style, scale 1; the length scales at most twice the contexts' range (DiceKriging's default), checked on the same seeds; the bridge-shaped noise, its scale (a third of the reach) and its prior on E2/E3 seeds 1-6 and 101-120 and E1 seeds 1-10, with the first style's bow and a 2.5 cm bow (--teacher-bow 0.025); the priors scale with the demonstrations' reach (reference 0.45 m, the assembly objects' mean reach); demo.trim_speed = 0.02 from the minimum-jerk speed profile, not fitted; the second teacher style and the scales 0.3 and 0.5 only evaluate";
 
 /// Which parts of the report to run.
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]

@@ -42,13 +42,14 @@ const OBSTACLE: RGBColor = RGBColor(170, 170, 170);
 const LIGHT_GRID: RGBColor = RGBColor(245, 245, 245);
 /// Colours of series that carry no confident/uncertain meaning: at least one per model
 /// variant, which the calibration plot draws side by side.
-const SERIES: [RGBColor; 6] = [
+const SERIES: [RGBColor; 7] = [
     RGBColor(230, 120, 0),
     RGBColor(120, 60, 170),
     RGBColor(0, 140, 140),
     RGBColor(90, 90, 90),
     RGBColor(150, 150, 20),
     RGBColor(200, 50, 120),
+    RGBColor(60, 110, 200),
 ];
 /// Ellipses are drawn every this many time steps along a trajectory.
 const ELLIPSE_STRIDE: usize = 10;
