@@ -23,7 +23,7 @@ pub const PRIOR_LOG_STD: f64 = 1.0;
 /// The same for ρ when it scales the bridge-shaped noise ([`NoiseSharing::Bridge`]):
 /// a factor e² ≈ 7.4 either way is one σ. Every step's data inform that scale through
 /// a shape the teacher's variability has, so the data may set it: on the tuning seeds
-/// the fitted ρ followed a 1.7 times wider teacher's bow by 1.2-2.1 times with this
+/// the fitted ρ followed a 1.7 times wider teacher's bow by 1.0-2.1 times with this
 /// prior (docs/design.md §5). Tied to the amplitudes, the noise did not follow it, and
 /// a weaker prior there changed nothing.
 pub const BRIDGE_PRIOR_LOG_STD: f64 = 2.0;

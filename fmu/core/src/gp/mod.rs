@@ -18,14 +18,20 @@
 //! hyperparameters were measured to give jagged means (docs/design.md §5). The
 //! noise, and which outputs share it, is the second choice ([`GpSettings::noise`], FMU
 //! parameter `gp.noise_sharing`):
-//! - [`NoiseSharing::PerStep`] (the default, with amplitudes per axis): the three axes
-//!   of step n share the noise `τ_n = ρ · rms_a σ_{n,a}`, as a teacher's variability is
-//!   the same in every direction, while each axis keeps its latent amplitude. Every
-//!   output then has its own noise-to-signal ratio `τ²_n/σ²_{n,a}`, so one
-//!   eigendecomposition of the noise-free kernel replaces the Cholesky factor, and the
-//!   amplitudes of a step are fitted jointly ([`step_noise`]; up to
-//!   [`STEP_NOISE_MAX_DEMOS`] demonstrations). Measured on the tuning seeds it
-//!   calibrates E2, which a noise per output leaves at 64/82 % (docs/design.md §5).
+//! - [`NoiseSharing::Bridge`] (the default, with amplitudes per axis): the three axes
+//!   of step n share the noise `τ_n = ρ b_n`, as a teacher's variability is the same in
+//!   every direction, with b a bridge along the path ([`bridge_profile`]): none but a
+//!   floor at the start and the goal, which every demonstration of a context shares,
+//!   largest midway, and not tied to how much the path varies with the context. Each
+//!   axis keeps its latent amplitude. Every output then has its own noise-to-signal
+//!   ratio `τ²_n/σ²_{n,a}`, so one eigendecomposition of the noise-free kernel
+//!   replaces the Cholesky factor ([`step_noise`]; up to [`STEP_NOISE_MAX_DEMOS`]
+//!   demonstrations). ρ's prior is wider here ([`BRIDGE_PRIOR_LOG_STD`]), so that the
+//!   data set the bridge's scale. Measured on the tuning seeds it calibrates the
+//!   path's first quarter and a teacher with a wider bow better (docs/design.md §5).
+//! - [`NoiseSharing::PerStep`]: the same, with `τ_n = ρ · rms_a σ_{n,a}` (the model
+//!   before), which calibrates E2 where a noise per output leaves it at 64/82 %, but
+//!   puts almost no noise on the first steps.
 //! - [`NoiseSharing::PerOutput`]: the noise of output (n, a) is ρσ_{n,a}, and one
 //!   Cholesky factor `L` of `K̃` serves all outputs (the description above). An axis
 //!   that varies little with the context gets a small noise, so the GP mean follows

@@ -21,13 +21,13 @@
 //!
 //! The variances `v_m = σ²_m` of a step maximise, jointly, its three outputs' log
 //! likelihood times the amplitude prior of decision 1 (`exp(−D ε²/(2v))`)
-//! ([`joint_variances`], Newton's method on three numbers; with the bridge the three
+//! (`joint_variances`, Newton's method on three numbers; with the bridge the three
 //! are independent, since τ_n does not depend on them).
 //! The plug-in amplitude is `√v_m`; the marginalised one (decision 4) integrates each
 //! output's scale out with its ratio `r_m` held, from `s_m = Σ_i z²_{m,i}/(λ_i + r_m)`.
 //!
 //! The hyperparameters ℓ and ρ maximise this model's profile posterior
-//! ([`profile_objective`]); because the variances sit at their maximum, its gradient is
+//! (`profile_objective`); because the variances sit at their maximum, its gradient is
 //! the partial one (envelope theorem) and analytic. On the tuning seeds the noise per
 //! step, unlike a noise per output, calibrates E2, and the bridge also the first
 //! quarter of the path and a teacher with a wider bow (docs/design.md §5). Adding a
