@@ -145,13 +145,13 @@ def log_posterior(theta, demos, floor, prior_centre, prior_log_std, linear=None)
     return total / n_steps - np.sum(dev * dev) / (2.0 * prior_log_std**2)
 
 
-def bridge_profile(demos, peak_share, end_share):
-    """b_n (N): the mean reach times peak_share, times 4 s (1 - s) + end_share."""
+def bridge_profile(demos, peak_share, end_share, min_reach):
+    """b_n (N): the mean reach (at least min_reach) times peak_share, times 4 s (1 - s) + end_share."""
     demos = np.asarray(demos, dtype=float)
     lengths = np.linalg.norm(np.diff(demos, axis=1), axis=2)
     covered = np.concatenate([np.zeros((len(demos), 1)), np.cumsum(lengths, axis=1)], axis=1)
     s = (covered / covered[:, -1:]).mean(axis=0)
-    reach = np.linalg.norm(demos[:, -1] - demos[:, 0], axis=1).mean()
+    reach = max(np.linalg.norm(demos[:, -1] - demos[:, 0], axis=1).mean(), min_reach)
     return reach * peak_share * (4 * s * (1 - s) + end_share)
 
 
@@ -250,7 +250,9 @@ def run(case):
             prior = (case["marginal_prior_dof"], case["marginal_prior_std"]) if marginalised else (None, None)
             bridge = None
             if case["noise"] == "bridge":
-                bridge = bridge_profile(demos, case["bridge_peak_share"], case["bridge_end_share"])
+                bridge = bridge_profile(
+                    demos, case["bridge_peak_share"], case["bridge_end_share"], case["bridge_min_reach"]
+                )
             amp, noise = step_noise_amplitudes(demos, ls, rho, floor, *prior, linear=linear, bridge=bridge)
             out["expected_totals"] = expected_totals(demos, queries, ls, amp, noise, linear)
         elif marginalised:

@@ -7,7 +7,7 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use gpdmp_core::demonstration::Demonstration;
+use gpdmp_core::demonstration::{Demonstration, MIN_PATH_LENGTH};
 use gpdmp_core::gp::{
     AMPLITUDE_FLOOR, AmplitudeTreatment, BRIDGE_END_SHARE, BRIDGE_PEAK_PER_REACH, GpSettings,
     Hyperparameters, MARGINAL_PRIOR_DOF, MARGINAL_PRIOR_STD, MAX_LENGTH_PER_RANGE, NoiseSharing,
@@ -139,6 +139,7 @@ fn fitted_case(gp: &TrajectoryGp, demos: &[Demonstration], settings: &GpSettings
             case["noise"] = json!("bridge");
             case["bridge_peak_share"] = json!(BRIDGE_PEAK_PER_REACH);
             case["bridge_end_share"] = json!(BRIDGE_END_SHARE);
+            case["bridge_min_reach"] = json!(MIN_PATH_LENGTH);
         }
     }
     case

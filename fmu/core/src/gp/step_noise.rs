@@ -41,7 +41,7 @@ use super::amplitude::AMPLITUDE_FLOOR;
 use super::kernel::UnitKernel;
 use super::trajectory::REFERENCE_TASK_LENGTH;
 use super::{GpError, linalg};
-use crate::demonstration::Demonstration;
+use crate::demonstration::{Demonstration, MIN_PATH_LENGTH};
 
 /// The bridge's scale `b` at its peak, as a share of the demonstrations' mean reach R:
 /// with ρ at its prior median (0.05) the teacher's variability midway is R/60, 7.5 mm
@@ -56,7 +56,8 @@ pub const BRIDGE_END_SHARE: f64 = 0.02;
 /// `b_n` of [`super::NoiseSharing::Bridge`] for every step (N), in metres:
 /// `(R · BRIDGE_PEAK_PER_REACH)(4ŝ_n(1 − ŝ_n) + BRIDGE_END_SHARE)`, with ŝ_n the
 /// demonstrations' mean share of their path length covered by step n (a demonstration
-/// that does not move counts as moving evenly) and R their mean reach (decision 5).
+/// that does not move counts as moving evenly) and R their mean reach (decision 5),
+/// at least [`MIN_PATH_LENGTH`].
 pub fn bridge_profile(demos: &[Demonstration]) -> Vec<f64> {
     let n = demos[0].n_samples();
     let mut progress = vec![0.0; n];
@@ -75,7 +76,10 @@ pub fn bridge_profile(demos: &[Demonstration]) -> Vec<f64> {
             };
         }
     }
-    let peak = BRIDGE_PEAK_PER_REACH * REFERENCE_TASK_LENGTH * super::trajectory::task_scale(demos);
+    // Movements that come back to their start have no reach; their path is at least
+    // MIN_PATH_LENGTH long, which then sets the scale.
+    let reach = (REFERENCE_TASK_LENGTH * super::trajectory::task_scale(demos)).max(MIN_PATH_LENGTH);
+    let peak = BRIDGE_PEAK_PER_REACH * reach;
     progress
         .iter()
         .map(|p| {

@@ -1014,3 +1014,18 @@ fn movements_that_come_back_to_their_start_have_no_linear_term() {
     assert_eq!(gp.kernel().linear, None);
     assert!(gp.uncertainties(&[home()])[0].is_finite());
 }
+
+#[test]
+fn loops_back_to_the_start_keep_a_bridge_of_their_path_length() {
+    // No reach at all: the bridge's scale is the shortest demonstrable path's, so the
+    // two loops' difference is not fitted without noise (u would be ~1e14 m).
+    let demos: Vec<_> = [Vector3::new(0.1, 0.0, 0.0), Vector3::new(0.0, 0.1, 0.0)]
+        .iter()
+        .map(|out| reach(home(), home(), *out, 20))
+        .collect();
+    assert!(task_scale(&demos) < 1e-12);
+    let gp = TrajectoryGp::fit(&demos, GpSettings::default()).unwrap();
+    for u in gp.uncertainties(&[home(), home() + Vector3::new(0.2, 0.1, -0.2)]) {
+        assert!(u.is_finite() && u < 1.0, "{u}");
+    }
+}
