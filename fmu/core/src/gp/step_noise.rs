@@ -57,9 +57,11 @@ pub const BRIDGE_END_SHARE: f64 = 0.02;
 /// `(R · BRIDGE_PEAK_PER_REACH)(4ŝ_n(1 − ŝ_n) + BRIDGE_END_SHARE)`, with ŝ_n the
 /// demonstrations' mean share of their path length covered by step n (a demonstration
 /// that does not move counts as moving evenly) and R their mean reach (decision 5),
-/// at least [`MIN_PATH_LENGTH`].
+/// at least [`MIN_PATH_LENGTH`]. Empty without demonstrations.
 pub fn bridge_profile(demos: &[Demonstration]) -> Vec<f64> {
-    let n = demos[0].n_samples();
+    let Some(n) = demos.first().map(Demonstration::n_samples) else {
+        return Vec::new();
+    };
     let mut progress = vec![0.0; n];
     for demo in demos {
         let positions = demo.positions();

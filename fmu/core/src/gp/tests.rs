@@ -733,6 +733,7 @@ fn the_bridge_follows_the_path_not_the_clock() {
     assert_relative_eq!(by_hand[40], 0.02 * third, max_relative = 1e-9);
     let peak = by_hand.iter().copied().fold(0.0, f64::max);
     assert!((1.0..=1.02).contains(&(peak / third)), "{}", peak / third);
+    assert!(bridge_profile(&[]).is_empty());
     let at_a_quarter_of_the_time = by_hand[10] / peak;
     assert!(
         at_a_quarter_of_the_time < 0.75,
