@@ -78,10 +78,7 @@ pub fn bridge_profile(demos: &[Demonstration]) -> Vec<f64> {
             };
         }
     }
-    // Movements that come back to their start have no reach; their path is at least
-    // MIN_PATH_LENGTH long, which then sets the scale.
-    let reach = (REFERENCE_TASK_LENGTH * super::trajectory::task_scale(demos)).max(MIN_PATH_LENGTH);
-    let peak = BRIDGE_PEAK_PER_REACH * reach;
+    let peak = bridge_peak(super::trajectory::task_scale(demos));
     progress
         .iter()
         .map(|p| {
@@ -89,6 +86,15 @@ pub fn bridge_profile(demos: &[Demonstration]) -> Vec<f64> {
             peak * (4.0 * s * (1.0 - s) + BRIDGE_END_SHARE)
         })
         .collect()
+}
+
+/// The bridge's scale at its peak, `R · BRIDGE_PEAK_PER_REACH`, for demonstrations of
+/// [`super::task_scale`] `scale`: R = scale · [`REFERENCE_TASK_LENGTH`], their mean
+/// reach, at least [`MIN_PATH_LENGTH`]. Movements that come back to their start have
+/// no reach; their path is at least that long, which then sets the scale.
+pub(super) fn bridge_peak(scale: f64) -> f64 {
+    let reach = (REFERENCE_TASK_LENGTH * scale).max(MIN_PATH_LENGTH);
+    BRIDGE_PEAK_PER_REACH * reach
 }
 
 /// Up to this many demonstrations an exact GP shares a noise per step; above it the

@@ -734,6 +734,14 @@ fn the_bridge_follows_the_path_not_the_clock() {
     let peak = by_hand.iter().copied().fold(0.0, f64::max);
     assert!((1.0..=1.02).contains(&(peak / third)), "{}", peak / third);
     assert!(bridge_profile(&[]).is_empty());
+    // The paper's terms report that scale times ρ.
+    let gp = TrajectoryGp::fit(&demos[..3], GpSettings::default()).unwrap();
+    let third_of_three = task_scale(&demos[..3]) * REFERENCE_TASK_LENGTH / 3.0;
+    assert_relative_eq!(
+        gp.hyperparameters().noise_std,
+        gp.kernel().noise_ratio * third_of_three,
+        max_relative = 1e-12
+    );
     let at_a_quarter_of_the_time = by_hand[10] / peak;
     assert!(
         at_a_quarter_of_the_time < 0.75,

@@ -13,9 +13,7 @@ use super::kernel::{
     AmplitudeTreatment, GpSettings, Hyperparameters, NoiseSharing, UnitKernel, capacity_for,
     kernel_matrix,
 };
-use super::step_noise::{
-    BRIDGE_PEAK_PER_REACH, STEP_NOISE_MAX_DEMOS, StepNoisePosterior, bridge_profile,
-};
+use super::step_noise::{STEP_NOISE_MAX_DEMOS, StepNoisePosterior, bridge_peak, bridge_profile};
 use super::{GpError, linalg};
 use crate::demonstration::Demonstration;
 use crate::sparse::{EXACT_MAX_DEMOS, SparsePosterior};
@@ -577,7 +575,8 @@ impl TrajectoryGp {
 
     /// The hyperparameters in the paper's terms. With `optimize` the amplitudes differ
     /// per step and axis; `signal_std` is then their root mean square and `noise_std`
-    /// is `ρ` times it, or with the bridge-shaped noise its peak's scale, ρ R/3.
+    /// is `ρ` times it, or with the bridge-shaped noise ρ times its peak's scale
+    /// (R/3, the peak of [`super::bridge_profile`] without its floor).
     pub fn hyperparameters(&self) -> Hyperparameters {
         let signal_std = if self.settings.optimize && !self.demos.is_empty() {
             let sq: f64 = self.amplitudes.iter().map(|a| a.norm_squared()).sum();
@@ -587,7 +586,7 @@ impl TrajectoryGp {
         };
         let noise_scale =
             if self.step_noise.is_some() && self.settings.noise == NoiseSharing::Bridge {
-                BRIDGE_PEAK_PER_REACH * REFERENCE_TASK_LENGTH * self.task_scale
+                bridge_peak(self.task_scale)
             } else {
                 signal_std
             };
