@@ -67,8 +67,6 @@ pub(crate) struct FitProblem {
     noise_per_step: bool,
     /// With the bridge-shaped noise, its profile on the fit steps (N_fit).
     bridge: Option<Vec<f64>>,
-    /// The standard deviations of the log-normal priors on θ.
-    prior_log_std: [f64; 4],
     /// With a noise per step, the variances of the last evaluation: the next one's
     /// Newton starts there (the optimiser's θ moves little between evaluations).
     warm_variances: RefCell<Vec<f64>>,
@@ -107,11 +105,6 @@ impl FitProblem {
             let profile = bridge_profile(demos);
             steps.iter().map(|&step| profile[step]).collect()
         });
-        let noise_prior = if bridge.is_some() {
-            BRIDGE_PRIOR_LOG_STD
-        } else {
-            PRIOR_LOG_STD
-        };
         FitProblem {
             contexts,
             residuals: Mat::from_fn(demos.len(), 3 * n_fit, |d, col| {
@@ -125,8 +118,17 @@ impl FitProblem {
             group_size: settings.sharing.group_size(),
             noise_per_step,
             bridge,
-            prior_log_std: [PRIOR_LOG_STD, PRIOR_LOG_STD, PRIOR_LOG_STD, noise_prior],
             warm_variances: RefCell::new(Vec::new()),
+        }
+    }
+
+    /// The standard deviation of θ_j's log-normal prior: [`BRIDGE_PRIOR_LOG_STD`] for
+    /// ρ when it scales the bridge, else [`PRIOR_LOG_STD`].
+    fn prior_log_std(&self, j: usize) -> f64 {
+        if j == 3 && self.bridge.is_some() {
+            BRIDGE_PRIOR_LOG_STD
+        } else {
+            PRIOR_LOG_STD
         }
     }
 
@@ -168,7 +170,8 @@ impl FitProblem {
         };
         let mut log_prior = 0.0;
         for j in 0..4 {
-            let var = self.prior_log_std[j] * self.prior_log_std[j];
+            let std = self.prior_log_std(j);
+            let var = std * std;
             let dev = theta[j] - self.prior_centre[j];
             log_prior -= dev * dev / (2.0 * var);
             grad[j] -= dev / var;
