@@ -67,6 +67,7 @@ fn most_uncertain_reaches_all_confident_within_ten_requests() {
         max_requests: 10,
         runs_with_predictions: 1,
         runs_executed: 1,
+        repeat_first: false,
     };
     let new_loop = |r: LoopRequest| open("assembly", work.path(), &r);
     let (result, pairs) = run_assembly(&new_loop, &targets, &settings, &model, 1, &|_| {}).unwrap();

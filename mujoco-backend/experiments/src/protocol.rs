@@ -174,6 +174,20 @@ pub struct AssemblySettings {
     pub runs_with_predictions: usize,
     /// The first this-many runs of each policy execute every object in the end.
     pub runs_executed: usize,
+    /// Every run's first request is demonstrated twice, the second time counted as a
+    /// request of its own ([`with_first_repeated`]).
+    pub repeat_first: bool,
+}
+
+/// `targets` with the first one twice, if `repeat`: the teacher shows the first movement
+/// again. Two demonstrations of one goal differ by the teacher's variability alone, so
+/// the fit can measure it (the bridge-shaped noise's ρ, docs/design.md §5); at distinct
+/// goals it cannot tell that variability from the task's.
+pub fn with_first_repeated(mut targets: Vec<Target>, repeat: bool) -> Vec<Target> {
+    if repeat && let Some(first) = targets.first().cloned() {
+        targets.insert(0, first);
+    }
+    targets
 }
 
 /// Which experiment step a loop is created for (so that each gets a fresh library).
@@ -389,6 +403,8 @@ pub fn assembly_run<L: ClosedLoop>(
             break ranking.all_confident;
         }
         request = match policy {
+            _ if settings.repeat_first && steps.len() == 1 => first, // the repeat
+
             // The paper's baseline: uniform among all objects not demonstrated yet,
             // drawn here (the FMU's policy 2 draws among the still-uncertain ones).
             ExperimentPolicy::UniformRandom => {
@@ -489,12 +505,16 @@ pub fn run_held_out<L: ClosedLoop>(
         if ranking.all_confident || steps.len() >= settings.max_requests {
             break ranking.all_confident;
         }
-        let next = ranking.next_request.ok_or(ExperimentError::NoRequest {
-            policy,
-            run,
-            step: steps.len(),
-        })?;
-        request = offered[next];
+        request = if settings.repeat_first && steps.len() == 1 {
+            first
+        } else {
+            let next = ranking.next_request.ok_or(ExperimentError::NoRequest {
+                policy,
+                run,
+                step: steps.len(),
+            })?;
+            offered[next]
+        };
     };
     Ok(HeldOutRun {
         held_out: held_out.to_vec(),

@@ -5,7 +5,7 @@ mod report_support;
 
 use gpdmp_experiments::protocol::{
     AssemblySettings, ExperimentError, LoopRequest, ModelVariant, PairSource, run_assembly,
-    run_contextual, run_coverage, run_held_out, run_sensitivity,
+    run_contextual, run_coverage, run_held_out, run_sensitivity, with_first_repeated,
 };
 use gpdmp_experiments::report::calibration;
 use gpdmp_experiments::report::data::{ExperimentPolicy, Target, Truth};
@@ -20,6 +20,7 @@ fn settings(runs: usize) -> AssemblySettings {
         max_requests: 10,
         runs_with_predictions: 1,
         runs_executed: 1,
+        repeat_first: false,
     }
 }
 
@@ -106,6 +107,38 @@ fn a_budget_stops_a_run_that_is_not_confident() {
     let run = &result.runs[0];
     assert_eq!(run.requests(), 2);
     assert!(!run.all_confident);
+}
+
+#[test]
+fn a_repeated_first_request_is_demonstrated_twice_and_counted() {
+    let targets = assembly_targets();
+    // The synthetic learner has no noise, so a repeated goal's u is not meaningful:
+    // three requests test the bookkeeping.
+    let once = AssemblySettings {
+        max_requests: 3,
+        ..settings(3)
+    };
+    let twice = AssemblySettings {
+        repeat_first: true,
+        ..once.clone()
+    };
+    let (plain, _) = run_assembly(&new_loop, &targets, &once, &model(), 5, &|_| {}).unwrap();
+    let (repeated, _) = run_assembly(&new_loop, &targets, &twice, &model(), 5, &|_| {}).unwrap();
+    for (plain, run) in plain.runs.iter().zip(&repeated.runs) {
+        assert_eq!(run.steps[0].requested, run.first);
+        assert_eq!(run.steps[1].requested, run.first, "run {}", run.run);
+        assert_eq!(run.requests(), 3);
+        assert_eq!(run.demonstrations.len(), 3);
+        assert_ne!(plain.steps[1].requested, plain.first);
+    }
+    let names = |targets: &[Target]| targets.iter().map(|t| t.name.clone()).collect::<Vec<_>>();
+    let e3 = vec![target("a", [0.5, 0.0, 0.3]), target("b", [0.4, 0.2, 0.3])];
+    assert_eq!(
+        names(&with_first_repeated(e3.clone(), true)),
+        ["a", "a", "b"]
+    );
+    assert_eq!(names(&with_first_repeated(e3.clone(), false)), ["a", "b"]);
+    assert!(with_first_repeated(Vec::new(), true).is_empty());
 }
 
 /// The synthetic scene's three screws (indices 7-9 of [`assembly_targets`]).

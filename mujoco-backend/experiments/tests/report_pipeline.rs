@@ -57,6 +57,7 @@ fn synthetic_report() -> ReportData {
         max_requests: 15,
         runs_with_predictions: 2,
         runs_executed: 1,
+        repeat_first: false,
     };
     let (mut assembly, mut calibration) =
         run_assembly(&new_loop, &targets, &settings, &improved, 11, &|_| {}).unwrap();
@@ -66,6 +67,7 @@ fn synthetic_report() -> ReportData {
         policies: vec![ExperimentPolicy::MostUncertain],
         runs_with_predictions: 0,
         runs_executed: 0,
+        repeat_first: false,
         ..settings.clone()
     };
     let (_, paper_pairs) = run_assembly(

@@ -1038,3 +1038,47 @@ fn loops_back_to_the_start_keep_a_bridge_of_their_path_length() {
         assert!(u.is_finite() && u < 1.0, "{u}");
     }
 }
+
+/// Two demonstrations of one goal differ by the teacher's variability alone, so with
+/// the bridge the fitted ρ follows a teacher's wider bow once the first goal is shown
+/// twice; shown once each, the goals' bows are the function's values and ρ barely moves
+/// (docs/design.md §5, "A repeated first demonstration").
+#[test]
+fn a_repeated_demonstration_measures_the_teachers_variability() {
+    let goals = [
+        Vector3::new(0.6, 0.2, 0.1),
+        Vector3::new(0.5, -0.3, 0.2),
+        Vector3::new(0.7, 0.0, 0.3),
+        Vector3::new(0.4, 0.35, 0.05),
+        Vector3::new(0.65, -0.1, 0.0),
+    ];
+    // Each demonstration's own sideways bow, per metre of the teacher's bow.
+    let bows = [
+        Vector3::new(0.1, 0.9, 0.3),
+        Vector3::new(0.2, -0.8, 0.1),
+        Vector3::new(-0.5, 0.6, 0.4),
+        Vector3::new(0.9, 0.1, -0.3),
+        Vector3::new(-0.3, -0.9, 0.2),
+        Vector3::new(0.6, -0.7, -0.5),
+    ];
+    let fitted_ratio = |bow: f64, repeat: bool| {
+        let taught = goals.iter().take(usize::from(repeat)).chain(&goals);
+        let demos: Vec<_> = taught
+            .zip(&bows)
+            .map(|(goal, b)| reach(home(), *goal, b * bow, 50))
+            .collect();
+        let gp = TrajectoryGp::fit(&demos, GpSettings::default()).unwrap();
+        gp.kernel().noise_ratio
+    };
+    let with_repeat = fitted_ratio(0.025, true) / fitted_ratio(0.015, true);
+    let without = fitted_ratio(0.025, false) / fitted_ratio(0.015, false);
+    // 1.39× measured: the prior (median 0.05) holds some of it back.
+    assert!(
+        with_repeat > 1.3,
+        "ρ grew {with_repeat}× for a 1.67× wider bow"
+    );
+    assert!(
+        without < 1.2,
+        "ρ grew {without}× without a repeat (1.11× measured)"
+    );
+}

@@ -17,6 +17,7 @@ use gpdmp_experiments::goal_region::GoalRegion;
 use gpdmp_experiments::protocol::{
     AssemblySettings, CONDITIONS, ExperimentError, LoopRequest, ModelVariant, PairSource,
     model_variants, run_assembly, run_contextual, run_coverage, run_held_out, run_sensitivity,
+    with_first_repeated,
 };
 use gpdmp_experiments::report::data::{
     AssemblyResult, AssemblyRun, CalibrationPair, ConditionResult, ContextualResult,
@@ -135,6 +136,11 @@ pub struct ReportArgs {
     /// sensitivity table's model variants their own parameters over these.
     #[arg(long = "param", value_parser = parse_param)]
     pub params: Vec<(String, String)>,
+    /// The teacher demonstrates the first goal of every run twice (E1: the first
+    /// request, the repeat counted as a request; E2: the first training block; E3: the
+    /// first initial goal), so that the fit measures the teacher's variability.
+    #[arg(long)]
+    pub repeat_first: bool,
 }
 
 /// The learner parameter the report sets in every session, beside the loop's own
@@ -304,6 +310,7 @@ fn contextual_for_seed(
     let (training, tests): (Vec<Target>, Vec<Target>) = goals
         .into_iter()
         .partition(|t| TABLE_TRAINING.contains(&t.name.as_str()));
+    let training = with_first_repeated(training, context.args.repeat_first);
     let far_test = tests.iter().position(|t| t.name == TABLE_FAR_TEST);
     let obstacles = scene_obstacles(closed_loop.session());
     Ok(run_contextual(
@@ -330,13 +337,16 @@ fn coverage_for_seed(
 ) -> Result<(CoverageResult, Vec<CalibrationPair>)> {
     let args = context.args;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let initial = demonstrable_goals(
-        "initial",
-        args.initial,
-        GoalRegion::E3_INITIAL,
-        &mut rng,
-        &context.session,
-    )?;
+    let initial = with_first_repeated(
+        demonstrable_goals(
+            "initial",
+            args.initial,
+            GoalRegion::E3_INITIAL,
+            &mut rng,
+            &context.session,
+        )?,
+        args.repeat_first,
+    );
     let goals = demonstrable_goals(
         "goal",
         args.goals,
@@ -443,6 +453,7 @@ fn condition_assembly(
             max_requests: args.max_requests,
             runs_with_predictions: 0,
             runs_executed: 0,
+            repeat_first: args.repeat_first,
         },
         model,
         args.seed,
@@ -850,6 +861,10 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
                 },
             },
             Setting {
+                name: "first goal demonstrated twice (--repeat-first)".into(),
+                value: if args.repeat_first { "yes" } else { "no" }.into(),
+            },
+            Setting {
                 name: "first teacher style's bow (m)".into(),
                 value: context.session.teacher.bow_std.to_string(),
             },
@@ -911,6 +926,7 @@ pub fn run(args: &ReportArgs) -> Result<PathBuf> {
             max_requests: args.max_requests,
             runs_with_predictions: 1,
             runs_executed: args.executed_runs,
+            repeat_first: args.repeat_first,
         },
         seeds,
         dir,
