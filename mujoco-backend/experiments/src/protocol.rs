@@ -403,8 +403,8 @@ pub fn assembly_run<L: ClosedLoop>(
             break ranking.all_confident;
         }
         request = match policy {
-            _ if settings.repeat_first && steps.len() == 1 => first, // the repeat
-
+            // The first request again (`repeat_first`).
+            _ if settings.repeat_first && steps.len() == 1 => first,
             // The paper's baseline: uniform among all objects not demonstrated yet,
             // drawn here (the FMU's policy 2 draws among the still-uncertain ones).
             ExperimentPolicy::UniformRandom => {
