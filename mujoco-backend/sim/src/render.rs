@@ -85,6 +85,8 @@ pub fn render_png(
         .height(height)
         .num_visual_user_geom(geoms as u32)
         .camera(MjvCamera::new_fixed(camera_id))
+        // The builder's default stores the pixels uncompressed (2 MB a render).
+        .png_compression(mujoco_rs::renderer::png::Compression::Fast)
         .build(sim.model())?;
     let scene = renderer.user_scene_mut();
     for path in paths {

@@ -55,6 +55,9 @@ fn rendered_scene_is_not_blank_and_shows_the_drawn_paths() {
 
     let (rgb, w, h) = read_rgb(&plain);
     assert_eq!((w, h), size);
+    // Compressed: a render is not stored as its raw pixels.
+    let bytes = std::fs::metadata(&drawn).unwrap().len() as usize;
+    assert!(bytes < rgb.len() / 2, "{bytes} bytes for {} pixels", w * h);
     let mut colours: HashMap<[u8; 3], usize> = HashMap::new();
     for px in rgb.chunks(3) {
         *colours.entry([px[0], px[1], px[2]]).or_default() += 1;
