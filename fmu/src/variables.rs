@@ -45,7 +45,7 @@ pub fn table() -> Vec<Variable> {
         Variability::Fixed,
         Real(p.trim_speed),
         None,
-        "Before resampling, the head and tail of a recording slower than this fraction (0 to 0.5) of its peak hand speed are trimmed as idle (a pause before releasing teach); 0 keeps the whole recording",
+        "Before resampling, the head and tail of a recording slower than this fraction (0 to 0.5) of its peak hand speed are trimmed as idle (a pause before releasing teach); speeds are measured over 0.1 s, so neither the step size nor sensor noise decides it; 0 keeps the whole recording",
     );
     t.parameter(
         Var::Duration,

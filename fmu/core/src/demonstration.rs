@@ -27,6 +27,14 @@ pub const MIN_PATH_LENGTH: f64 = 0.01;
 /// the movement itself is kept while a hold is removed.
 pub const DEFAULT_TRIM_SPEED: f64 = 0.02;
 
+/// Half the time window (s) over which [`moving_span`] measures the hand's speed. From
+/// one sample to the next, a sensor's noise reads as speed in proportion to the
+/// sampling rate: 10 µm of noise at 1 kHz is about 14 mm/s, three times the threshold
+/// of a 0.45 m reach in 4 s, so a hold would count as movement and stay in the time
+/// base. Over 0.1 s the same noise is about 0.1 mm/s, while the window is short beside
+/// any phase of a reach (it moves the trimmed ends by a few milliseconds).
+pub const SPEED_WINDOW: f64 = 0.05;
+
 /// Why a recorded trajectory cannot become a demonstration.
 #[derive(Debug, Error, PartialEq)]
 pub enum DemonstrationError {
@@ -75,11 +83,13 @@ pub fn trim_idle(
 }
 
 /// The samples of a recording between the first and the last moment the hand moves:
-/// the range `first..=last` such that the segment leaving `first` and the segment
-/// arriving at `last` are faster than `trim_speed` times the peak segment speed, and
-/// every segment before or after is not. `trim_speed = 0` keeps everything; a
-/// recording in which nothing moves is kept whole (it is then rejected as
-/// [`DemonstrationError::HandDidNotMove`]). The inputs must be valid (finite,
+/// the range `first..=last` of the samples at which the hand's speed is above
+/// `trim_speed` times its peak, the speed at a sample being the mean speed over the
+/// [`SPEED_WINDOW`] either side of it, so that neither the sampling rate nor a
+/// sensor's noise decides it. Beyond its ends the recording is taken to rest where it
+/// starts and ends, so more rest recorded around a movement trims to the same span. `trim_speed = 0` keeps
+/// everything; a recording in which nothing moves is kept whole (it is then rejected
+/// as [`DemonstrationError::HandDidNotMove`]). The inputs must be valid (finite,
 /// strictly increasing times), as [`Demonstration::resample_moving`] checks.
 pub fn moving_span(
     times: &[f64],
@@ -90,8 +100,13 @@ pub fn moving_span(
     if trim_speed <= 0.0 || times.len() < 2 {
         return whole;
     }
-    let speeds: Vec<f64> = (1..times.len())
-        .map(|k| (positions[k] - positions[k - 1]).norm() / (times[k] - times[k - 1]))
+    let speeds: Vec<f64> = times
+        .iter()
+        .map(|&t| {
+            let moved = position_at(times, positions, t + SPEED_WINDOW)
+                - position_at(times, positions, t - SPEED_WINDOW);
+            moved.norm() / (2.0 * SPEED_WINDOW)
+        })
         .collect();
     let threshold = trim_speed * speeds.iter().copied().fold(0.0, f64::max);
     let moving = |v: &f64| *v > threshold;
@@ -99,9 +114,18 @@ pub fn moving_span(
         speeds.iter().position(moving),
         speeds.iter().rposition(moving),
     ) {
-        (Some(first), Some(last)) if threshold > 0.0 => first..=last + 1,
+        (Some(first), Some(last)) if threshold > 0.0 => first..=last,
         _ => whole,
     }
+}
+
+/// The recorded position at time `t`, linearly interpolated; the first or last one
+/// outside the recording.
+fn position_at(times: &[f64], positions: &[Vector3<f64>], t: f64) -> Vector3<f64> {
+    let after = times.partition_point(|&s| s < t).clamp(1, times.len() - 1);
+    let (ta, tb) = (times[after - 1], times[after]);
+    let w = ((t - ta) / (tb - ta)).clamp(0.0, 1.0);
+    positions[after - 1].lerp(&positions[after], w)
 }
 
 /// A demonstrated reaching movement, `n_samples` positions uniform in normalised time.
@@ -342,18 +366,60 @@ mod tests {
     /// A minimum-jerk reach of 0.4 m in 2 s, sampled at 100 Hz, with `head` s of rest
     /// before and `tail` s of hold after.
     fn reach_with_idle(head: f64, tail: f64) -> (Vec<f64>, Vec<Vector3<f64>>) {
-        let period = 0.01;
+        sampled_reach(head, tail, 0.01, 0.0)
+    }
+
+    /// [`reach_with_idle`] sampled every `period` s, each coordinate off by up to
+    /// `noise` m (a fixed pseudo-random sequence), as a sensor reads it.
+    fn sampled_reach(
+        head: f64,
+        tail: f64,
+        period: f64,
+        noise: f64,
+    ) -> (Vec<f64>, Vec<Vector3<f64>>) {
         let total = ((head + 2.0 + tail) / period).round() as usize;
         let times: Vec<f64> = (0..=total).map(|k| k as f64 * period).collect();
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut jitter = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            noise * (2.0 * (state >> 11) as f64 / (1u64 << 53) as f64 - 1.0)
+        };
         let positions = times
             .iter()
             .map(|t| {
                 let tau = ((t - head) / 2.0).clamp(0.0, 1.0);
                 let s = tau.powi(3) * (10.0 - 15.0 * tau + 6.0 * tau * tau);
-                Vector3::new(0.4 * s, 0.0, 0.0)
+                Vector3::new(0.4 * s + jitter(), jitter(), jitter())
             })
             .collect();
         (times, positions)
+    }
+
+    #[test]
+    fn neither_the_sampling_rate_nor_a_sensors_noise_keeps_a_hold() {
+        let trimmed_start = |period: f64, noise: f64| {
+            let (times, positions) = sampled_reach(0.5, 0.3, period, noise);
+            let span = moving_span(&times, &positions, DEFAULT_TRIM_SPEED);
+            (
+                times[*span.start()],
+                times[times.len() - 1] - times[*span.end()],
+            )
+        };
+        let (head, tail) = trimmed_start(0.01, 0.0);
+        // 0.07 s of the movement's 2 s are slower than the threshold at either end.
+        assert!((0.56..0.58).contains(&head) && (0.36..0.38).contains(&tail));
+        // Up to 0.1 mm of noise at 100 Hz and 1 kHz: the same ends within 15 ms. Speeds
+        // from one sample to the next kept the whole recording from 50 µm on at 100 Hz
+        // and from 10 µm at 1 kHz.
+        for (period, noise) in [(0.01, 1e-4), (0.001, 1e-5), (0.001, 1e-4)] {
+            let (h, t) = trimmed_start(period, noise);
+            assert!(
+                (h - head).abs() < 0.015 && (t - tail).abs() < 0.015,
+                "every {period} s, noise {noise} m: trimmed {h} s and {t} s"
+            );
+        }
     }
 
     #[test]

@@ -240,12 +240,13 @@ fn positions(path: &HandPath) -> Vec<Point3> {
 fn execution(
     target: &Target,
     record: &ExecutionRecord,
+    period: f64,
     trim_speed: f64,
 ) -> Result<Execution, MujocoLoopError> {
     let executed = positions(&record.executed);
     let intended = positions(&record.intended);
     let (time_error_m, aligned_error_m) =
-        calibration::path_errors(&executed, &intended, trim_speed)?;
+        calibration::path_errors(&executed, &intended, period, trim_speed)?;
     Ok(Execution {
         target: target.name.clone(),
         goal: target.position,
@@ -314,6 +315,7 @@ impl ClosedLoop for MujocoLoop {
             self.session.return_to_start()?;
         }
         let trim_speed = self.trim_speed()?;
+        let period = self.session.config().control_period;
         Ok(Attempt {
             uncertainty: record.uncertainty,
             confident: record.confident,
@@ -321,7 +323,7 @@ impl ClosedLoop for MujocoLoop {
             execution: record
                 .execution
                 .as_ref()
-                .map(|e| execution(target, e, trim_speed))
+                .map(|e| execution(target, e, period, trim_speed))
                 .transpose()?,
         })
     }
@@ -356,7 +358,8 @@ impl ClosedLoop for MujocoLoop {
     fn intended(&mut self, target: &Target) -> Result<Vec<Point3>, MujocoLoopError> {
         let goal = self.goal(target);
         let path = positions(&self.session.intended_path(&goal)?);
-        Ok(calibration::moving_part(&path, self.trim_speed()?))
+        let period = self.session.config().control_period;
+        Ok(calibration::moving_part(&path, period, self.trim_speed()?))
     }
 
     /// [`Session::noise_free_recording`] trimmed with the FMU's own `demo.trim_speed`,
@@ -380,7 +383,7 @@ impl ClosedLoop for MujocoLoop {
         // same time and get the same recording; the first one kept serves later requests.
         let goal = self.goal(target);
         let path = positions(&self.session.noise_free_recording(&goal)?);
-        let recording = calibration::moving_part(&path, key.trim_speed);
+        let recording = calibration::moving_part(&path, key.control_period, key.trim_speed);
         let mut recordings = RECORDINGS.lock().unwrap_or_else(PoisonError::into_inner);
         if !recordings.iter().any(|(k, _)| *k == key) {
             recordings.push((key, recording.clone()));

@@ -233,7 +233,7 @@ fn noise_free_recordings_are_the_sessions_and_shared_only_between_equal_settings
             .map(|p| [p.x, p.y, p.z])
             .collect();
         let trim_speed = session.learner().fmu().get_real("demo.trim_speed").unwrap();
-        moving_part(&path, trim_speed)
+        moving_part(&path, session.config().control_period, trim_speed)
     };
     let recording = first.noise_free_recording(&target).unwrap();
     assert_eq!(recording, direct(&mut first, &target));

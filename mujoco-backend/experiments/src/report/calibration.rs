@@ -90,11 +90,11 @@ pub fn resample(path: &[Point3], n: usize) -> Result<Vec<Point3>, CalibrationErr
         .collect())
 }
 
-/// The moving part of a path sampled at a constant period, exactly as the FMU keeps
-/// it of a recording before it resamples ([`gpdmp_core::demonstration::trim_idle`] with
-/// the FMU parameter `demo.trim_speed`).
-pub fn moving_part(path: &[Point3], trim_speed: f64) -> Vec<Point3> {
-    let times: Vec<f64> = (0..path.len()).map(|k| k as f64).collect();
+/// The moving part of a path sampled every `period` s, exactly as the FMU keeps it of
+/// a recording before it resamples ([`gpdmp_core::demonstration::trim_idle`] with the
+/// FMU parameter `demo.trim_speed`).
+pub fn moving_part(path: &[Point3], period: f64, trim_speed: f64) -> Vec<Point3> {
+    let times: Vec<f64> = (0..path.len()).map(|k| k as f64 * period).collect();
     let positions: Vec<nalgebra::Vector3<f64>> =
         path.iter().map(|p| nalgebra::Vector3::from(*p)).collect();
     let (_, kept) = gpdmp_core::demonstration::trim_idle(&times, &positions, trim_speed);
@@ -163,18 +163,19 @@ pub fn aligned_error(a: &[Point3], b: &[Point3], n: usize) -> Result<f64, Calibr
 /// Points at which executed paths are compared with the intended ones.
 pub const PATH_COMPARISON_POINTS: usize = 100;
 
-/// An executed path against the intended one, both sampled at the control period:
-/// (raw, time-aligned) error, raw at equal normalised time after trimming both as the
-/// FMU trims recordings, time-aligned at equal fractions of arc length.
+/// An executed path against the intended one, both sampled every `period` s: (raw,
+/// time-aligned) error, raw at equal normalised time after trimming both as the FMU
+/// trims recordings, time-aligned at equal fractions of arc length.
 pub fn path_errors(
     executed: &[Point3],
     intended: &[Point3],
+    period: f64,
     trim_speed: f64,
 ) -> Result<(f64, f64), CalibrationError> {
     let n = PATH_COMPARISON_POINTS;
     let (executed, intended) = (
-        moving_part(executed, trim_speed),
-        moving_part(intended, trim_speed),
+        moving_part(executed, period, trim_speed),
+        moving_part(intended, period, trim_speed),
     );
     Ok((
         trajectory_error(&resample(&executed, n)?, &resample(&intended, n)?)?,
@@ -485,9 +486,16 @@ mod tests {
     fn the_moving_part_drops_a_hold() {
         let mut path: Vec<Point3> = (0..=20).map(|k| [0.01 * k as f64, 0.0, 0.0]).collect();
         path.extend(std::iter::repeat_n([0.2, 0.0, 0.0], 10));
-        let moving = moving_part(&path, 0.02);
-        assert_eq!(moving.len(), 21);
-        assert_eq!(moving_part(&path, 0.0).len(), 31);
+        // The ramp stops at once, so the speed over the 0.1 s around each of the
+        // hold's first samples still reads the ramp: at most half of it is kept.
+        let moving = moving_part(&path, 0.01, 0.02);
+        assert!((21..=26).contains(&moving.len()), "{}", moving.len());
+        assert_eq!(moving_part(&path, 0.01, 0.0).len(), 31);
+        // The same path sampled ten times as often keeps the same time.
+        let fine = resample(&path, 301).unwrap();
+        let kept = (moving_part(&fine, 0.001, 0.02).len() - 1) as f64 * 0.001;
+        let coarse = (moving.len() - 1) as f64 * 0.01;
+        assert!((kept - coarse).abs() <= 0.01, "{kept} s against {coarse} s");
     }
 
     #[test]
