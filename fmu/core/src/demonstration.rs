@@ -100,11 +100,14 @@ pub fn moving_span(
     if trim_speed <= 0.0 || times.len() < 2 {
         return whole;
     }
+    let (mut before, mut after) = (
+        Interpolation::new(times, positions),
+        Interpolation::new(times, positions),
+    );
     let speeds: Vec<f64> = times
         .iter()
         .map(|&t| {
-            let moved = position_at(times, positions, t + SPEED_WINDOW)
-                - position_at(times, positions, t - SPEED_WINDOW);
+            let moved = after.at(t + SPEED_WINDOW) - before.at(t - SPEED_WINDOW);
             moved.norm() / (2.0 * SPEED_WINDOW)
         })
         .collect();
@@ -119,13 +122,32 @@ pub fn moving_span(
     }
 }
 
-/// The recorded position at time `t`, linearly interpolated; the first or last one
-/// outside the recording.
-fn position_at(times: &[f64], positions: &[Vector3<f64>], t: f64) -> Vector3<f64> {
-    let after = times.partition_point(|&s| s < t).clamp(1, times.len() - 1);
-    let (ta, tb) = (times[after - 1], times[after]);
-    let w = ((t - ta) / (tb - ta)).clamp(0.0, 1.0);
-    positions[after - 1].lerp(&positions[after], w)
+/// A recording (at least 2 samples) linearly interpolated at times that never
+/// decrease from one call to the next, in O(1) amortised per call; outside the
+/// recording its first or last position.
+struct Interpolation<'a> {
+    times: &'a [f64],
+    positions: &'a [Vector3<f64>],
+    segment: usize,
+}
+
+impl<'a> Interpolation<'a> {
+    fn new(times: &'a [f64], positions: &'a [Vector3<f64>]) -> Self {
+        Self {
+            times,
+            positions,
+            segment: 0,
+        }
+    }
+
+    fn at(&mut self, t: f64) -> Vector3<f64> {
+        while self.segment + 2 < self.times.len() && self.times[self.segment + 1] < t {
+            self.segment += 1;
+        }
+        let (ta, tb) = (self.times[self.segment], self.times[self.segment + 1]);
+        let w = ((t - ta) / (tb - ta)).clamp(0.0, 1.0);
+        self.positions[self.segment].lerp(&self.positions[self.segment + 1], w)
+    }
 }
 
 /// A demonstrated reaching movement, `n_samples` positions uniform in normalised time.
@@ -149,21 +171,16 @@ impl Demonstration {
         check_recording(times, positions, n_samples)?;
         let t0 = times[0];
         let span = times[times.len() - 1] - t0;
-        let mut resampled = Vec::with_capacity(n_samples);
-        let mut segment = 0;
-        for k in 0..n_samples {
-            let t = if k + 1 == n_samples {
-                times[times.len() - 1]
-            } else {
-                t0 + span * k as f64 / (n_samples - 1) as f64
-            };
-            while segment + 2 < times.len() && times[segment + 1] < t {
-                segment += 1;
-            }
-            let (ta, tb) = (times[segment], times[segment + 1]);
-            let w = ((t - ta) / (tb - ta)).clamp(0.0, 1.0);
-            resampled.push(positions[segment].lerp(&positions[segment + 1], w));
-        }
+        let mut recording = Interpolation::new(times, positions);
+        let resampled = (0..n_samples)
+            .map(|k| {
+                recording.at(if k + 1 == n_samples {
+                    times[times.len() - 1]
+                } else {
+                    t0 + span * k as f64 / (n_samples - 1) as f64
+                })
+            })
+            .collect();
         Self::from_resampled(resampled, final_orientation)
     }
 

@@ -42,15 +42,19 @@ fn home() -> Vector3<f64> {
     Vector3::new(0.3, 0.0, 0.4)
 }
 
-fn some_demos(n: usize) -> Vec<Demonstration> {
-    let goals = [
+/// Five goals spread about [`home`].
+fn goals() -> [Vector3<f64>; 5] {
+    [
         Vector3::new(0.6, 0.2, 0.1),
         Vector3::new(0.5, -0.3, 0.2),
         Vector3::new(0.7, 0.0, 0.3),
         Vector3::new(0.4, 0.35, 0.05),
         Vector3::new(0.65, -0.1, 0.0),
-    ];
-    goals
+    ]
+}
+
+fn some_demos(n: usize) -> Vec<Demonstration> {
+    goals()
         .iter()
         .enumerate()
         .map(|(i, g)| {
@@ -1045,13 +1049,7 @@ fn loops_back_to_the_start_keep_a_bridge_of_their_path_length() {
 /// (docs/design.md §5, "A repeated first demonstration").
 #[test]
 fn a_repeated_demonstration_measures_the_teachers_variability() {
-    let goals = [
-        Vector3::new(0.6, 0.2, 0.1),
-        Vector3::new(0.5, -0.3, 0.2),
-        Vector3::new(0.7, 0.0, 0.3),
-        Vector3::new(0.4, 0.35, 0.05),
-        Vector3::new(0.65, -0.1, 0.0),
-    ];
+    let goals = goals();
     // Each demonstration's own sideways bow, per metre of the teacher's bow.
     let bows = [
         Vector3::new(0.1, 0.9, 0.3),
