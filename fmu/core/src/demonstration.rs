@@ -29,10 +29,11 @@ pub const DEFAULT_TRIM_SPEED: f64 = 0.02;
 
 /// Half the time window (s) over which [`moving_span`] measures the hand's speed. From
 /// one sample to the next, a sensor's noise reads as speed in proportion to the
-/// sampling rate: 10 µm of noise at 1 kHz is about 14 mm/s, three times the threshold
-/// of a 0.45 m reach in 4 s, so a hold would count as movement and stay in the time
-/// base. Over 0.1 s the same noise is about 0.1 mm/s, while the window is short beside
-/// any phase of a reach (it moves the trimmed ends by a few milliseconds).
+/// sampling rate: 10 µm of noise at 1 kHz reads as some 20 mm/s, five times the
+/// threshold of a 0.45 m reach in 4 s, so a hold would count as movement and stay in
+/// the time base. Over 0.1 s the same noise is about 0.2 mm/s, while the window is
+/// short beside any phase of a reach (it moves the trimmed ends by a few
+/// milliseconds).
 pub const SPEED_WINDOW: f64 = 0.05;
 
 /// Why a recorded trajectory cannot become a demonstration.
@@ -87,10 +88,11 @@ pub fn trim_idle(
 /// `trim_speed` times its peak, the speed at a sample being the mean speed over the
 /// [`SPEED_WINDOW`] either side of it, so that neither the sampling rate nor a
 /// sensor's noise decides it. Beyond its ends the recording is taken to rest where it
-/// starts and ends, so more rest recorded around a movement trims to the same span. `trim_speed = 0` keeps
-/// everything; a recording in which nothing moves is kept whole (it is then rejected
-/// as [`DemonstrationError::HandDidNotMove`]). The inputs must be valid (finite,
-/// strictly increasing times), as [`Demonstration::resample_moving`] checks.
+/// starts and ends, so more rest recorded around a movement trims to the same span.
+/// `trim_speed = 0` keeps everything; a recording in which nothing moves is kept whole
+/// (it is then rejected as [`DemonstrationError::HandDidNotMove`]). The inputs must
+/// be valid (finite, strictly increasing times), as [`Demonstration::resample_moving`]
+/// checks.
 pub fn moving_span(
     times: &[f64],
     positions: &[Vector3<f64>],
